@@ -1,7 +1,8 @@
 """Evaluation harness for the runtime controller on the bundled graph (issue: controller).
 
 Measures, with fixed seeds, and prints each figure against its target:
-- responsiveness to 90° and 180° changes of the wanted heading, at walk and at run;
+- responsiveness to 90° and 180° changes of the wanted heading, at walk and at run, with
+  the controller's turn assist (the default) and as the pure motion graph;
 - path error (RMS and max, m) for a circle of radius 3 m, a figure eight and a zigzag;
 - click-to-go success rate and time to target over random targets 2 to 15 m away;
 - foot skate (cm/s while in contact) of the output against the source data, with and
@@ -50,14 +51,18 @@ def pct(values, q):
     return float(np.percentile(v, q)) if len(v) else float("inf")
 
 
-def responsiveness(graph, turn_deg: float, run: bool, trials: int, rng) -> list[float]:
-    out = []
+def responsiveness(graph, turn_deg: float, run: bool, trials: int, rng,
+                   params: ControllerParams | None = None) -> tuple[list[float], list[float]]:
+    """Seconds until the heading is within 15° of a new wanted heading, after 2 s of
+    holding Up; and the heading error (degrees) against Up when the turn is asked."""
+    out, start_err = [], []
     walk_edges = np.flatnonzero(graph.arrays["edge_label"] == graph.label_index("walk"))
     for _ in range(trials):
-        ctl = Controller(graph, start_edge=int(rng.choice(walk_edges)))
+        ctl = Controller(graph, params, start_edge=int(rng.choice(walk_edges)))
         keys = {"up"} | ({"shift"} if run else set())
         for _ in range(round(2.0 / DT)):
-            ctl.step(DT, Command(frozenset(keys), None, 0.0))
+            pose = ctl.step(DT, Command(frozenset(keys), None, 0.0))
+        start_err.append(abs((math.degrees(pose.heading) + 180) % 360 - 180))
         # wanted heading jumps: left = +90° (camera looks along +Z), down = 180°
         new = {"left"} if turn_deg == 90 else {"down"}
         new |= {"shift"} if run else set()
@@ -72,7 +77,7 @@ def responsiveness(graph, turn_deg: float, run: bool, trials: int, rng) -> list[
                 took = t
                 break
         out.append(took)
-    return out
+    return out, start_err
 
 
 def turn_lower_bound(graph, turn_deg: float, trials: int, rng) -> list[float]:
@@ -207,7 +212,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("graph", nargs="?")
     p.add_argument("--clicks", type=int, default=100)
-    p.add_argument("--trials", type=int, default=20)
+    p.add_argument("--trials", type=int, default=40)
     p.add_argument("--out", default="benchmarks/out")
     args = p.parse_args(argv)
     out_dir = Path(args.out)
@@ -216,12 +221,16 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(1)
     res: dict = {}
     t0 = time.time()
-    for run in (False, True):
-        for turn in (90, 180):
-            key = f"turn {turn} {'run' if run else 'walk'}"
-            v = responsiveness(graph, turn, run, args.trials, rng)
-            res[key] = {"p50_s": pct(v, 50), "p95_s": pct(v, 95),
-                        "never": int(sum(not np.isfinite(x) for x in v))}
+    pure = ControllerParams(heading_assist_deg_s=0.0)
+    for variant, params in (("", None), (", pure graph", pure)):
+        for run in (False, True):
+            for turn in (90, 180):
+                key = f"turn {turn} {'run' if run else 'walk'}{variant}"
+                v, err = responsiveness(graph, turn, run, args.trials,
+                                        np.random.default_rng(turn + run), params)
+                res[key] = {"p50_s": pct(v, 50), "p95_s": pct(v, 95),
+                            "never": int(sum(not np.isfinite(x) for x in v)),
+                            "start_error_p95_deg": pct(err, 95)}
     for turn in (90, 180):
         v = turn_lower_bound(graph, turn, 60, rng)
         res[f"graph limit turn {turn}"] = {"p50_s": pct(v, 50), "p95_s": pct(v, 95)}
@@ -277,12 +286,17 @@ def report(res: dict) -> None:
 
     print("| measure | figure | target | status |")
     print("| --- | --- | --- | --- |")
-    for key in ("turn 90 walk", "turn 180 walk", "turn 90 run", "turn 180 run"):
-        r = res[key]
-        target = "p50 ≤ 1.0 s" if key == "turn 90 walk" else "(reported)"
-        ok = r["p50_s"] <= 1.0 if key == "turn 90 walk" else True
-        line(key + " (within 15°)", f"p50 {r['p50_s']:.2f} s, p95 {r['p95_s']:.2f} s, "
-             f"never {r['never']}", target, ok)
+    for variant in ("", ", pure graph"):
+        for turn in ("turn 90 walk", "turn 180 walk", "turn 90 run", "turn 180 run"):
+            key = turn + variant
+            r = res[key]
+            gated = turn == "turn 90 walk" and not variant
+            target = "p50 ≤ 1.0 s" if gated else "(reported)"
+            ok = r["p50_s"] <= 1.0 if gated else True
+            line(f"{turn} (within 15°){variant or ', turn assist 90°/s'}",
+                 f"p50 {r['p50_s']:.2f} s, p95 {r['p95_s']:.2f} s, never {r['never']}; "
+                 f"off Up by ≤ {r['start_error_p95_deg']:.0f}° (p95) when asked",
+                 target, ok)
     for turn in (90, 180):
         r = res[f"graph limit turn {turn}"]
         line(f"graph's own limit, turn {turn} walk (best possible walk)",

@@ -41,6 +41,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rebuild", action="store_true", help="rebuild the cached default graph")
     p.add_argument("--stats", help="write frame-time statistics (JSON) on exit")
     p.add_argument("--no-footlock", action="store_true", help="turn off foot locking")
+    p.add_argument("--turn-assist", type=float, default=90.0, metavar="DEG_PER_S",
+                   help="extra turn toward the steering direction, at most this rate on top "
+                        "of the graph's motion (default 90; 0 plays the pure motion graph)")
     p.add_argument("--blend", choices=("crossfade", "inertialize"), default="crossfade",
                    help="how transitions are blended (default crossfade)")
     return p
@@ -83,7 +86,12 @@ def _main(argv: Sequence[str] | None) -> int:
     graph = resolve_graph(args.graph, args.rebuild)
     from motiongraph.controller import ControllerParams
 
-    params = ControllerParams(foot_lock=not args.no_footlock, blend=args.blend)
+    if not 0.0 <= args.turn_assist <= 720.0:
+        raise MotionGraphError(
+            f"--turn-assist expects 0 to 720 degrees per second, found {args.turn_assist:g}"
+        )
+    params = ControllerParams(foot_lock=not args.no_footlock, blend=args.blend,
+                              heading_assist_deg_s=args.turn_assist)
     if args.headless:
         return _headless(graph, script, args, params)
     from game.app import GameApp

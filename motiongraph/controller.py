@@ -56,6 +56,18 @@ class ControllerParams:
     blend : {"crossfade", "inertialize"}
         Kovar's crossfade over the transition window, or an instant switch whose pose
         offset decays with a critically damped spring (inertialization).
+    heading_assist_deg_s : float
+        While steering, turn the character toward the wanted heading by at most this
+        rate on top of what the graph's motion turns (0: the pure motion graph). This is
+        the "adjustment" of game motion-matching controllers: the graph only changes
+        heading at choice points and as fast as its turning clips, so an assist of about
+        a step's worth of turn per second makes the response quick. The turn pivots about
+        the planted foot, so it does not slide, and fades out below
+        ``assist_full_speed_m_s`` so a standing character never spins on the spot.
+    heading_assist_halflife_s : float
+        Half-life with which the assist closes the heading error (below its rate cap).
+    assist_full_speed_m_s : float
+        Ground speed from which the assist has its full rate; slower, it scales down.
     """
 
     replan_interval_s: float = 0.1
@@ -72,6 +84,9 @@ class ControllerParams:
     foot_lock: bool = True
     blend: str = "crossfade"
     inertia_halflife_s: float = 0.1
+    heading_assist_deg_s: float = 90.0
+    heading_assist_halflife_s: float = 0.2
+    assist_full_speed_m_s: float = 0.8
 
 
 @dataclass
@@ -171,6 +186,8 @@ class Controller:
         self._edge_time = 0.0
         world = start_transform(graph, start_edge, position, math.radians(heading_deg))
         self._segment = self._make_segment(start_edge, world)
+        #: planar transform the heading assist has added on top of the segment's world
+        self._adjust = np.zeros(3)
         self._queue: list[int] = []
         self._last_search_t = -1e9
         self._wanted_v = np.zeros(2)
@@ -238,6 +255,7 @@ class Controller:
         self._smooth_input(dt)
         self._decide()
         self._advance(dt)
+        self._assist_heading(dt)
         self.pose = self._pose_at(self._edge_time)
         self._update_speed(dt)
         self.time += dt
@@ -257,7 +275,7 @@ class Controller:
         if not self._queue:
             return None
         # drawn every frame, but it changes only with the plan or the edge being played
-        key = (id(self._segment), tuple(self._queue[:40]))
+        key = (id(self._segment), tuple(self._queue[:40]), tuple(np.round(self._adjust, 3)))
         if self.__dict__.get("_path_key") == key:
             return self._path_cache
         a = self._a
@@ -362,12 +380,62 @@ class Controller:
             self._edge_time -= a["edge_length"][self._segment.edge] / self._fps
             seg = self._segment
             nxt = self._next_edge()
-            world = planar.compose(seg.world, edge_transfer(self.graph, seg.edge))
+            world = planar.compose(
+                self._adjust, planar.compose(seg.world, edge_transfer(self.graph, seg.edge))
+            )
+            self._adjust = np.zeros(3)
             self._segment = self._make_segment(nxt, world)
             if a["edge_label"][nxt] == self._jump and self._jump_requested:
                 self._jump_requested = False
                 self.events.append((self.time, "jump"))
         self._check_arrival()
+
+    def _assist_heading(self, dt: float) -> None:
+        """Turn toward the wanted heading, on top of the graph, about the planted foot.
+
+        The heading should close its error to the steering goal as an exact damper with
+        half-life ``heading_assist_halflife_s``; the assist supplies what the motion's
+        own turn lacks (or holds back an overshooting turn), capped at
+        ``heading_assist_deg_s`` scaled by the motion's ground speed up to
+        ``assist_full_speed_m_s``. It acts only while steering, never during a jump, and
+        is folded into the next edge's world transform when that edge starts."""
+        rate = math.radians(self.params.heading_assist_deg_s)
+        if rate <= 0 or self.wanted_heading() is None or dt <= 0:
+            return
+        if self._jump is not None and self._a["edge_label"][self._segment.edge] == self._jump:
+            return
+        # the goal itself, not the spring-smoothed heading: the assist has its own
+        # half-life, and chasing the lagging one would hold back a quick graph turn
+        wanted = self._hold_heading
+        seg = self._segment
+        q = self._edge_time * self._fps
+        i0 = min(int(q), len(seg.roots) - 2)
+        u = q - i0
+        h = seg.headings[i0] * (1 - u) + seg.headings[i0 + 1] * u + self._adjust[0]
+        err = float(planar.wrap(wanted - h))
+        own = (seg.headings[i0 + 1] - seg.headings[i0]) * self._fps  # rad/s
+        if abs(err) > math.pi / 2 and abs(own) > math.radians(10) and own * err < 0:
+            # far off and the motion already turns the other way round: go its way
+            # instead of fighting it (about 180° either way is as good)
+            err -= math.copysign(2 * math.pi, err)
+        # the heading should close the error with the half-life; the assist adds what
+        # the motion's own turn lacks (or holds back an overshooting one), within its cap
+        step = err * (1.0 - 0.5 ** (dt / self.params.heading_assist_halflife_s)) - own * dt
+        d = seg.roots[i0 + 1, [0, 2]] - seg.roots[i0, [0, 2]]
+        speed = math.hypot(*d) * self._fps
+        cap = rate * dt * min(1.0, speed / self.params.assist_full_speed_m_s)
+        step = max(-cap, min(cap, step))
+        if step == 0.0:
+            return
+        # pivot: the planted toes of the pose shown last tick (else the root)
+        prev = self.pose
+        toes = np.asarray(self._a["leg_chains"])[:, 3]
+        planted = toes[prev.contacts] if prev.contacts is not None else toes[:0]
+        pivot = (prev.positions[planted][:, [0, 2]].mean(axis=0) if len(planted)
+                 else prev.root[[0, 2]])
+        turn = np.array([step, 0.0, 0.0])
+        about = np.concatenate([[step], pivot - planar.apply_xz(turn, pivot)])
+        self._adjust = planar.compose(about, self._adjust)
 
     # -- decisions -------------------------------------------------------------------------
     def _end_state(self) -> tuple[int, np.ndarray]:
@@ -375,7 +443,9 @@ class Controller:
         a = self._a
         e = self._segment.edge
         node = int(a["edge_dst"][e])
-        world = planar.compose(self._segment.world, edge_transfer(self.graph, e))
+        world = planar.compose(
+            self._adjust, planar.compose(self._segment.world, edge_transfer(self.graph, e))
+        )
         f = int(a["node_frame"][node])
         return node, planar.compose(world, frame_transform(self.graph, f))
 
@@ -614,7 +684,14 @@ class Controller:
         u = q - i0
         root = seg.roots[i0] * (1 - u) + seg.roots[i0 + 1] * u
         rot = quat.slerp(seg.rots[i0], seg.rots[i0 + 1], u)
-        heading = float(planar.wrap(seg.headings[i0] * (1 - u) + seg.headings[i0 + 1] * u))
+        heading = seg.headings[i0] * (1 - u) + seg.headings[i0 + 1] * u
+        adj = self.__dict__.get("_adjust")
+        if adj is not None and adj.any():
+            root = planar.apply(adj, root)
+            rot = rot.copy()
+            rot[0] = quat.mul(quat.from_yaw(adj[0]), rot[0])
+            heading += adj[0]
+        heading = float(planar.wrap(heading))
         if self.__dict__.get("_inertia") is not None and self._inertia.active:
             root, rot = self._inertia.apply(root, rot, self._dt)
         contacts = seg.contacts[i0] if u < 0.5 else seg.contacts[i0 + 1]
