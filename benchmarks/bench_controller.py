@@ -4,7 +4,8 @@ Measures, with fixed seeds, and prints each figure against its target:
 - responsiveness to 90° and 180° changes of the wanted heading, at walk and at run, with
   the controller's turn assist (the default) and as the pure motion graph;
 - path error (RMS and max, m) for a circle of radius 3 m, a figure eight and a zigzag;
-- click-to-go success rate and time to target over random targets 2 to 15 m away;
+- click-to-go success rate and time to target over random targets 2 to 15 m away, and
+  whether the character then stands there;
 - foot skate (cm/s while in contact) of the output against the source data, with and
   without foot locking;
 - the largest per-frame joint jump at transitions against inside source clips;
@@ -139,17 +140,22 @@ def clicks(graph, n: int, rng, walk_speed: float):
         target = (float(start[0] + r * math.sin(th)), float(start[1] + r * math.cos(th)))
         limit = 1.3 * r / walk_speed + 1.5
         t = 0.0
-        arrived = None
+        arrived = standing = None
         plan_ms = []
         while t < max(3 * limit, 20.0):
-            ctl.step(DT, Command(frozenset(), target if t == 0.0 else None, 0.0))
+            pose = ctl.step(DT, Command(frozenset(), target if t == 0.0 else None, 0.0))
             t += DT
             if ctl.search_ms:
                 plan_ms.append(ctl.search_ms)
-            if any(e == "arrived" for _, e in ctl.events):
+            if arrived is None and any(e == "arrived" for _, e in ctl.events):
                 arrived = t
+            if ctl.standing:
+                standing = t
                 break
-        results.append({"distance": r, "time": arrived, "limit": limit, "plan_ms": plan_ms})
+        off = math.hypot(pose.root[0] - target[0], pose.root[2] - target[1])
+        results.append({"distance": r, "time": arrived, "limit": limit, "plan_ms": plan_ms,
+                        "click_ms": plan_ms[0] if plan_ms else 0.0,
+                        "stand_time": standing, "stand_off_m": off if standing else None})
     return results
 
 
@@ -245,12 +251,20 @@ def main(argv=None) -> int:
     cl = clicks(graph, args.clicks, rng, walk_speed)
     ok = [c for c in cl if c["time"] is not None]
     over = [c["time"] - c["limit"] for c in ok]
-    plan = [m for c in cl for m in c["plan_ms"]]
+    plan = [m for c in cl for m in c["plan_ms"][1:]]
+    per_click = [c["click_ms"] for c in cl]
     res["click-to-go"] = {
         "success_rate": len(ok) / max(len(cl), 1),
         "time_over_limit_p95_s": pct(over, 95) if over else float("inf"),
         "within_limit_rate": float(np.mean([o <= 0 for o in over])) if over else 0.0,
         "plan_ms_p50": pct(plan, 50), "plan_ms_p95": pct(plan, 95), "plan_ms_p99": pct(plan, 99),
+        "click_ms_p50": pct(per_click, 50), "click_ms_p95": pct(per_click, 95),
+        "click_ms_p99": pct(per_click, 99),
+        "standing_rate": float(np.mean([c["stand_time"] is not None for c in cl])),
+        "stand_off_p95_m": pct([c["stand_off_m"] for c in cl if c["stand_off_m"] is not None],
+                               95),
+        "stand_after_arrival_p95_s": pct([c["stand_time"] - c["time"] for c in ok
+                                          if c["stand_time"] is not None], 95),
     }
     ticks, searches = tick_costs(graph, 60.0, rng)
     res["cost"] = {"tick_ms_p50": pct(ticks, 50), "tick_ms_p99": pct(ticks, 99),
@@ -313,8 +327,15 @@ def report(res: dict) -> None:
     line(f"click-to-go time over 1.3·d/v + 1.5 s (p95; v = {v:.2f} m/s)",
          f"{c['time_over_limit_p95_s']:.2f} s",
          "≤ 0", c["time_over_limit_p95_s"] <= 0)
-    line("planning ms per decision (A* + fallback)", f"p50 {c['plan_ms_p50']:.1f}, "
-         f"p95 {c['plan_ms_p95']:.1f}", "A* p95 ≤ 50 ms", c["plan_ms_p95"] <= 50)
+    line("click-to-go ends standing (share; p95 distance from target; p95 s after arrival)",
+         f"{c['standing_rate'] * 100:.0f} %; {c['stand_off_p95_m']:.2f} m; "
+         f"{c['stand_after_arrival_p95_s']:.2f} s", "(reported)", True)
+    line("planning ms per click (A* to stand there and A* through it)",
+         f"p50 {c['click_ms_p50']:.1f}, p95 {c['click_ms_p95']:.1f}, p99 {c['click_ms_p99']:.1f}",
+         "A* p95 ≤ 50 ms", c["click_ms_p95"] <= 50)
+    line("planning ms per later decision (refinements, seeking)",
+         f"p50 {c['plan_ms_p50']:.1f}, p95 {c['plan_ms_p95']:.1f}, p99 {c['plan_ms_p99']:.1f}",
+         "(reported)", True)
     q = res["quality"]
     ratio = q["output_skate_locked_cm_s"] / q["source_skate_cm_s"]
     line("foot skate, output locked / source",

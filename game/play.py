@@ -44,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--turn-assist", type=float, default=90.0, metavar="DEG_PER_S",
                    help="extra turn toward the steering direction, at most this rate on top "
                         "of the graph's motion (default 90; 0 plays the pure motion graph)")
+    p.add_argument("--stop-on-release", action="store_true",
+                   help="stop and stand when the arrow keys are let go (default: walk on)")
     p.add_argument("--blend", choices=("crossfade", "inertialize"), default="crossfade",
                    help="how transitions are blended (default crossfade)")
     return p
@@ -91,7 +93,8 @@ def _main(argv: Sequence[str] | None) -> int:
             f"--turn-assist expects 0 to 720 degrees per second, found {args.turn_assist:g}"
         )
     params = ControllerParams(foot_lock=not args.no_footlock, blend=args.blend,
-                              heading_assist_deg_s=args.turn_assist)
+                              heading_assist_deg_s=args.turn_assist,
+                              stop_on_release=args.stop_on_release)
     if args.headless:
         return _headless(graph, script, args, params)
     from game.app import GameApp

@@ -93,3 +93,36 @@ def _rest_positions(skeleton: Skeleton) -> np.ndarray:
     for j in range(1, skeleton.num_joints):
         pos[j] = pos[skeleton.parents[j]] + skeleton.offsets[j]
     return pos
+
+
+def flight_edges(arrays, min_frames: int = 3) -> np.ndarray:
+    """(E,) bool: edges of a baked graph with a flight phase, both feet off the ground for
+    at least ``min_frames`` consecutive frames (the source's, and for a transition also
+    the destination's). This is what tells a jump from the standing frames that the same
+    jump clip starts and ends with.
+
+    Parameters
+    ----------
+    arrays : mapping of str to ndarray
+        A graph file's arrays (``frame_contact``, ``edge_frame``, ``edge_length``,
+        ``edge_kind``, ``edge_transition``, ``trans_dst``).
+    """
+    air = ~np.asarray(arrays["frame_contact"]).any(axis=1)
+    f0 = np.asarray(arrays["edge_frame"])
+    n = np.asarray(arrays["edge_length"])
+    kind = np.asarray(arrays["edge_kind"])
+    trans = np.asarray(arrays["edge_transition"])
+    dst = np.asarray(arrays["trans_dst"])
+    out = np.zeros(len(f0), dtype=bool)
+    for e in range(len(f0)):
+        spans = [air[f0[e] : f0[e] + n[e]]]
+        if kind[e] != 0:  # a transition: its destination frames play too
+            spans.append(air[dst[trans[e]] : dst[trans[e]] + n[e]])
+        for s in spans:
+            run = 0
+            for flying in s:
+                run = run + 1 if flying else 0
+                if run >= min_frames:
+                    out[e] = True
+                    break
+    return out

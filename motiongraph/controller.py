@@ -68,6 +68,14 @@ class ControllerParams:
         Half-life with which the assist closes the heading error (below its rate cap).
     assist_full_speed_m_s : float
         Ground speed from which the assist has its full rate; slower, it scales down.
+    stop_on_release : bool
+        When the arrow keys are let go, stop and stand (where the graph has a standing
+        loop) instead of walking on in the current heading.
+    stand_delay_s : float
+        Click-to-go plans to end standing at the target (where the graph has a standing
+        loop) when that arrives at most this much later than the quickest walk through
+        the target; otherwise it walks through, stops beyond, and tries again to stand
+        at the target as it gets nearer (0: always the quickest walk).
     """
 
     replan_interval_s: float = 0.1
@@ -87,6 +95,8 @@ class ControllerParams:
     heading_assist_deg_s: float = 90.0
     heading_assist_halflife_s: float = 0.2
     assist_full_speed_m_s: float = 0.8
+    stop_on_release: bool = False
+    stand_delay_s: float = 1.0
 
 
 @dataclass
@@ -188,6 +198,7 @@ class Controller:
         self._segment = self._make_segment(start_edge, world)
         #: planar transform the heading assist has added on top of the segment's world
         self._adjust = np.zeros(3)
+        self._toes = np.asarray(a["leg_chains"], dtype=np.int64)[:, 3]
         self._queue: list[int] = []
         self._last_search_t = -1e9
         self._wanted_v = np.zeros(2)
@@ -211,8 +222,23 @@ class Controller:
         self.events: list[tuple[float, str]] = []
         self._speed = 0.0
         self._last_root = self._segment.roots[0].copy()
-        self._jump_hops = self._label_routes(self._jump) if self._jump is not None else None
-        self._run_hops = self._label_routes(self._run) if self._run is not None else None
+        from motiongraph.contacts import flight_edges
+        from motiongraph.idle import idle_routes
+
+        #: the standing loop and the routes into it (None: the graph cannot stand still)
+        self._idle = idle_routes(graph, graph.labels)
+        self._idling = False
+        self._stop_plan = False
+        self._arrived = False
+        label = np.asarray(a["edge_label"])
+        # a jump is its flight, not the standing frames around it in the same clip
+        self._jump_edges = (
+            (label == self._jump) & flight_edges(a) if self._jump is not None else None
+        )
+        self._jump_hops = (
+            self._label_routes(self._jump_edges) if self._jump is not None else None
+        )
+        self._run_hops = self._label_routes(label == self._run) if self._run is not None else None
         if self.params.blend not in ("crossfade", "inertialize"):
             raise ValueError(
                 f"blend must be 'crossfade' or 'inertialize', not {self.params.blend!r}"
@@ -261,9 +287,15 @@ class Controller:
         self.time += dt
         return self.pose
 
+    @property
+    def standing(self) -> bool:
+        """True while the character stands (idles in the graph's standing loop)."""
+        return self._idling and self._on_loop()
+
     def wanted_heading(self) -> float | None:
-        """Wanted heading (radians) while steering, else None."""
-        if self._target is not None or self._jump_requested:
+        """Wanted heading (radians) while steering, else None (going to a target, jumping,
+        stopping or standing)."""
+        if self._target is not None or self._jump_requested or self._idling:
             return None
         v = self._wanted_v
         if np.hypot(*v) < 1e-6:
@@ -303,7 +335,7 @@ class Controller:
             "wanted_heading": None if wh is None else round(math.degrees(wh), 4),
             "target": None if self._target is None else [round(v, 6) for v in self._target],
             "speed": round(self._speed, 4),
-            "gait": self._labels[int(a["edge_label"][e])],
+            "gait": "idle" if self.standing else self._labels[int(a["edge_label"][e])],
             "edge": e,
             "in_transition": bool(a["edge_kind"][e] != CLIP),
             "clip": clip,
@@ -320,6 +352,7 @@ class Controller:
                 self.messages.append("this graph has no jump motion: Space is ignored")
             elif self._jump is not None:
                 self._jump_requested = True
+                self._idling = False
                 self._queue.clear()
         if keys != self._last_keys:
             self._input_changed_t = self.time
@@ -335,6 +368,11 @@ class Controller:
         if steering:
             self._target = None
             self._hold_heading = math.atan2(vec[0], vec[1])
+            if self._idling:
+                self._idling = False
+                self._queue.clear()
+        elif self._steering and self.params.stop_on_release and self._idle is not None:
+            self._stand()
         self._steering = steering
         self._running = "shift" in keys and self._run is not None
         if "shift" in keys and self._run is None and "no-run" not in self._warned:
@@ -343,6 +381,9 @@ class Controller:
         if command.click is not None:
             self._target = (float(command.click[0]), float(command.click[1]))
             self._new_target = True
+            self._idling = False
+            self._arrived = False
+            self._stop_plan = False
             self._queue.clear()
             self._pending_research = True
             self.events.append((self.time, "target"))
@@ -365,6 +406,8 @@ class Controller:
         elif self._jump_requested:
             if not self._queue:
                 self._route_to_jump()
+        elif self._idling:
+            pass  # the queue holds the way into the standing loop; _next_edge loops in it
         elif self._wants_run_route():
             self._queue = self._route(self._run_hops, self._run)
             self._last_search_t = self.time
@@ -385,7 +428,7 @@ class Controller:
             )
             self._adjust = np.zeros(3)
             self._segment = self._make_segment(nxt, world)
-            if a["edge_label"][nxt] == self._jump and self._jump_requested:
+            if self._jump_requested and self._jump_edges[nxt]:
                 self._jump_requested = False
                 self.events.append((self.time, "jump"))
         self._check_arrival()
@@ -411,9 +454,10 @@ class Controller:
         q = self._edge_time * self._fps
         i0 = min(int(q), len(seg.roots) - 2)
         u = q - i0
-        h = seg.headings[i0] * (1 - u) + seg.headings[i0 + 1] * u + self._adjust[0]
-        err = float(planar.wrap(wanted - h))
-        own = (seg.headings[i0 + 1] - seg.headings[i0]) * self._fps  # rad/s
+        h0, h1 = float(seg.headings[i0]), float(seg.headings[i0 + 1])
+        theta, ax, az = (float(v) for v in self._adjust)
+        err = (wanted - (h0 * (1 - u) + h1 * u + theta) + math.pi) % (2 * math.pi) - math.pi
+        own = (h1 - h0) * self._fps  # the motion's own turn, rad/s
         if abs(err) > math.pi / 2 and abs(own) > math.radians(10) and own * err < 0:
             # far off and the motion already turns the other way round: go its way
             # instead of fighting it (about 180° either way is as good)
@@ -421,21 +465,28 @@ class Controller:
         # the heading should close the error with the half-life; the assist adds what
         # the motion's own turn lacks (or holds back an overshooting one), within its cap
         step = err * (1.0 - 0.5 ** (dt / self.params.heading_assist_halflife_s)) - own * dt
-        d = seg.roots[i0 + 1, [0, 2]] - seg.roots[i0, [0, 2]]
-        speed = math.hypot(*d) * self._fps
+        r0, r1 = seg.roots[i0], seg.roots[i0 + 1]
+        speed = math.hypot(float(r1[0] - r0[0]), float(r1[2] - r0[2])) * self._fps
         cap = rate * dt * min(1.0, speed / self.params.assist_full_speed_m_s)
         step = max(-cap, min(cap, step))
         if step == 0.0:
             return
         # pivot: the planted toes of the pose shown last tick (else the root)
         prev = self.pose
-        toes = np.asarray(self._a["leg_chains"])[:, 3]
-        planted = toes[prev.contacts] if prev.contacts is not None else toes[:0]
-        pivot = (prev.positions[planted][:, [0, 2]].mean(axis=0) if len(planted)
-                 else prev.root[[0, 2]])
-        turn = np.array([step, 0.0, 0.0])
-        about = np.concatenate([[step], pivot - planar.apply_xz(turn, pivot)])
-        self._adjust = planar.compose(about, self._adjust)
+        planted = [int(j) for j, c in zip(self._toes, prev.contacts, strict=True) if c]
+        if planted:
+            px = sum(float(prev.positions[j, 0]) for j in planted) / len(planted)
+            pz = sum(float(prev.positions[j, 2]) for j in planted) / len(planted)
+        else:
+            px, pz = float(prev.root[0]), float(prev.root[2])
+        # compose a rotation by ``step`` about the pivot onto the adjustment so far
+        c, s = math.cos(step), math.sin(step)
+        dx, dz = ax - px, az - pz
+        self._adjust = np.array([
+            (theta + step + math.pi) % (2 * math.pi) - math.pi,
+            dx * c + dz * s + px,
+            -dx * s + dz * c + pz,
+        ])
 
     # -- decisions -------------------------------------------------------------------------
     def _end_state(self) -> tuple[int, np.ndarray]:
@@ -505,20 +556,32 @@ class Controller:
         if gated and self._plan_complete and self._queue:
             return  # a complete A* plan is being followed: keep it (refined once a second)
         if not gated:
-            # A* at most once a second while it only finds partial plans
-            result = self._planner.plan_to_target(
-                self.graph, node, pose, target,
-                radius=self.params.arrive_radius_m * 0.8, weights=self._plan_weights(),
-                budget_s=self.params.plan_budget_s, max_expansions=self.params.plan_expansions,
-                clock=self.clock,
-            )
+            # A* at most once a second while it only finds partial plans: a plan that
+            # ends standing at the target, and the quickest walk through it
+            budget, expansions = self.params.plan_budget_s, self.params.plan_expansions
+            t_call = self.clock()
+            stand = None
+            if self._idle is not None:
+                stand = self._astar(node, pose, budget * 2 / 3, expansions * 2 // 3, True)
+            left = max(budget - (self.clock() - t_call), 0.2 * budget)
+            quick = self._astar(node, pose, left, max(1, expansions // 3), False)
             self._last_astar_t = self.time
             self._new_target = False
+            result = quick
+            if stand is not None and stand.reached and not (
+                quick.reached
+                and stand.arrive_time_s > quick.arrive_time_s + self.params.stand_delay_s
+            ):
+                result = stand
             reached = bool(result.reached)
             edges = list(result.edges)
             if reached:
                 self._plan_eta = self._time_to_node() + float(result.arrive_time_s)
-                self._plan_optimal = bool(result.optimal)
+                self._stop_plan = result is stand
+                # a quick plan is refined until a standing one is found (or it arrives)
+                self._plan_optimal = bool(result.optimal) and (
+                    self._stop_plan or self._idle is None
+                )
         self._plan_complete = reached
         if not reached:
             # seek: steer along the ray toward the target, searched again every tick period
@@ -530,6 +593,16 @@ class Controller:
         self.search_ms += (time.perf_counter() - t0) * 1e3
         self._last_search_t = self.time
         self._queue = edges
+
+    def _astar(self, node: int, pose: np.ndarray, budget_s: float, expansions: int,
+               stand: bool):
+        """A* from ``node`` at ``pose`` to the target; ``stand``: the plan ends standing."""
+        return self._planner.plan_to_target(
+            self.graph, node, pose, np.array(self._target),
+            radius=self.params.arrive_radius_m * 0.8, weights=self._plan_weights(),
+            budget_s=budget_s, max_expansions=max(1, expansions), clock=self.clock,
+            finish=self._idle if stand else None,
+        )
 
     def _time_to_node(self) -> float:
         """Absolute time at which the current edge ends (where new plans start)."""
@@ -543,14 +616,21 @@ class Controller:
         budget often finds a quicker way, and planning stays spread over ticks."""
         node, pose = self._end_state()
         t0 = time.perf_counter()
-        result = self._planner.plan_to_target(
-            self.graph, node, pose, np.array(self._target),
-            radius=self.params.arrive_radius_m * 0.8, weights=self._plan_weights(),
-            budget_s=self.params.refine_budget_s,
-            max_expansions=max(1, self.params.plan_expansions // 3), clock=self.clock,
-        )
+        stand = self._idle is not None
+        result = self._astar(node, pose, self.params.refine_budget_s,
+                             max(1, self.params.plan_expansions // 3), stand)
         self.search_ms += (time.perf_counter() - t0) * 1e3
         self._last_astar_t = self.time
+        if result.reached and stand and not self._stop_plan:
+            # walking through the target so far: stand there instead if that is not
+            # much later
+            eta = self._time_to_node() + float(result.arrive_time_s)
+            if eta <= self._plan_eta + self.params.stand_delay_s:
+                self._queue = list(result.edges)
+                self._plan_eta = eta
+                self._stop_plan = True
+                self._plan_optimal = bool(result.optimal)
+            return
         if result.reached:
             eta = self._time_to_node() + float(result.arrive_time_s)
             if eta < self._plan_eta - 0.05:
@@ -562,7 +642,9 @@ class Controller:
         """Follow the quickest route to a jump edge (precomputed hops), then take it."""
         self._queue = self._route(self._jump_hops, self._jump)
 
-    def _route(self, hops: np.ndarray, label: int) -> list[int]:
+    def _route(self, hops: np.ndarray, goal: np.ndarray | int) -> list[int]:
+        """The precomputed quickest route from where the current edge ends to the first
+        edge that is in ``goal`` (an (E,) mask, or a label index)."""
         node, _ = self._end_state()
         route = []
         for _ in range(10000):
@@ -570,10 +652,30 @@ class Controller:
             if e < 0:
                 break
             route.append(e)
-            if self._a["edge_label"][e] == label:
+            if (goal[e] if isinstance(goal, np.ndarray) else self._a["edge_label"][e] == goal):
                 break
             node = int(self._a["edge_dst"][e])
         return route
+
+    def _stand(self) -> None:
+        """Stop and stand: take the quickest way into the standing loop, then idle in it
+        until a key, a click or Space."""
+        self._idling = True
+        self._jump_requested = False
+        node, _ = self._end_state()
+        self._queue = self._idle.route(np.asarray(self._a["edge_dst"]), node)
+
+    def _on_loop(self) -> bool:
+        return self._idle is not None and bool(self._idle.edge[self._segment.edge])
+
+    def _idle_edge(self, node: int) -> int | None:
+        """The edge to stand on from a node of the standing loop: the clip goes on where
+        it stands, else the cheapest standing transition."""
+        a = self._a
+        out = [int(e) for e in self.graph.out_edges(node) if self._idle.edge[e]]
+        if not out:
+            return None
+        return min(out, key=lambda e: (a["edge_kind"][e] != CLIP, float(a["edge_cost"][e]), e))
 
     def _wants_run_route(self) -> bool:
         """Shift is held but the character is not running and no run edge is planned: the
@@ -595,6 +697,11 @@ class Controller:
                 self._plan()
             elif self._jump_requested:
                 self._route_to_jump()
+            elif self._idling:
+                e = self._idle_edge(node)
+                if e is not None:
+                    return e
+                self._queue = self._idle.route(np.asarray(a["edge_dst"]), node)
             else:
                 self._steer()
         if self._queue and int(a["edge_src"][self._queue[0]]) == node:
@@ -605,23 +712,49 @@ class Controller:
         return int(clip[0] if clip else out[0])
 
     def _check_arrival(self) -> None:
+        """Click-to-go: "arrived" when the root first comes within the radius; with a plan
+        that ends standing, the target is done when the character stands ("standing"),
+        else at once, and the character then stops where the graph can stand."""
         if self._target is None:
             return
         d = math.hypot(self.pose.root[0] - self._target[0], self.pose.root[2] - self._target[1])
-        if d <= self.params.arrive_radius_m:
+        if d <= self.params.arrive_radius_m and not self._arrived:
+            self._arrived = True
             self.events.append((self.time, "arrived"))
-            self._hold_heading = self.pose.heading
-            self._wanted_v = np.array([math.sin(self.pose.heading), math.cos(self.pose.heading)])
-            self._wanted_dv = np.zeros(2)
-            self._target = None
+        done = self._on_loop() if self._stop_plan and self._plan_complete else self._arrived
+        if not done:
+            return
+        self._hold_heading = self.pose.heading
+        self._wanted_v = np.array([math.sin(self.pose.heading), math.cos(self.pose.heading)])
+        self._wanted_dv = np.zeros(2)
+        self._target = None
+        self._stop_plan = False
+        if self._idle is not None:
+            if self._on_loop():
+                self._idling = True
+                self._queue.clear()
+                self.events.append((self.time, "standing"))
+            else:
+                self._stand()
+        else:
             self._queue.clear()
 
     # -- poses -----------------------------------------------------------------------------
-    def _make_segment(self, edge: int, world: np.ndarray) -> _Segment:
+    #: Edges whose clip-space poses a controller keeps (about 10 kB each).
+    LOCAL_CACHE_EDGES = 1024
+
+    def _local_segment(self, edge: int) -> tuple:
+        """An edge's poses in its source clip's coordinates, cached: (root (n, 3), rotations
+        (n, J, 4) on one hemisphere frame to frame, unwrapped headings (n,), contacts
+        (n+1, 2), arrival node frame). Placing them in the world is then one planar
+        transform and one yaw per frame."""
+        cache = self.__dict__.setdefault("_local_cache", {})
+        hit = cache.get(edge)
+        if hit is not None:
+            return hit
         a = self._a
         n = int(a["edge_length"][edge])
-        inertial = self.__dict__.get("_inertia") is not None and a["edge_kind"][edge] != CLIP
-        if inertial:
+        if self.__dict__.get("_inertia") is not None and a["edge_kind"][edge] != CLIP:
             # switch at once to the aligned destination frames; the inertializer hides it
             t = int(a["edge_transition"][edge])
             align = a["trans_align"][t]
@@ -631,16 +764,6 @@ class Controller:
             rot[:, 0] = quat.mul(quat.from_yaw(align[0]), rot[:, 0])
         else:
             root, rot = edge_poses(self.graph, edge)
-        # the frame after the edge is the first frame of whatever comes next: the arrival
-        # node's frame, in the coordinates after the edge
-        after = planar.compose(world, edge_transfer(self.graph, edge))
-        node_frame = int(a["node_frame"][int(a["edge_dst"][edge])])
-        root_n = a["frame_root"][node_frame][None].astype(np.float64)
-        rot_n = a["frame_rot"][node_frame][None].astype(np.float64)
-        root_w = np.concatenate([planar.apply(world, root), planar.apply(after, root_n)])
-        rots = np.concatenate([rot, rot_n])
-        yaw = np.concatenate([np.full(n, world[0]), [after[0]]])
-        rots[:, 0] = quat.mul(quat.from_yaw(yaw), rots[:, 0])
         f0 = int(a["edge_frame"][edge])
         if a["edge_kind"][edge] == CLIP:
             local_h = a["frame_heading"][f0 : f0 + n]
@@ -651,15 +774,41 @@ class Controller:
             hb = a["frame_heading"][b0 : b0 + n] + a["trans_align"][t][0]
             w = blend_weights(n)
             local_h = ha + (1 - w) * planar.wrap(hb - ha)
-        heads = np.concatenate([local_h + world[0], [a["frame_heading"][node_frame] + after[0]]])
-        rots = quat.unroll(rots, axis=0)
+        node_frame = int(a["node_frame"][int(a["edge_dst"][edge])])
         contacts = self._segment_contacts(edge, n, node_frame)
-        if inertial and hasattr(self, "pose"):
+        out = (root, quat.unroll(rot, axis=0), np.unwrap(local_h), contacts, node_frame)
+        if len(cache) >= self.LOCAL_CACHE_EDGES:
+            cache.clear()
+        cache[edge] = out
+        return out
+
+    def _make_segment(self, edge: int, world: np.ndarray) -> _Segment:
+        a = self._a
+        root, rot, local_h, contacts, node_frame = self._local_segment(edge)
+        n = len(root)
+        # the frame after the edge is the first frame of whatever comes next: the arrival
+        # node's frame, in the coordinates after the edge
+        after = planar.compose(world, edge_transfer(self.graph, edge))
+        root_n = a["frame_root"][node_frame][None].astype(np.float64)
+        rot_n = a["frame_rot"][node_frame][None].astype(np.float64)
+        root_w = np.concatenate([planar.apply(world, root), planar.apply(after, root_n)])
+        rots = np.concatenate([rot, rot_n])
+        yaw = np.concatenate([np.full(n, world[0]), [after[0]]])
+        # a constant yaw keeps the cached frames on one hemisphere; only the last may flip
+        rots[:, 0] = quat.mul(quat.from_yaw(yaw), rots[:, 0])
+        flip = np.sum(rots[n] * rots[n - 1], axis=-1) < 0.0
+        rots[n][flip] *= -1.0
+        heads = np.empty(n + 1)
+        heads[:n] = local_h + world[0]
+        last = a["frame_heading"][node_frame] + after[0]
+        heads[n] = heads[n - 1] + planar.wrap(last - heads[n - 1])
+        if self.__dict__.get("_inertia") is not None and a["edge_kind"][edge] != CLIP \
+                and hasattr(self, "pose"):
             prev = self.pose
             self._inertia.transition(
                 prev.root, prev.rotations, None, None, root_w[0], rots[0], None, None
             )
-        return _Segment(edge, world, root_w, rots, np.unwrap(heads), contacts)
+        return _Segment(edge, world, root_w, rots, heads, contacts)
 
     def _segment_contacts(self, edge: int, n: int, node_frame: int) -> np.ndarray:
         """(n+1, 2) planted flags along an edge: the source frames', switching to the
@@ -687,10 +836,16 @@ class Controller:
         heading = seg.headings[i0] * (1 - u) + seg.headings[i0 + 1] * u
         adj = self.__dict__.get("_adjust")
         if adj is not None and adj.any():
-            root = planar.apply(adj, root)
+            # the assist's planar transform, written out for one point and one rotation
+            theta, tx, tz = (float(v) for v in adj)
+            c, s = math.cos(theta), math.sin(theta)
+            x, y, z = (float(v) for v in root)
+            root = np.array([x * c + z * s + tx, y, -x * s + z * c + tz])
+            cw, sw = math.cos(0.5 * theta), math.sin(0.5 * theta)
+            w, qx, qy, qz = (float(v) for v in rot[0])
             rot = rot.copy()
-            rot[0] = quat.mul(quat.from_yaw(adj[0]), rot[0])
-            heading += adj[0]
+            rot[0] = (cw * w - sw * qy, cw * qx + sw * qz, cw * qy + sw * w, cw * qz - sw * qx)
+            heading += theta
         heading = float(planar.wrap(heading))
         if self.__dict__.get("_inertia") is not None and self._inertia.active:
             root, rot = self._inertia.apply(root, rot, self._dt)
@@ -716,10 +871,10 @@ class Controller:
             cand = np.flatnonzero(a["edge_kind"] == CLIP)
         return int(cand[len(cand) // 2]) if len(cand) else 0
 
-    def _label_routes(self, label: int) -> np.ndarray:
-        """(N,) for each node, the first edge of the quickest route to an edge of ``label``
-        (-1: none). A reverse Dijkstra from those edges' sources over edge durations, once
-        at load."""
+    def _label_routes(self, goal: np.ndarray) -> np.ndarray:
+        """(N,) for each node, the first edge of the quickest route to an edge in ``goal``
+        ((E,) mask; -1: none). A reverse Dijkstra from those edges' sources over edge
+        durations, once at load."""
         import heapq
 
         a = self._a
@@ -730,7 +885,7 @@ class Controller:
         for e in range(self.graph.num_edges):
             incoming[int(a["edge_dst"][e])].append(e)
         heap: list[tuple[float, int]] = []
-        for e in np.flatnonzero(a["edge_label"] == label):
+        for e in np.flatnonzero(goal):
             s = int(a["edge_src"][e])
             if dist[s] > 0:
                 dist[s] = 0.0

@@ -35,12 +35,14 @@ from typing import Any
 
 import numpy as np
 
+from motiongraph.idle import TRACK_DT_S
 from motiongraph.search import (
     ArraysLike,
     EdgeTables,
     cached_per_graph,
     edge_tables,
     gc_paused,
+    graph_arrays,
 )
 
 # per-edge costs by (id(edge_samples), weights) (see motiongraph.search.cached_per_graph)
@@ -52,6 +54,9 @@ _COSTS: dict[tuple, tuple[weakref.ref[Any], tuple[list[float], list[float]]]] = 
 HEURISTIC_WEIGHTS = (3.0, 2.0, 1.5, 1.0)
 #: Turning term of the inflated passes, seconds per radian of bearing (see :func:`astar`).
 TURN_S_PER_RAD = 1.0
+#: Weight of a finishing route's time after the root is within the goal radius (the stop
+#: itself), against 1 for the time before it (see :func:`astar`).
+FINISH_REST_WEIGHT = 0.25
 #: Time to free a pass's records, as a fraction of the time the pass took (measured).
 TEARDOWN = 0.03
 
@@ -183,6 +188,7 @@ def astar(
     deadline: float = math.inf,
     max_expansions: int = 1 << 62,
     clock: Callable[[], float] = time.perf_counter,
+    finish: tuple | None = None,
 ) -> tuple[list[int], bool, float, int, int, float, float, bool]:
     """One A* pass from ``start_node`` to within ``radius`` of ``target`` (the kernel).
 
@@ -215,6 +221,17 @@ def astar(
         Clock time at which to stop, seconds.
     max_expansions : int
     clock : callable
+    finish : (cost, x, z, time, track, track_dt), optional
+        Per node, a fixed finishing route: its price (seconds), where it ends in the
+        node's frame (x, z, metres), its duration (seconds), and the root's path along it
+        ((N, K, 2) metres at ``track_dt · (1 … K)`` seconds). The goal is then that a walk
+        *plus its finishing route* ends within the radius, not that the root passes
+        through it. An arrival costs the walk, plus the route's time until the root is
+        first within the radius, plus :data:`FINISH_REST_WEIGHT` of the rest of the route:
+        the planner prefers arriving soon and still stopping there. The heuristic stays
+        admissible, as that end is at least as far as the target less the radius.
+        ``arrive_sample`` is -1 and ``arrive_time_s`` is the walk's duration plus the
+        route's time until the root is first within the radius.
 
     Returns
     -------
@@ -241,7 +258,27 @@ def astar(
     cos, sin = math.cos, math.sin
     th0, x0, z0 = start
     d0 = hypot(gx - x0, gz - z0)
-    if d0 <= radius:
+    if finish is not None:
+        f_cost, f_x, f_z, f_time, f_track, f_dt = finish
+
+        def first_inside(n: int, th: float, x: float, z: float) -> float:
+            """Seconds along node n's finishing route until the root is within the radius."""
+            tr = f_track[n]
+            ch, sh = cos(th), sin(th)
+            wx = ch * tr[:, 0] + sh * tr[:, 1] + (x - gx)
+            wz = ch * tr[:, 1] - sh * tr[:, 0] + (z - gz)
+            inside = np.flatnonzero(wx * wx + wz * wz <= r2)
+            t = (int(inside[0]) + 1) * f_dt if len(inside) else f_time[n]
+            return min(t, f_time[n])
+
+        c0, s0 = cos(th0), sin(th0)
+        fx, fz = f_x[start_node], f_z[start_node]
+        d_end = hypot(c0 * fx + s0 * fz + x0 - gx, c0 * fz - s0 * fx + z0 - gz)
+        if d_end <= radius:
+            t_in = first_inside(start_node, th0, x0, z0)
+            cost = t_in + FINISH_REST_WEIGHT * (f_time[start_node] - t_in)
+            return [], True, d_end, 0, -1, t_in, cost, True
+    elif d0 <= radius:
         return [], True, d0, 0, -1, 0.0, 0.0, True
     # Records in flat typed arrays, not tuples: tearing down 10⁴ tuples of floats takes
     # milliseconds, which would overrun the budget. Record i: parent, edge taken (record 0 is
@@ -292,7 +329,7 @@ def astar(
         d = hypot(gx - x, gz - z)
         for e in range(ptr[node], ptr[node + 1]):
             g1 = g + timed[e] + fixed[e]
-            if d <= radius + reach[e]:
+            if finish is None and d <= radius + reach[e]:
                 # the edge may pass within the radius: find the first sample that does
                 xs, zs = sxs[e], szs[e]
                 n = len(xs)
@@ -317,6 +354,23 @@ def astar(
             z1 = c * kz - s * kx + z
             th1 = th + turns[e]
             n1 = dst[e]
+            if finish is not None:
+                ch, sh = cos(th1), sin(th1)
+                fx, fz = f_x[n1], f_z[n1]
+                wx = ch * fx + sh * fz + x1 - gx
+                wz = ch * fz - sh * fx + z1 - gz
+                if wx * wx + wz * wz <= r2:
+                    t_in = first_inside(n1, th1, x1, z1)
+                    gk = g1 + t_in + FINISH_REST_WEIGHT * (f_time[n1] - t_in)
+                    if gk < cost_bound:
+                        arrivals[len(r_g)] = -1
+                        push(heap, (gk, len(r_g)))
+                        r_parent.append(ri)
+                        r_edge.append(e)
+                        r_th.append(th1)
+                        r_x.append(x1)
+                        r_z.append(z1)
+                        r_g.append(gk)
             ckey = (
                 (n1 * n_cells + floor(x1 * inv_cell) + off) * n_cells
                 + floor(z1 * inv_cell)
@@ -329,6 +383,11 @@ def astar(
             if g1 + h1 >= cost_bound:
                 continue  # g + h is a lower bound of any plan through here
             f1 = g1 + h1 * heuristic_weight
+            if finish is not None and heuristic_weight > 1.0:
+                # inflated passes also count this node's finishing route: arrivals are
+                # queued at g plus that price, and without it every state nearer the
+                # start would look cheaper than them (not admissible, like the turn term)
+                f1 += f_cost[n1]
             if turn and d1 > radius:
                 # bearing of the target in the new local frame (R^T of the world offset)
                 bx, bz = gx - x1, gz - z1
@@ -352,6 +411,16 @@ def astar(
             ri = r_parent[ri]
         return out[::-1]
 
+    if goal >= 0 and arrivals[goal] < 0:
+        # a walk and its finishing route (from the record's node, at the record's pose)
+        c, s = cos(r_th[goal]), sin(r_th[goal])
+        n1 = dst[r_edge[goal]]
+        fx, fz = f_x[n1], f_z[n1]
+        dist = hypot(c * fx + s * fz + r_x[goal] - gx, c * fz - s * fx + r_z[goal] - gz)
+        edges = walk_to(goal)
+        t_arr = math.fsum(dur[i] for i in edges) + first_inside(n1, r_th[goal], r_x[goal],
+                                                                 r_z[goal])
+        return edges, True, dist, expanded, -1, t_arr, r_g[goal], True
     if goal >= 0:
         e, k = r_edge[goal], arrivals[goal]
         c, s = cos(r_th[goal]), sin(r_th[goal])
@@ -379,6 +448,7 @@ def plan_to_target(
     clock: Callable[[], float] = time.perf_counter,
     heuristic_weights: Sequence[float] = HEURISTIC_WEIGHTS,
     turn_s_per_rad: float = TURN_S_PER_RAD,
+    finish: Any = None,
 ) -> PlanResult:
     """The cheapest walk from ``start_node`` that brings the root within ``radius`` of a target.
 
@@ -414,6 +484,11 @@ def plan_to_target(
         ε of each pass, each >= 1; ``(1.0,)`` is plain A* only.
     turn_s_per_rad : float
         Turning term of the passes with ε > 1 (see :func:`astar`), seconds per radian.
+    finish : IdleRoutes, optional
+        End standing: every walk continues with its last node's route into the standing
+        loop (:func:`motiongraph.idle.idle_routes`), and the goal is that this route *ends*
+        within the radius. ``edges`` then include the route, ``arrive_time_s`` is the time
+        until the root is first within the radius, and ``arrive_sample`` is -1.
 
     Returns
     -------
@@ -450,6 +525,10 @@ def plan_to_target(
     if not eps or any(not (x >= 1.0 and math.isfinite(x)) for x in eps):
         raise ValueError(f"heuristic_weights must be finite and >= 1, got {heuristic_weights}")
     timed, fixed = plan_costs(graph, w)
+    fin = None
+    if finish is not None:
+        fin = (finish.cost_s.tolist(), finish.end[:, 1].tolist(), finish.end[:, 2].tolist(),
+               finish.time_s.tolist(), finish.track, TRACK_DT_S)
     deadline = t_begin + budget_s
     start = (float(pose[0]), float(pose[1]), float(pose[2]))
     target = (float(goal[0]), float(goal[1]))
@@ -476,6 +555,7 @@ def plan_to_target(
                 deadline,
                 int(max_expansions) - used,
                 clock,
+                fin,
             )
         used += n_exp
         if reached:
@@ -490,6 +570,9 @@ def plan_to_target(
     elapsed = clock() - t_begin
     if best is not None:
         edges, dist, k, t_arr, cost = best
+        if finish is not None:
+            last = int(tab.dst[edges[-1]]) if edges else int(start_node)
+            edges = edges + finish.route(np.asarray(graph_arrays(graph)["edge_dst"]), last)
         return PlanResult(edges, True, dist, used, elapsed, False, optimal, k, t_arr, cost)
     assert nearest is not None
     edges, dist, t_end, cost = nearest

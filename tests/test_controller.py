@@ -191,12 +191,12 @@ def test_an_hour_of_random_input_never_freezes_drifts_or_leaks(default_graph):
 def test_a_recorded_run_read_by_an_independent_bvh_reader_shows_the_logged_motion(
     tmp_path, default_graph_path
 ):
-    """Turn, run, jump and reach a click in one scripted run; pybvh reads the recording."""
+    """Turn, run, jump and stand at a click in one scripted run; pybvh reads the recording."""
     import warnings
 
     pybvh = pytest.importorskip("pybvh")
     script = tmp_path / "run.json"
-    script.write_text(json.dumps({"duration": 26.0, "camera_heading": 0.0, "events": [
+    script.write_text(json.dumps({"duration": 34.0, "camera_heading": 0.0, "events": [
         {"t": 0.0, "key": "up", "down": True}, {"t": 2.0, "key": "left", "down": True},
         {"t": 4.0, "key": "left", "down": False}, {"t": 4.0, "key": "shift", "down": True},
         {"t": 7.0, "key": "shift", "down": False}, {"t": 7.0, "key": "up", "down": False},
@@ -222,7 +222,9 @@ def test_a_recorded_run_read_by_an_independent_bvh_reader_shows_the_logged_motio
     assert "run" in gaits[240:480]  # Shift held from 4 s to 7 s
     assert "jump" in gaits[420:]
     events = json.loads(r.stdout.strip().splitlines()[-1])["events"]
-    assert "jump" in events and "arrived" in events
-    arrived_at = next(i for i, x in enumerate(records[14 * 60 :]) if x["target"] is None)
-    near = records[14 * 60 + arrived_at - 1]["root"]
-    assert math.hypot(near[0], near[2]) <= 0.5
+    assert "jump" in events and "arrived" in events and "standing" in events
+    # the target is done when the character stands there, and it idles from then on
+    done = 14 * 60 + next(i for i, x in enumerate(records[14 * 60 :]) if x["target"] is None)
+    for x in records[done:]:
+        assert math.hypot(x["root"][0], x["root"][2]) <= 0.5
+        assert x["gait"] == "idle"
