@@ -215,17 +215,24 @@ class GameApp:
                             w, h = window.size
                             click = camera.pick_floor(*inputs.pending_click, w, h)
                             inputs.pending_click = None
+                        if self.save_script_path:
+                            # the controller gets exactly what the script file will say
+                            # (6 decimals), so that the replay is exact: the turn assist
+                            # responds to the camera heading continuously
+                            cam_deg = round(math.degrees(cam_h), 6)
+                            cam_h = math.radians(cam_deg)
+                            if click is not None:
+                                click = (round(float(click[0]), 6), round(float(click[1]), 6))
                         command = Command(inputs.game_keys(), click, cam_h)
                         if self.save_script_path:
                             if self.initial_camera is None:
-                                self.initial_camera = math.degrees(cam_h)
-                                self.last_camera = cam_h
+                                self.initial_camera = cam_deg
+                                self.last_camera = cam_deg
                             _record_input(recorded, self.recorded_held, self.sim_time, command)
                             steering = command.keys & {"up", "down", "left", "right"}
-                            if steering and abs(cam_h - self.last_camera) > 1e-9:
-                                recorded.append(Event(round(self.sim_time, 6),
-                                                      camera=math.degrees(cam_h)))
-                                self.last_camera = cam_h
+                            if steering and cam_deg != self.last_camera:
+                                recorded.append(Event(round(self.sim_time, 6), camera=cam_deg))
+                                self.last_camera = cam_deg
                     if self.tick_clock is not None:
                         self.tick_clock.tick()
                     self.prev_positions = self.controller.pose.positions.copy()

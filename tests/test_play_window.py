@@ -185,6 +185,19 @@ def test_a_click_on_the_floor_sends_the_character_to_the_point_the_pixel_shows(a
                 break
         time.sleep(0.5)
     assert reached is not None, "the character did not reach the clicked point within 60 s"
+    # and it stops there: it stands (idles) at the point until new input
+    t0 = time.time()
+    while time.time() - t0 < 30:
+        recs = app.records()
+        idle = [i for i, r in enumerate(recs) if r["gait"] == "idle"]
+        if idle and len(recs) - idle[0] > 120:
+            break
+        time.sleep(0.5)
+    else:
+        pytest.fail("the character did not stand at the clicked point")
+    for r in recs[idle[0]:]:
+        assert r["gait"] == "idle"
+        assert np.hypot(r["root"][0] - got[0], r["root"][2] - got[1]) <= 0.5
 
 
 def test_the_character_is_drawn_where_its_projected_joints_are(app, tmp_path):
