@@ -20,9 +20,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from motiongraph import planar, quat
+from motiongraph.assist import AssistParams, apply_to_pose, assist_step, pivot, rotate_about
 from motiongraph.baked import MotionGraph
-from motiongraph.graph import CLIP, blend_weights
-from motiongraph.playback import edge_poses, edge_transfer, frame_transform, start_transform
+from motiongraph.graph import CLIP
+from motiongraph.playback import (
+    EdgeSegment,
+    edge_segment,
+    edge_transfer,
+    frame_transform,
+    start_transform,
+)
 from motiongraph.spring import critical_spring
 
 log = logging.getLogger(__name__)
@@ -199,6 +206,10 @@ class Controller:
         #: planar transform the heading assist has added on top of the segment's world
         self._adjust = np.zeros(3)
         self._toes = np.asarray(a["leg_chains"], dtype=np.int64)[:, 3]
+        self._assist_params = AssistParams(
+            self.params.heading_assist_deg_s, self.params.heading_assist_halflife_s,
+            self.params.assist_full_speed_m_s,
+        )
         self._queue: list[int] = []
         self._last_search_t = -1e9
         self._wanted_v = np.zeros(2)
@@ -442,51 +453,28 @@ class Controller:
         ``heading_assist_deg_s`` scaled by the motion's ground speed up to
         ``assist_full_speed_m_s``. It acts only while steering, never during a jump, and
         is folded into the next edge's world transform when that edge starts."""
-        rate = math.radians(self.params.heading_assist_deg_s)
-        if rate <= 0 or self.wanted_heading() is None or dt <= 0:
+        if self.params.heading_assist_deg_s <= 0 or self.wanted_heading() is None:
             return
         if self._jump is not None and self._a["edge_label"][self._segment.edge] == self._jump:
             return
         # the goal itself, not the spring-smoothed heading: the assist has its own
         # half-life, and chasing the lagging one would hold back a quick graph turn
-        wanted = self._hold_heading
         seg = self._segment
         q = self._edge_time * self._fps
         i0 = min(int(q), len(seg.roots) - 2)
         u = q - i0
         h0, h1 = float(seg.headings[i0]), float(seg.headings[i0 + 1])
-        theta, ax, az = (float(v) for v in self._adjust)
-        err = (wanted - (h0 * (1 - u) + h1 * u + theta) + math.pi) % (2 * math.pi) - math.pi
-        own = (h1 - h0) * self._fps  # the motion's own turn, rad/s
-        if abs(err) > math.pi / 2 and abs(own) > math.radians(10) and own * err < 0:
-            # far off and the motion already turns the other way round: go its way
-            # instead of fighting it (about 180° either way is as good)
-            err -= math.copysign(2 * math.pi, err)
-        # the heading should close the error with the half-life; the assist adds what
-        # the motion's own turn lacks (or holds back an overshooting one), within its cap
-        step = err * (1.0 - 0.5 ** (dt / self.params.heading_assist_halflife_s)) - own * dt
         r0, r1 = seg.roots[i0], seg.roots[i0 + 1]
-        speed = math.hypot(float(r1[0] - r0[0]), float(r1[2] - r0[2])) * self._fps
-        cap = rate * dt * min(1.0, speed / self.params.assist_full_speed_m_s)
-        step = max(-cap, min(cap, step))
-        if step == 0.0:
-            return
-        # pivot: the planted toes of the pose shown last tick (else the root)
-        prev = self.pose
-        planted = [int(j) for j, c in zip(self._toes, prev.contacts, strict=True) if c]
-        if planted:
-            px = sum(float(prev.positions[j, 0]) for j in planted) / len(planted)
-            pz = sum(float(prev.positions[j, 2]) for j in planted) / len(planted)
-        else:
-            px, pz = float(prev.root[0]), float(prev.root[2])
-        # compose a rotation by ``step`` about the pivot onto the adjustment so far
-        c, s = math.cos(step), math.sin(step)
-        dx, dz = ax - px, az - pz
-        self._adjust = np.array([
-            (theta + step + math.pi) % (2 * math.pi) - math.pi,
-            dx * c + dz * s + px,
-            -dx * s + dz * c + pz,
-        ])
+        step = assist_step(
+            self._hold_heading, h0 * (1 - u) + h1 * u + float(self._adjust[0]),
+            (h1 - h0) * self._fps,
+            math.hypot(float(r1[0] - r0[0]), float(r1[2] - r0[2])) * self._fps,
+            dt, self._assist_params,
+        )
+        if step != 0.0:
+            prev = self.pose
+            px, pz = pivot(prev.positions, self._toes, prev.contacts, prev.root)
+            self._adjust = rotate_about(self._adjust, step, px, pz)
 
     # -- decisions -------------------------------------------------------------------------
     def _end_state(self) -> tuple[int, np.ndarray]:
@@ -743,44 +731,18 @@ class Controller:
     #: Edges whose clip-space poses a controller keeps (about 10 kB each).
     LOCAL_CACHE_EDGES = 1024
 
-    def _local_segment(self, edge: int) -> tuple:
-        """An edge's poses in its source clip's coordinates, cached: (root (n, 3), rotations
-        (n, J, 4) on one hemisphere frame to frame, unwrapped headings (n,), contacts
-        (n+1, 2), arrival node frame). Placing them in the world is then one planar
-        transform and one yaw per frame."""
+    def _local_segment(self, edge: int) -> EdgeSegment:
+        """:func:`motiongraph.playback.edge_segment`, cached (placing a cached edge in the
+        world is then one planar transform and one yaw per frame)."""
         cache = self.__dict__.setdefault("_local_cache", {})
         hit = cache.get(edge)
-        if hit is not None:
-            return hit
-        a = self._a
-        n = int(a["edge_length"][edge])
-        if self.__dict__.get("_inertia") is not None and a["edge_kind"][edge] != CLIP:
-            # switch at once to the aligned destination frames; the inertializer hides it
-            t = int(a["edge_transition"][edge])
-            align = a["trans_align"][t]
-            b0 = int(a["trans_dst"][t])
-            root = planar.apply(align, a["frame_root"][b0 : b0 + n])
-            rot = a["frame_rot"][b0 : b0 + n].astype(np.float64)
-            rot[:, 0] = quat.mul(quat.from_yaw(align[0]), rot[:, 0])
-        else:
-            root, rot = edge_poses(self.graph, edge)
-        f0 = int(a["edge_frame"][edge])
-        if a["edge_kind"][edge] == CLIP:
-            local_h = a["frame_heading"][f0 : f0 + n]
-        else:
-            t = int(a["edge_transition"][edge])
-            b0 = int(a["trans_dst"][t])
-            ha = a["frame_heading"][f0 : f0 + n]
-            hb = a["frame_heading"][b0 : b0 + n] + a["trans_align"][t][0]
-            w = blend_weights(n)
-            local_h = ha + (1 - w) * planar.wrap(hb - ha)
-        node_frame = int(a["node_frame"][int(a["edge_dst"][edge])])
-        contacts = self._segment_contacts(edge, n, node_frame)
-        out = (root, quat.unroll(rot, axis=0), np.unwrap(local_h), contacts, node_frame)
-        if len(cache) >= self.LOCAL_CACHE_EDGES:
-            cache.clear()
-        cache[edge] = out
-        return out
+        if hit is None:
+            inertial = self.__dict__.get("_inertia") is not None
+            hit = edge_segment(self.graph, edge, switch=inertial)
+            if len(cache) >= self.LOCAL_CACHE_EDGES:
+                cache.clear()
+            cache[edge] = hit
+        return hit
 
     def _make_segment(self, edge: int, world: np.ndarray) -> _Segment:
         a = self._a
@@ -810,22 +772,6 @@ class Controller:
             )
         return _Segment(edge, world, root_w, rots, heads, contacts)
 
-    def _segment_contacts(self, edge: int, n: int, node_frame: int) -> np.ndarray:
-        """(n+1, 2) planted flags along an edge: the source frames', switching to the
-        destination's halfway through a blend."""
-        a = self._a
-        f0 = int(a["edge_frame"][edge])
-        if a["edge_kind"][edge] == CLIP:
-            c = np.array(a["frame_contact"][f0 : f0 + n])
-        else:
-            t = int(a["edge_transition"][edge])
-            b0 = int(a["trans_dst"][t])
-            w = blend_weights(n)[:, None]
-            ca = np.array(a["frame_contact"][f0 : f0 + n])
-            cb = np.array(a["frame_contact"][b0 : b0 + n])
-            c = np.where(w >= 0.5, ca, cb)
-        return np.concatenate([c, np.array(a["frame_contact"][node_frame])[None]])
-
     def _pose_at(self, edge_time: float) -> Pose:
         seg = self._segment
         q = edge_time * self._fps
@@ -836,16 +782,9 @@ class Controller:
         heading = seg.headings[i0] * (1 - u) + seg.headings[i0 + 1] * u
         adj = self.__dict__.get("_adjust")
         if adj is not None and adj.any():
-            # the assist's planar transform, written out for one point and one rotation
-            theta, tx, tz = (float(v) for v in adj)
-            c, s = math.cos(theta), math.sin(theta)
-            x, y, z = (float(v) for v in root)
-            root = np.array([x * c + z * s + tx, y, -x * s + z * c + tz])
-            cw, sw = math.cos(0.5 * theta), math.sin(0.5 * theta)
-            w, qx, qy, qz = (float(v) for v in rot[0])
             rot = rot.copy()
-            rot[0] = (cw * w - sw * qy, cw * qx + sw * qz, cw * qy + sw * w, cw * qz - sw * qx)
-            heading += theta
+            root, rot[0] = apply_to_pose(adj, root, rot[0])
+            heading += float(adj[0])
         heading = float(planar.wrap(heading))
         if self.__dict__.get("_inertia") is not None and self._inertia.active:
             root, rot = self._inertia.apply(root, rot, self._dt)

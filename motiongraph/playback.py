@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -147,3 +148,52 @@ def random_walk(
         total += float(a["edge_duration"][e])
         node = int(a["edge_dst"][e])
     return edges
+
+
+class EdgeSegment(NamedTuple):
+    """An edge's frames in its source clip's coordinates (see :func:`edge_segment`)."""
+
+    root: np.ndarray  # (n, 3) metres
+    rot: np.ndarray  # (n, J, 4) local rotations, on one hemisphere frame to frame
+    heading: np.ndarray  # (n,) facing, radians, unwrapped
+    contacts: np.ndarray  # (n+1, 2) planted feet, the last at the arrival node's frame
+    node_frame: int  # the arrival node's frame (the frame after the edge)
+
+
+def edge_segment(graph: MotionGraph, edge: int, switch: bool = False) -> EdgeSegment:
+    """An edge's poses, facings and foot contacts in its source clip's coordinates.
+
+    A transition blends its source and destination frames (Kovar's crossfade) and its
+    contacts switch to the destination's halfway through the blend. With ``switch`` a
+    transition plays its aligned destination frames at once instead (for
+    inertialization, which hides the switch).
+    """
+    a = graph.arrays
+    n = int(a["edge_length"][edge])
+    f0 = int(a["edge_frame"][edge])
+    clip = a["edge_kind"][edge] == CLIP
+    if switch and not clip:
+        t = int(a["edge_transition"][edge])
+        align = a["trans_align"][t]
+        b0 = int(a["trans_dst"][t])
+        root = planar.apply(align, a["frame_root"][b0 : b0 + n])
+        rot = a["frame_rot"][b0 : b0 + n].astype(np.float64)
+        rot[:, 0] = quat.mul(quat.from_yaw(align[0]), rot[:, 0])
+    else:
+        root, rot = edge_poses(graph, edge)
+    node_frame = int(a["node_frame"][int(a["edge_dst"][edge])])
+    if clip:
+        heading = a["frame_heading"][f0 : f0 + n]
+        contacts = np.array(a["frame_contact"][f0 : f0 + n])
+    else:
+        t = int(a["edge_transition"][edge])
+        b0 = int(a["trans_dst"][t])
+        ha = a["frame_heading"][f0 : f0 + n]
+        hb = a["frame_heading"][b0 : b0 + n] + a["trans_align"][t][0]
+        w = blend_weights(n)
+        heading = ha + (1 - w) * planar.wrap(hb - ha)
+        ca = np.array(a["frame_contact"][f0 : f0 + n])
+        cb = np.array(a["frame_contact"][b0 : b0 + n])
+        contacts = np.where(w[:, None] >= 0.5, ca, cb)
+    contacts = np.concatenate([contacts, np.array(a["frame_contact"][node_frame])[None]])
+    return EdgeSegment(root, quat.unroll(rot, axis=0), np.unwrap(heading), contacts, node_frame)
