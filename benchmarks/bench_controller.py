@@ -3,7 +3,8 @@
 Measures, with fixed seeds, and prints each figure against its target:
 - responsiveness to 90° and 180° changes of the wanted heading, at walk and at run, with
   the controller's turn assist (the default) and as the pure motion graph;
-- path error (RMS and max, m) for a circle of radius 3 m, a figure eight and a zigzag;
+- path error (RMS and max, m) for a circle of radius 3 m, a figure eight and a zigzag, with
+  the turn assist (the default) and as Kovar's pure graph walk;
 - click-to-go success rate and time to target over random targets 2 to 15 m away, and
   whether the character then stands there;
 - foot skate (cm/s while in contact) of the output against the source data, with and
@@ -27,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from motiongraph.assist import AssistParams
 from motiongraph.baked import MotionGraph
 from motiongraph.controller import Command, Controller, ControllerParams
 from motiongraph.fk import forward_kinematics
@@ -245,7 +247,11 @@ def main(argv=None) -> int:
         motion, info = follow_path(graph, pts)
         res[f"path {name}"] = {"rms_m": info["rms_m"], "max_m": info["max_m"],
                                "reached_end": info["reached"]}
-        trajectories[name] = (pts, motion.root_positions[:, [0, 2]])
+        pure_motion, pure = follow_path(graph, pts, assist=AssistParams(0.0))
+        res[f"path {name}, pure graph"] = {"rms_m": pure["rms_m"], "max_m": pure["max_m"],
+                                           "reached_end": pure["reached"]}
+        trajectories[name] = (pts, motion.root_positions[:, [0, 2]],
+                              pure_motion.root_positions[:, [0, 2]])
     walk_speed = graph_walk_speed(graph)
     res["walk_speed_m_s"] = walk_speed
     cl = clicks(graph, args.clicks, rng, walk_speed)
@@ -284,9 +290,10 @@ def plot(trajectories, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(trajectories), figsize=(5 * len(trajectories), 5))
-    for ax, (name, (want, got)) in zip(axes, trajectories.items(), strict=True):
+    for ax, (name, (want, got, pure)) in zip(axes, trajectories.items(), strict=True):
         ax.plot(want[:, 0], want[:, 1], "k--", label="wanted")
-        ax.plot(got[:, 0], got[:, 1], label="root")
+        ax.plot(pure[:, 0], pure[:, 1], color="0.6", lw=1, label="root, pure graph")
+        ax.plot(got[:, 0], got[:, 1], label="root, turn assist")
         ax.set_title(name)
         ax.axis("equal")
         ax.legend()
@@ -315,11 +322,14 @@ def report(res: dict) -> None:
         r = res[f"graph limit turn {turn}"]
         line(f"graph's own limit, turn {turn} walk (best possible walk)",
              f"p50 {r['p50_s']:.2f} s, p95 {r['p95_s']:.2f} s", "(bound)", True)
-    for key in ("path circle r=3", "path figure eight", "path zigzag"):
-        r = res[key]
-        target = "RMS ≤ 0.25 m" if "circle" in key else "(reported)"
-        ok = r["rms_m"] <= 0.25 if "circle" in key else True
-        line(key, f"RMS {r['rms_m']:.2f} m, max {r['max_m']:.2f} m", target, ok)
+    for variant in ("", ", pure graph"):
+        for name in ("path circle r=3", "path figure eight", "path zigzag"):
+            r = res[name + variant]
+            gated = "circle" in name and not variant
+            target = "RMS ≤ 0.25 m" if gated else "(reported)"
+            ok = r["rms_m"] <= 0.25 if gated else True
+            line(name + (variant or ", turn assist 90°/s"),
+                 f"RMS {r['rms_m']:.2f} m, max {r['max_m']:.2f} m", target, ok)
     c = res["click-to-go"]
     line("click-to-go success", f"{c['success_rate'] * 100:.0f} %", "100 %",
          c["success_rate"] >= 1.0)

@@ -2,7 +2,8 @@
 
 Kovar's scheme: search a walk over a horizon that minimises the arc-length path error,
 commit its first part, and search again from there, until the character reaches the end
-of the path. The character starts at the first point facing along the first segment.
+of the path. The character starts at the first point facing along the first segment. The
+runtime's heading assist turns it toward the path as it plays (see :func:`follow_path`).
 """
 
 from __future__ import annotations
@@ -14,12 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from motiongraph import planar
+from motiongraph import planar, quat
+from motiongraph.assist import AssistParams, apply_to_pose, assist_step, pivot, rotate_about
 from motiongraph.baked import MotionGraph
 from motiongraph.errors import ScriptError
 from motiongraph.graph import CLIP
 from motiongraph.motion import Motion
-from motiongraph.playback import play_walk
+from motiongraph.playback import edge_segment, edge_transfer, frame_transform
 
 #: Longest path accepted, metres.
 MAX_PATH_M = 10_000.0
@@ -72,8 +74,18 @@ def follow_path(
     transition_weight: float = 0.1,
     end_radius: float = 0.5,
     max_seconds: float | None = None,
+    assist: AssistParams | None = None,
+    lookahead_m: float = 1.0,
 ) -> tuple[Motion, dict]:
     """Motion that follows the floor polyline ``points`` (P, 2).
+
+    The walk is Kovar's: branch-and-bound over ``horizon_s`` minimising the arc-length path
+    error, ``commit_s`` of it committed, then searched again from there. While it plays,
+    the heading assist (:mod:`motiongraph.assist`, the runtime's, default 90°/s) turns the
+    character toward the path point ``lookahead_m`` further along in arc length than the
+    distance it has walked, on top of the graph's motion and about the planted foot; tight
+    curves then need no sharper turning clips than the data has. ``AssistParams(0)`` plays
+    the pure graph walk.
 
     Returns
     -------
@@ -81,14 +93,19 @@ def follow_path(
         At the graph's rate, ending when the root reaches the last point (within
         ``end_radius``) or has covered the path's length.
     info : dict
-        ``rms_m`` and ``max_m`` path error (matched by arc length), ``edges``, ``seconds``.
+        ``rms_m`` and ``max_m`` path error (matched by arc length), ``edges`` (how many),
+        ``walk`` (the edges), ``seconds`` and ``reached``.
     """
+    from motiongraph.footlock import fk_pose
     from motiongraph.quality import path_error
     from motiongraph.search import SearchWeights, path_search
 
+    assist = AssistParams() if assist is None else assist
     a = graph.arrays
+    fps = graph.fps
     seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    length = float(seg.sum())
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    length = float(arc[-1])
     heading = math.atan2(points[1, 0] - points[0, 0], points[1, 1] - points[0, 1])
     walk = graph.label_index("walk")
     cand = np.flatnonzero((a["edge_kind"] == CLIP) & (a["edge_label"] == (walk or 0)))
@@ -103,36 +120,71 @@ def follow_path(
                             horizon_s=horizon_s, budget_s=math.inf,
                             max_expansions=max_expansions)
     limit = max_seconds if max_seconds is not None else 3.0 * length / 0.5 + 10.0
+    toes = np.asarray(a["leg_chains"], dtype=np.int64)[:, 3]
     edges: list[int] = []
+    roots: list[np.ndarray] = []
+    rots: list[np.ndarray] = []
     travelled = 0.0
     elapsed = 0.0
-    path_xz = [pose[1:].copy()]
+    prev = pose[1:].copy()
     end = points[-1]
     done = False
-    progress = 0.0
     while not done and elapsed < limit:
-        result = path_search(graph, node, pose, points, progress, weights=weights)
+        result = path_search(graph, node, pose, points, travelled, weights=weights)
         chosen = result.edges or [int(graph.out_edges(node)[0])]
         spent = 0.0
         for e in chosen:
-            samples = planar.apply_xz(pose, a["edge_samples"][e].astype(np.float64))
-            prev = path_xz[-1]
-            for q in samples:
+            # the edge placed where the walk is (clip-to-world), plus the assist's turn
+            f0 = int(a["edge_frame"][e])
+            world = planar.compose(pose, planar.inverse(frame_transform(graph, f0)))
+            local = edge_segment(graph, e)
+            after = planar.compose(world, edge_transfer(graph, e))
+            h_next = float(a["frame_heading"][local.node_frame] + after[0])
+            adjust = np.zeros(3)
+            n = len(local.root)
+            for i in range(n):
+                root = planar.apply(world, local.root[i])
+                rot = local.rot[i].copy()
+                rot[0] = quat.mul(quat.from_yaw(world[0]), rot[0])
+                h = float(local.heading[i] + world[0])
+                if adjust.any():
+                    root, rot[0] = apply_to_pose(adjust, root, rot[0])
+                    h += float(adjust[0])
+                roots.append(root)
+                rots.append(rot)
+                q = root[[0, 2]]
                 travelled += float(np.hypot(*(q - prev)))
                 prev = q
                 if _at_end(q, end, travelled, length, end_radius):
                     done = True
-            path_xz.extend(samples)
+                    break
+                if assist.rate_deg_s <= 0:
+                    continue
+                if i + 1 < n:
+                    own = float(local.heading[i + 1] - local.heading[i]) * fps
+                    step_m = local.root[i + 1] - local.root[i]
+                else:
+                    own = float(planar.wrap(h_next - (local.heading[i] + world[0]))) * fps
+                    step_m = planar.apply(after, a["frame_root"][local.node_frame][None])[0] \
+                        - planar.apply(world, local.root[i])
+                speed = math.hypot(float(step_m[0]), float(step_m[2])) * fps
+                ahead = _point_at(points, arc, travelled + lookahead_m)
+                wanted = math.atan2(ahead[0] - q[0], ahead[1] - q[1])
+                step = assist_step(wanted, h, own, speed, 1.0 / fps, assist)
+                if step != 0.0:
+                    positions = fk_pose(graph.skeleton, root, rot)[0]
+                    px, pz = pivot(positions, toes, local.contacts[i], root)
+                    adjust = rotate_about(adjust, step, px, pz)
             edges.append(int(e))
-            pose = planar.compose(pose, a["edge_delta"][e])
+            pose = planar.compose(adjust, planar.compose(pose, a["edge_delta"][e]))
             node = int(a["edge_dst"][e])
             d = float(a["edge_duration"][e])
             spent += d
             elapsed += d
             if done or spent >= commit_s:
                 break
-        progress = travelled
-    motion, _ = play_walk(graph, edges, position=points[0], heading=heading, name="path")
+    motion = Motion(graph.skeleton, np.array(roots), quat.normalize(np.array(rots)), fps,
+                    name="path")
     xz = motion.root_positions[:, [0, 2]]
     dist = np.hypot(*(xz - end).T)
     cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xz, axis=0).T))])
@@ -149,8 +201,16 @@ def follow_path(
     motion = motion.slice(0, cut + 1)
     xz = xz[: cut + 1]
     rms, mx = path_error(xz, points)
-    return motion, {"rms_m": rms, "max_m": mx, "edges": len(edges),
+    return motion, {"rms_m": rms, "max_m": mx, "edges": len(edges), "walk": edges,
                     "seconds": motion.duration, "reached": bool(dist[cut] <= end_radius)}
+
+
+def _point_at(points: np.ndarray, arc: np.ndarray, s: float) -> np.ndarray:
+    """The polyline's point at arc length ``s`` (clamped to its ends), metres."""
+    s = min(max(s, 0.0), float(arc[-1]))
+    k = min(int(np.searchsorted(arc, s, side="right")) - 1, len(points) - 2)
+    u = (s - arc[k]) / max(arc[k + 1] - arc[k], 1e-12)
+    return points[k] + u * (points[k + 1] - points[k])
 
 
 def _at_end(q: np.ndarray, end: np.ndarray, travelled: float, length: float, radius: float) -> bool:

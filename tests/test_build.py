@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -216,6 +217,62 @@ def test_mgsynth_follows_a_circle_and_exports_it(tmp_path, default_graph_path):
     assert rms <= 0.25
     assert np.hypot(*(root[-1] - np.array(pts[-1]))) <= 0.5  # ends at the last point
     assert m.duration > 10.0  # it went round, not stopped at the start
+
+
+def _figure_eight() -> np.ndarray:
+    s = np.linspace(0, 2 * np.pi, 120)
+    return (np.c_[3 * np.sin(s), 3 * np.sin(s) * np.cos(s)][::-1] * [1, 2])
+
+
+def test_the_turn_assist_follows_a_tight_figure_eight_the_pure_graph_cannot(default_graph):
+    """Lobes 2 m wide: tighter than the bundled walking turns."""
+    from motiongraph.assist import AssistParams
+    from motiongraph.pathfollow import follow_path
+
+    pts = _figure_eight()
+    _, pure = follow_path(default_graph, pts, assist=AssistParams(0.0))
+    motion, assisted = follow_path(default_graph, pts)
+    assert assisted["reached"]
+    assert assisted["rms_m"] <= 0.3 < pure["rms_m"]
+    # the assist turns about the planted foot: no more foot skate than the pure walk has
+    from motiongraph.fk import forward_kinematics
+    from motiongraph.quality import foot_skate
+
+    toes = np.asarray(default_graph.arrays["leg_chains"])[:, 3]
+    pos, _ = forward_kinematics(motion)
+    skate = foot_skate(pos, motion.fps, toes)
+    pure_motion, _ = follow_path(default_graph, pts, assist=AssistParams(0.0))
+    pure_pos, _ = forward_kinematics(pure_motion)
+    assert skate <= 1.2 * foot_skate(pure_pos, pure_motion.fps, toes)
+
+
+def test_mgsynth_turn_assist_zero_plays_the_pure_graph_walk(tmp_path, default_graph_path):
+    """With the assist off, the synthesised motion is exactly the graph walk it took."""
+    from motiongraph.assist import AssistParams
+    from motiongraph.baked import MotionGraph
+    from motiongraph.pathfollow import follow_path
+    from motiongraph.playback import play_walk
+
+    graph = MotionGraph.load(default_graph_path)
+    pts = np.array([[0.0, 0.0], [0.0, 3.0], [2.0, 5.0]])
+    motion, info = follow_path(graph, pts, assist=AssistParams(0.0))
+    # replay the same edges with the plain player: the same frames
+    edges = info["walk"]
+    heading = math.atan2(pts[1, 0] - pts[0, 0], pts[1, 1] - pts[0, 1])
+    plain, _ = play_walk(graph, edges, position=pts[0], heading=heading)
+    n = motion.num_frames
+    np.testing.assert_allclose(plain.root_positions[:n], motion.root_positions, atol=1e-9)
+    r = run_tool("motiongraph.cli.synth", str(default_graph_path), "--path",
+                 str(_write_path(tmp_path, pts)), "-o", str(tmp_path / "o.bvh"),
+                 "--turn-assist", "-1")
+    assert r.returncode == 2 and "--turn-assist" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def _write_path(tmp_path, pts) -> Path:
+    p = tmp_path / "p.json"
+    p.write_text(json.dumps({"points": np.asarray(pts).tolist()}))
+    return p
 
 
 @pytest.mark.parametrize(

@@ -21,6 +21,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="a seeded random walk of this length")
     mode.add_argument("--path", help='follow a polyline: JSON {"points": [[x, z], ...]}')
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--turn-assist", type=float, default=90.0, metavar="DEG_PER_S",
+                   help="with --path: extra turn toward the path, at most this rate on top of "
+                        "the graph's motion (default 90; 0 plays Kovar's pure graph walk)")
     p.add_argument("-o", "--output", required=True, help="output .bvh or .amc")
     return p
 
@@ -42,10 +45,15 @@ def _main(argv: Sequence[str] | None) -> int:
         motion = motion.slice(0, n)
         summary = f"random walk of {len(edges)} edges"
     else:
+        from motiongraph.assist import AssistParams
         from motiongraph.pathfollow import follow_path, load_path
 
+        if not 0.0 <= args.turn_assist <= 720.0:
+            raise MotionGraphError(
+                f"--turn-assist expects 0 to 720 degrees per second, found {args.turn_assist:g}"
+            )
         points = load_path(args.path)
-        motion, info = follow_path(graph, points)
+        motion, info = follow_path(graph, points, assist=AssistParams(args.turn_assist))
         summary = (f"followed {len(points)} points: RMS error {info['rms_m']:.2f} m, "
                    f"max {info['max_m']:.2f} m")
     files = save_motion(args.output, motion)
