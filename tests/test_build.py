@@ -230,7 +230,7 @@ def test_the_turn_assist_follows_a_tight_figure_eight_the_pure_graph_cannot(defa
     from motiongraph.pathfollow import follow_path
 
     pts = _figure_eight()
-    _, pure = follow_path(default_graph, pts, assist=AssistParams(0.0))
+    pure_motion, pure = follow_path(default_graph, pts, assist=AssistParams(0.0))
     motion, assisted = follow_path(default_graph, pts)
     assert assisted["reached"]
     assert assisted["rms_m"] <= 0.3 < pure["rms_m"]
@@ -241,7 +241,6 @@ def test_the_turn_assist_follows_a_tight_figure_eight_the_pure_graph_cannot(defa
     toes = np.asarray(default_graph.arrays["leg_chains"])[:, 3]
     pos, _ = forward_kinematics(motion)
     skate = foot_skate(pos, motion.fps, toes)
-    pure_motion, _ = follow_path(default_graph, pts, assist=AssistParams(0.0))
     pure_pos, _ = forward_kinematics(pure_motion)
     assert skate <= 1.2 * foot_skate(pure_pos, pure_motion.fps, toes)
 
