@@ -288,6 +288,7 @@ class Controller:
         """Advance the simulation by ``dt`` seconds under ``command``; return the pose."""
         self.search_ms = 0.0
         self._dt = dt
+        segment = self._segment
         self._read_command(command)
         self._smooth_input(dt)
         self._decide()
@@ -295,6 +296,8 @@ class Controller:
         self._assist_heading(dt)
         self.pose = self._pose_at(self._edge_time)
         self._update_speed(dt)
+        if self._segment is segment:
+            self._prefetch()  # not on a tick that started an edge: those place one
         self.time += dt
         return self.pose
 
@@ -743,6 +746,15 @@ class Controller:
                 cache.clear()
             cache[edge] = hit
         return hit
+
+    def _prefetch(self) -> None:
+        """Prepare the clip-space frames of the next queued edge, if not yet cached: at most
+        one edge a tick, so that the tick an edge starts on only places it."""
+        cache = self.__dict__.get("_local_cache", {})
+        for e in self._queue[:3]:
+            if e not in cache:
+                self._local_segment(int(e))
+                return
 
     def _make_segment(self, edge: int, world: np.ndarray) -> _Segment:
         a = self._a

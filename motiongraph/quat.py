@@ -183,9 +183,13 @@ def unroll(q: np.ndarray, axis: int = 0) -> np.ndarray:
     """Flip signs along ``axis`` so that neighbouring quaternions lie on the same hemisphere."""
     q = np.array(q, dtype=float, copy=True)
     q = np.moveaxis(q, axis, 0)
-    for i in range(1, q.shape[0]):
-        d = np.sum(q[i] * q[i - 1], axis=-1)
-        q[i][d < 0.0] *= -1.0
+    if q.shape[0] < 2:
+        return np.moveaxis(q, 0, axis)
+    # flipping q[i] flips its dot with q[i+1] too, so the flips are a running product of
+    # the signs of the raw neighbour dots (a zero dot keeps the sign, like a comparison)
+    d = np.sum(q[1:] * q[:-1], axis=-1)
+    flips = np.cumprod(np.where(d < 0.0, -1.0, 1.0), axis=0)
+    q[1:] *= flips[..., None]
     return np.moveaxis(q, 0, axis)
 
 

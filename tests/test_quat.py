@@ -163,3 +163,21 @@ def test_yaw_of_from_yaw_is_the_heading():
 def test_normalize_turns_zero_into_identity():
     out = quat.normalize(np.zeros((2, 4)))
     np.testing.assert_array_equal(out, quat.identity((2,)))
+
+
+def test_unroll_puts_neighbours_on_one_hemisphere_like_the_frame_by_frame_rule():
+    rng = np.random.default_rng(7)
+    q = quat.normalize(rng.normal(size=(40, 5, 4)))
+    q[10] = -q[9]  # an exact sign flip between frames
+    ref = q.copy()
+    for i in range(1, len(ref)):
+        d = np.sum(ref[i] * ref[i - 1], axis=-1)
+        ref[i][d < 0.0] *= -1.0
+    out = quat.unroll(q, axis=0)
+    np.testing.assert_array_equal(out, ref)
+    assert (np.sum(out[1:] * out[:-1], axis=-1) >= 0).all()
+    np.testing.assert_array_equal(np.abs(out), np.abs(q))  # signs only
+    # along another axis, and a single frame is returned as it is
+    np.testing.assert_array_equal(quat.unroll(np.moveaxis(q, 0, 1), axis=1),
+                                  np.moveaxis(ref, 0, 1))
+    np.testing.assert_array_equal(quat.unroll(q[:1]), q[:1])
