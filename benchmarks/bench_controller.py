@@ -144,11 +144,14 @@ def clicks(graph, n: int, rng, walk_speed: float):
         t = 0.0
         arrived = standing = None
         plan_ms = []
+        click_ms = None
         while t < max(3 * limit, 20.0):
             pose = ctl.step(DT, Command(frozenset(), target if t == 0.0 else None, 0.0))
             t += DT
             if ctl.search_ms:
                 plan_ms.append(ctl.search_ms)
+            if click_ms is None and ctl.last_plan_ms:
+                click_ms = ctl.last_plan_ms  # the click's A*, over all its slices
             if arrived is None and any(e == "arrived" for _, e in ctl.events):
                 arrived = t
             if ctl.standing:
@@ -156,7 +159,7 @@ def clicks(graph, n: int, rng, walk_speed: float):
                 break
         off = math.hypot(pose.root[0] - target[0], pose.root[2] - target[1])
         results.append({"distance": r, "time": arrived, "limit": limit, "plan_ms": plan_ms,
-                        "click_ms": plan_ms[0] if plan_ms else 0.0,
+                        "click_ms": click_ms or 0.0,
                         "stand_time": standing, "stand_off_m": off if standing else None})
     return results
 
@@ -257,7 +260,7 @@ def main(argv=None) -> int:
     cl = clicks(graph, args.clicks, rng, walk_speed)
     ok = [c for c in cl if c["time"] is not None]
     over = [c["time"] - c["limit"] for c in ok]
-    plan = [m for c in cl for m in c["plan_ms"][1:]]
+    plan = [m for c in cl for m in c["plan_ms"]]
     per_click = [c["click_ms"] for c in cl]
     res["click-to-go"] = {
         "success_rate": len(ok) / max(len(cl), 1),
@@ -265,7 +268,7 @@ def main(argv=None) -> int:
         "within_limit_rate": float(np.mean([o <= 0 for o in over])) if over else 0.0,
         "plan_ms_p50": pct(plan, 50), "plan_ms_p95": pct(plan, 95), "plan_ms_p99": pct(plan, 99),
         "click_ms_p50": pct(per_click, 50), "click_ms_p95": pct(per_click, 95),
-        "click_ms_p99": pct(per_click, 99),
+        "click_ms_p99": pct(per_click, 99), "plan_ms_max": max(plan, default=0.0),
         "standing_rate": float(np.mean([c["stand_time"] is not None for c in cl])),
         "stand_off_p95_m": pct([c["stand_off_m"] for c in cl if c["stand_off_m"] is not None],
                                95),
@@ -340,12 +343,12 @@ def report(res: dict) -> None:
     line("click-to-go ends standing (share; p95 distance from target; p95 s after arrival)",
          f"{c['standing_rate'] * 100:.0f} %; {c['stand_off_p95_m']:.2f} m; "
          f"{c['stand_after_arrival_p95_s']:.2f} s", "(reported)", True)
-    line("planning ms per click (A* to stand there and A* through it)",
+    line("planning ms per click (A* to stand there and A* through it, all slices)",
          f"p50 {c['click_ms_p50']:.1f}, p95 {c['click_ms_p95']:.1f}, p99 {c['click_ms_p99']:.1f}",
          "A* p95 ≤ 50 ms", c["click_ms_p95"] <= 50)
-    line("planning ms per later decision (refinements, seeking)",
-         f"p50 {c['plan_ms_p50']:.1f}, p95 {c['plan_ms_p95']:.1f}, p99 {c['plan_ms_p99']:.1f}",
-         "(reported)", True)
+    line("planning ms per tick while going to a click (slices, refinements, seeking)",
+         f"p50 {c['plan_ms_p50']:.1f}, p95 {c['plan_ms_p95']:.1f}, p99 {c['plan_ms_p99']:.1f}, "
+         f"max {c['plan_ms_max']:.1f}", "(reported)", True)
     q = res["quality"]
     ratio = q["output_skate_locked_cm_s"] / q["source_skate_cm_s"]
     line("foot skate, output locked / source",

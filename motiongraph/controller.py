@@ -14,8 +14,9 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -83,6 +84,10 @@ class ControllerParams:
         loop) when that arrives at most this much later than the quickest walk through
         the target; otherwise it walks through, stops beyond, and tries again to stand
         at the target as it gets nearer (0: always the quickest walk).
+    plan_slice_s : float
+        Planning time per tick. A click's A* (``plan_budget_s`` of planning in all) and
+        the refinements run a slice a tick, from the end of the next edge, while the
+        character walks on; a plan still unfinished when it is needed is finished then.
     """
 
     replan_interval_s: float = 0.1
@@ -104,6 +109,7 @@ class ControllerParams:
     assist_full_speed_m_s: float = 0.8
     stop_on_release: bool = False
     stand_delay_s: float = 1.0
+    plan_slice_s: float = 0.008
 
 
 @dataclass
@@ -155,6 +161,41 @@ class _Segment:
     rots: np.ndarray  # (n+1, J, 4)
     headings: np.ndarray  # (n+1,)
     contacts: np.ndarray  # (n+1, 2) planted feet
+
+
+class _SliceClock:
+    """Planning time only: a clock that runs while a plan job runs and stands still between
+    its slices, so that a plan's budget counts its own time, not the ticks in between."""
+
+    def __init__(self, base: Callable[[], float]) -> None:
+        self.base = base
+        self.spent = 0.0
+        self.start: float | None = None
+
+    def __call__(self) -> float:
+        return self.spent + (self.base() - self.start if self.start is not None else 0.0)
+
+    def resume(self) -> None:
+        self.start = self.base()
+
+    def pause(self) -> None:
+        if self.start is not None:
+            self.spent += self.base() - self.start
+            self.start = None
+
+
+@dataclass
+class _PlanJob:
+    """A plan in progress: its generator, planning clock, and where it starts (after the
+    queued ``prefix`` edges, as seen from the segment ``segment``)."""
+
+    kind: str  # "click" or "refine"
+    steps: Generator[None, None, Any]
+    clock: _SliceClock
+    prefix: list[int]
+    segment: int
+    eta_base: float  # absolute time at which the plan starts
+    ms: float = 0.0  # wall time spent on it so far
 
 
 class Controller:
@@ -229,6 +270,9 @@ class Controller:
         self._plan_eta = math.inf
         self._last_astar_t = -1e9
         self._new_target = False
+        self._job: _PlanJob | None = None
+        #: planning ms of the last click's A* (all its slices)
+        self.last_plan_ms = 0.0
         self._running = False
         self.events: list[tuple[float, str]] = []
         self._speed = 0.0
@@ -239,6 +283,7 @@ class Controller:
         #: the standing loop and the routes into it (None: the graph cannot stand still)
         self._idle = idle_routes(graph, graph.labels)
         self._idling = False
+        self._stood = False  # "standing" announced since the last stop
         self._stop_plan = False
         self._arrived = False
         label = np.asarray(a["edge_label"])
@@ -293,6 +338,9 @@ class Controller:
         self._smooth_input(dt)
         self._decide()
         self._advance(dt)
+        if self._idling and not self._stood and self._on_loop():
+            self._stood = True
+            self.events.append((self.time, "standing"))
         self._assist_heading(dt)
         self.pose = self._pose_at(self._edge_time)
         self._update_speed(dt)
@@ -394,6 +442,7 @@ class Controller:
             self.messages.append("this graph has no run motion: Shift is ignored")
         if command.click is not None:
             self._target = (float(command.click[0]), float(command.click[1]))
+            self._drop_job()
             self._new_target = True
             self._idling = False
             self._arrived = False
@@ -412,8 +461,14 @@ class Controller:
     def _decide(self) -> None:
         due = self.time - self._last_search_t >= self.params.replan_interval_s
         settled = self._pending_research and self.time - self._input_changed_t >= 0.05
+        if self._target is None:
+            self._drop_job()
         if self._target is not None:
-            if not self._queue or settled or (due and not self._plan_complete):
+            if self._job is not None:
+                self._run_job(self.params.plan_slice_s)
+            elif not self._queue and self._stop_plan and self._plan_complete:
+                pass  # the plan has walked into the standing loop; it stands next edge
+            elif not self._queue or settled or (due and not self._plan_complete):
                 self._plan()
             elif not self._plan_optimal and self.time - self._last_astar_t >= 1.0:
                 self._refine_plan()
@@ -547,32 +602,23 @@ class Controller:
         if gated and self._plan_complete and self._queue:
             return  # a complete A* plan is being followed: keep it (refined once a second)
         if not gated:
-            # A* at most once a second while it only finds partial plans: a plan that
-            # ends standing at the target, and the quickest walk through it
-            budget, expansions = self.params.plan_budget_s, self.params.plan_expansions
-            t_call = self.clock()
-            stand = None
-            if self._idle is not None:
-                stand = self._astar(node, pose, budget * 2 / 3, expansions * 2 // 3, True)
-            left = max(budget - (self.clock() - t_call), 0.2 * budget)
-            quick = self._astar(node, pose, left, max(1, expansions // 3), False)
+            # A* at most once a second while it only finds partial plans: start it from
+            # the end of one seeking edge, so that it can run a slice a tick meanwhile
             self._last_astar_t = self.time
             self._new_target = False
-            result = quick
-            if stand is not None and stand.reached and not (
-                quick.reached
-                and stand.arrive_time_s > quick.arrive_time_s + self.params.stand_delay_s
-            ):
-                result = stand
-            reached = bool(result.reached)
-            edges = list(result.edges)
-            if reached:
-                self._plan_eta = self._time_to_node() + float(result.arrive_time_s)
-                self._stop_plan = result is stand
-                # a quick plan is refined until a standing one is found (or it arrives)
-                self._plan_optimal = bool(result.optimal) and (
-                    self._stop_plan or self._idle is None
-                )
+            toward = math.atan2(target[0] - pose[1], target[1] - pose[2])
+            found = self._search.steer_search(
+                self.graph, node, pose, toward, weights=self._weights(), clock=self.clock
+            )
+            seek = [int(e) for e in found.edges] or [self._next_edge_any(node)]
+            prefix = self._lead(seek, self.params.plan_budget_s)
+            self._queue = list(prefix)
+            self.search_ms += (time.perf_counter() - t0) * 1e3
+            self._last_search_t = self.time
+            self._plan_complete = False
+            self._start_job("click", prefix)
+            self._run_job(self.params.plan_slice_s)
+            return
         self._plan_complete = reached
         if not reached:
             # seek: steer along the ray toward the target, searched again every tick period
@@ -585,49 +631,163 @@ class Controller:
         self._last_search_t = self.time
         self._queue = edges
 
-    def _astar(self, node: int, pose: np.ndarray, budget_s: float, expansions: int,
-               stand: bool):
-        """A* from ``node`` at ``pose`` to the target; ``stand``: the plan ends standing."""
-        return self._planner.plan_to_target(
-            self.graph, node, pose, np.array(self._target),
-            radius=self.params.arrive_radius_m * 0.8, weights=self._plan_weights(),
-            budget_s=budget_s, max_expansions=max(1, expansions), clock=self.clock,
-            finish=self._idle if stand else None,
-        )
-
     def _time_to_node(self) -> float:
         """Absolute time at which the current edge ends (where new plans start)."""
         n = float(self._a["edge_length"][self._segment.edge])
         return self.time + max(n / self._fps - self._edge_time, 0.0)
 
     def _refine_plan(self) -> None:
-        """A short A* from where the current plan will be; adopted only if it arrives sooner.
+        """A short A* from where the plan will be after its next edge; adopted only if it
+        arrives sooner (or, while the plan walks through the target, if it stands there
+        and is not much later).
 
         The plan made at the click had one budget; the target is nearer now, so a small
         budget often finds a quicker way, and planning stays spread over ticks."""
-        node, pose = self._end_state()
-        t0 = time.perf_counter()
-        stand = self._idle is not None
-        result = self._astar(node, pose, self.params.refine_budget_s,
-                             max(1, self.params.plan_expansions // 3), stand)
-        self.search_ms += (time.perf_counter() - t0) * 1e3
         self._last_astar_t = self.time
-        if result.reached and stand and not self._stop_plan:
+        if self._queue:
+            self._start_job("refine", self._lead(self._queue, self.params.refine_budget_s))
+            self._run_job(self.params.plan_slice_s)
+
+    # -- planning spread over ticks ----------------------------------------------------------
+    def _start_job(self, kind: str, prefix: list[int]) -> None:
+        """Start planning from the end of ``prefix`` (queued edges played first)."""
+        a = self._a
+        node, pose = self._end_state()
+        eta_base = self._time_to_node()
+        for e in prefix:
+            pose = planar.compose(pose, a["edge_delta"][e])
+            node = int(a["edge_dst"][e])
+            eta_base += float(a["edge_duration"][e])
+        clock = _SliceClock(self.clock)
+        budget, expansions = self.params.plan_budget_s, self.params.plan_expansions
+        if kind == "click":
+            steps = self._click_steps(node, pose, budget, expansions, clock)
+        else:
+            steps = self._astar_steps(node, pose, self.params.refine_budget_s,
+                                      max(1, expansions // 3), self._idle is not None, clock)
+        self._job = _PlanJob(kind, steps, clock, list(prefix), id(self._segment), eta_base)
+
+    def _click_steps(self, node, pose, budget, expansions, clock):
+        """A plan that ends standing at the target, then the quickest walk through it."""
+        stand = None
+        if self._idle is not None:
+            stand = yield from self._astar_steps(node, pose, budget * 2 / 3,
+                                                 expansions * 2 // 3, True, clock)
+        left = max(budget - clock(), 0.2 * budget)
+        quick = yield from self._astar_steps(node, pose, left, max(1, expansions // 3), False,
+                                             clock)
+        return stand, quick
+
+    def _astar_steps(self, node, pose, budget_s, expansions, stand, clock):
+        """:func:`motiongraph.planner.plan_iter` from ``node`` at ``pose`` to the target."""
+        return self._planner.plan_iter(
+            self.graph, node, pose, np.array(self._target),
+            radius=self.params.arrive_radius_m * 0.8, weights=self._plan_weights(),
+            budget_s=budget_s, max_expansions=max(1, expansions), clock=clock,
+            finish=self._idle if stand else None,
+        )
+
+    def _run_job(self, slice_s: float) -> None:
+        """Advance the plan in progress by ``slice_s`` of planning time (inf: to its end);
+        apply its result when it ends."""
+        job = self._job
+        if job is None:
+            return
+        t0 = time.perf_counter()
+        job.clock.resume()
+        end = job.clock() + slice_s
+        result = None
+        with self._search.gc_paused():
+            try:
+                while job.clock() < end:
+                    next(job.steps)
+            except StopIteration as stop:
+                result = stop.value
+        job.clock.pause()
+        spent_ms = (time.perf_counter() - t0) * 1e3
+        self.search_ms += spent_ms
+        job.ms += spent_ms
+        if result is None:
+            return
+        self._job = None
+        remaining = self._prefix_left(job)
+        if remaining is None:
+            return  # the walk went elsewhere meanwhile: the plan starts nowhere now
+        if job.kind == "click":
+            self.last_plan_ms = job.ms
+            self._adopt_click(*result, job, remaining)
+        else:
+            self._adopt_refinement(result, job, remaining)
+
+    def _lead(self, edges: list[int], budget_s: float) -> list[int]:
+        """The first of ``edges`` to walk while a plan of ``budget_s`` runs a slice a tick
+        (with a tick to spare), so that it is ready when they end."""
+        ticks = math.ceil(budget_s / max(self.params.plan_slice_s, 1e-6)) + 1
+        need = ticks * self._dt
+        out, t = [], 0.0
+        for e in edges:
+            out.append(int(e))
+            t += float(self._a["edge_duration"][e])
+            if t >= need:
+                break
+        return out
+
+    def _prefix_left(self, job: _PlanJob) -> list[int] | None:
+        """The job's prefix edges not yet started, or None if the walk left the prefix."""
+        seg, p = self._segment, job.prefix
+        if id(seg) == job.segment:
+            return list(p) if self._queue[: len(p)] == p else None
+        for k in range(1, len(p) + 1):  # k prefix edges started, the k-th playing now
+            if seg.edge == p[k - 1] and self._queue[: len(p) - k] == p[k:]:
+                return list(p[k:])
+        return None
+
+    def _adopt_click(self, stand, quick, job: _PlanJob, remaining: list[int]) -> None:
+        result = quick
+        if stand is not None and stand.reached and not (
+            quick.reached
+            and stand.arrive_time_s > quick.arrive_time_s + self.params.stand_delay_s
+        ):
+            result = stand
+        self._plan_complete = bool(result.reached)
+        if not result.reached:
+            return  # seek meanwhile (the prefix is queued); A* again in a second
+        self._queue = remaining + list(result.edges)
+        self._plan_eta = job.eta_base + float(result.arrive_time_s)
+        self._stop_plan = result is stand
+        # a quick plan is refined until a standing one is found (or it arrives)
+        self._plan_optimal = bool(result.optimal) and (self._stop_plan or self._idle is None)
+
+    def _adopt_refinement(self, result, job: _PlanJob, remaining: list[int]) -> None:
+        if not result.reached:
+            return
+        eta = job.eta_base + float(result.arrive_time_s)
+        stand = self._idle is not None
+        if stand and not self._stop_plan:
             # walking through the target so far: stand there instead if that is not
             # much later
-            eta = self._time_to_node() + float(result.arrive_time_s)
             if eta <= self._plan_eta + self.params.stand_delay_s:
-                self._queue = list(result.edges)
+                self._queue = remaining + list(result.edges)
                 self._plan_eta = eta
                 self._stop_plan = True
                 self._plan_optimal = bool(result.optimal)
             return
-        if result.reached:
-            eta = self._time_to_node() + float(result.arrive_time_s)
-            if eta < self._plan_eta - 0.05:
-                self._queue = list(result.edges)
-                self._plan_eta = eta
-            self._plan_optimal = self._plan_optimal or bool(result.optimal)
+        if eta < self._plan_eta - 0.05:
+            self._queue = remaining + list(result.edges)
+            self._plan_eta = eta
+        self._plan_optimal = self._plan_optimal or bool(result.optimal)
+
+    def _drop_job(self) -> None:
+        if self._job is not None:
+            self._job.steps.close()
+            self._job = None
+
+    def _next_edge_any(self, node: int) -> int:
+        """Some exit of ``node``: a clip edge if it has one (every node has an exit)."""
+        a = self._a
+        out = self.graph.out_edges(node)
+        clip = [e for e in out if a["edge_kind"][e] == CLIP]
+        return int(clip[0] if clip else out[0])
 
     def _route_to_jump(self) -> None:
         """Follow the quickest route to a jump edge (precomputed hops), then take it."""
@@ -652,6 +812,7 @@ class Controller:
         """Stop and stand: take the quickest way into the standing loop, then idle in it
         until a key, a click or Space."""
         self._idling = True
+        self._stood = False
         self._jump_requested = False
         node, _ = self._end_state()
         self._queue = self._idle.route(np.asarray(self._a["edge_dst"]), node)
@@ -683,6 +844,13 @@ class Controller:
         node = int(a["edge_dst"][self._segment.edge])
         while self._queue and int(a["edge_src"][self._queue[0]]) != node:
             self._queue.clear()
+        if not self._queue and self._job is not None:
+            self._run_job(math.inf)  # its plan starts here: finish it now
+        if (not self._queue and self._target is not None and self._stop_plan
+                and self._plan_complete and self._idle.node[node]):
+            e = self._idle_edge(node)  # a plan that ends standing has arrived: stand
+            if e is not None:
+                return e
         if not self._queue:
             if self._target is not None:
                 self._plan()
@@ -698,9 +866,7 @@ class Controller:
         if self._queue and int(a["edge_src"][self._queue[0]]) == node:
             return self._queue.pop(0)
         # never freeze: any exit will do (every node has one after pruning)
-        out = self.graph.out_edges(node)
-        clip = [e for e in out if a["edge_kind"][e] == CLIP]
-        return int(clip[0] if clip else out[0])
+        return self._next_edge_any(node)
 
     def _check_arrival(self) -> None:
         """Click-to-go: "arrived" when the root first comes within the radius; with a plan
@@ -723,8 +889,8 @@ class Controller:
         if self._idle is not None:
             if self._on_loop():
                 self._idling = True
+                self._stood = False
                 self._queue.clear()
-                self.events.append((self.time, "standing"))
             else:
                 self._stand()
         else:

@@ -29,7 +29,7 @@ import math
 import time
 import weakref
 from array import array
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Generator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -172,7 +172,28 @@ def plan_costs(graph: ArraysLike, weights: PlanWeights) -> tuple[list[float], li
     )
 
 
-def astar(
+def drive(steps: Generator[None, None, Any]) -> Any:
+    """Run a planning generator (:func:`astar_iter`, :func:`plan_iter`) to its end and
+    return its result."""
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value
+
+
+#: A planning generator yields after every this many expansions, so a caller can spread a
+#: plan over several ticks (:class:`motiongraph.controller.Controller` does).
+YIELD_EVERY = 32
+
+
+def astar(*args: Any, **kwargs: Any) -> tuple[list[int], bool, float, int, int, float, float,
+                                              bool]:
+    """One A* pass, run to its end: :func:`astar_iter` with the same arguments."""
+    return drive(astar_iter(*args, **kwargs))
+
+
+def astar_iter(
     tab: EdgeTables,
     timed: Sequence[float],
     fixed: Sequence[float],
@@ -190,7 +211,8 @@ def astar(
     clock: Callable[[], float] = time.perf_counter,
     finish: tuple | None = None,
 ) -> tuple[list[int], bool, float, int, int, float, float, bool]:
-    """One A* pass from ``start_node`` to within ``radius`` of ``target`` (the kernel).
+    """One A* pass from ``start_node`` to within ``radius`` of ``target`` (the kernel), as a
+    generator: it yields every :data:`YIELD_EVERY` expansions and returns its result.
 
     Parameters
     ----------
@@ -324,6 +346,8 @@ def astar(
                 finished = False
                 break
         expanded += 1
+        if not expanded % YIELD_EVERY:
+            yield
         g = r_g[ri]
         c, s = cos(th), sin(th)
         d = hypot(gx - x, gz - z)
@@ -434,7 +458,15 @@ def astar(
     return edges, False, near_d, expanded, -1, t_end, r_g[near_rec], finished
 
 
-def plan_to_target(
+def plan_to_target(*args: Any, **kwargs: Any) -> PlanResult:
+    """The cheapest walk from ``start_node`` that brings the root within ``radius`` of a
+    target: :func:`plan_iter` with the same arguments, run to its end (with the cyclic
+    garbage collector paused)."""
+    with gc_paused():
+        return drive(plan_iter(*args, **kwargs))
+
+
+def plan_iter(
     graph: ArraysLike,
     start_node: int,
     start_pose: Sequence[float] | np.ndarray,
@@ -450,7 +482,9 @@ def plan_to_target(
     turn_s_per_rad: float = TURN_S_PER_RAD,
     finish: Any = None,
 ) -> PlanResult:
-    """The cheapest walk from ``start_node`` that brings the root within ``radius`` of a target.
+    """The cheapest walk from ``start_node`` that brings the root within ``radius`` of a target,
+    as a generator that yields every :data:`YIELD_EVERY` expansions and returns a
+    :class:`PlanResult` (:func:`plan_to_target` runs it to its end).
 
     Anytime: a first pass with an inflated heuristic and a turning term finds a plan quickly,
     then passes with smaller weights look for cheaper ones, each pruned by the best cost so
@@ -538,25 +572,24 @@ def plan_to_target(
     optimal = False
     for i, e_w in enumerate(eps):
         bound = best[4] if best is not None else math.inf
-        with gc_paused():
-            edges, reached, dist, n_exp, k, t_arr, cost, finished = astar(
-                tab,
-                timed,
-                fixed,
-                int(start_node),
-                start,
-                target,
-                float(radius),
-                float(cell),
-                int(heading_bins),
-                e_w,
-                turn_s_per_rad if e_w > 1.0 else 0.0,
-                bound,
-                deadline,
-                int(max_expansions) - used,
-                clock,
-                fin,
-            )
+        edges, reached, dist, n_exp, k, t_arr, cost, finished = yield from astar_iter(
+            tab,
+            timed,
+            fixed,
+            int(start_node),
+            start,
+            target,
+            float(radius),
+            float(cell),
+            int(heading_bins),
+            e_w,
+            turn_s_per_rad if e_w > 1.0 else 0.0,
+            bound,
+            deadline,
+            int(max_expansions) - used,
+            clock,
+            fin,
+        )
         used += n_exp
         if reached:
             best = (edges, dist, k, t_arr, cost)

@@ -179,3 +179,37 @@ def test_stop_on_release_stands_when_the_keys_are_let_go(default_graph):
     drive(ctl, 3.0, keys={"up"})
     drive(ctl, 6.0)
     assert not ctl.standing
+
+
+class _CountingClock:
+    """A clock that advances a fixed step each time it is read: planning time is then
+    proportional to the work done, the same on any machine."""
+
+    def __init__(self, step_s: float) -> None:
+        self.t, self.step = 0.0, step_s
+
+    def __call__(self) -> float:
+        self.t += self.step
+        return self.t
+
+
+def test_a_clicks_plan_runs_a_slice_a_tick_and_still_ends_standing(default_graph):
+    params = ControllerParams(max_expansions=400, plan_budget_s=0.045, plan_slice_s=0.008)
+    clock = _CountingClock(2e-5)
+    ctl = Controller(default_graph, params, clock=clock)
+    start = ctl.pose.root
+    target = (float(start[0]) - 1.5, float(start[2]) + 5.0)
+    ctl.step(DT, Command(frozenset(), target, 0.0))
+    assert ctl._job is not None  # the plan goes on over the next ticks
+    slices = []
+    for _ in range(round(20.0 / DT)):
+        before = clock.t
+        ctl.step(DT, Command())
+        if ctl._job is not None or before != clock.t:
+            slices.append(clock.t - before)
+        if ctl.standing:
+            break
+    assert ctl.standing
+    assert math.hypot(ctl.pose.root[0] - target[0], ctl.pose.root[2] - target[1]) <= 0.5
+    # no tick planned for much longer than a slice (a few reads of the clock over)
+    assert max(slices) < 0.008 + 0.004
