@@ -343,10 +343,10 @@ def report(res: dict) -> None:
     line("click-to-go ends standing (share; p95 distance from target; p95 s after arrival)",
          f"{c['standing_rate'] * 100:.0f} %; {c['stand_off_p95_m']:.2f} m; "
          f"{c['stand_after_arrival_p95_s']:.2f} s", "(reported)", True)
-    line("planning ms per click (A* to stand there and A* through it, all slices)",
+    line("planning ms per click (A* to stand there and A* through it)",
          f"p50 {c['click_ms_p50']:.1f}, p95 {c['click_ms_p95']:.1f}, p99 {c['click_ms_p99']:.1f}",
          "A* p95 ≤ 50 ms", c["click_ms_p95"] <= 50)
-    line("planning ms per tick while going to a click (slices, refinements, seeking)",
+    line("planning ms per tick while going to a click (click, refinement slices, seeking)",
          f"p50 {c['plan_ms_p50']:.1f}, p95 {c['plan_ms_p95']:.1f}, p99 {c['plan_ms_p99']:.1f}, "
          f"max {c['plan_ms_max']:.1f}", "(reported)", True)
     q = res["quality"]

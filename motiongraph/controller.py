@@ -85,9 +85,10 @@ class ControllerParams:
         the target; otherwise it walks through, stops beyond, and tries again to stand
         at the target as it gets nearer (0: always the quickest walk).
     plan_slice_s : float
-        Planning time per tick. A click's A* (``plan_budget_s`` of planning in all) and
-        the refinements run a slice a tick, from the end of the next edge, while the
-        character walks on; a plan still unfinished when it is needed is finished then.
+        Planning time per tick of the refinements: each runs a slice a tick, from the end
+        of the next edges, while the character walks on (a plan still unfinished when it
+        is needed is finished then). A click's own A* runs within its tick: planning it
+        from a few edges ahead instead, a slice a tick, made arrivals up to 0.8 s later.
     """
 
     replan_interval_s: float = 0.1
@@ -602,23 +603,18 @@ class Controller:
         if gated and self._plan_complete and self._queue:
             return  # a complete A* plan is being followed: keep it (refined once a second)
         if not gated:
-            # A* at most once a second while it only finds partial plans: start it from
-            # the end of one seeking edge, so that it can run a slice a tick meanwhile
+            # A* at most once a second while it only finds partial plans: a plan that
+            # ends standing at the target and the quickest walk through it, within this
+            # tick (refinements later run a slice a tick)
             self._last_astar_t = self.time
             self._new_target = False
-            toward = math.atan2(target[0] - pose[1], target[1] - pose[2])
-            found = self._search.steer_search(
-                self.graph, node, pose, toward, weights=self._weights(), clock=self.clock
-            )
-            seek = [int(e) for e in found.edges] or [self._next_edge_any(node)]
-            prefix = self._lead(seek, self.params.plan_budget_s)
-            self._queue = list(prefix)
-            self.search_ms += (time.perf_counter() - t0) * 1e3
-            self._last_search_t = self.time
             self._plan_complete = False
-            self._start_job("click", prefix)
-            self._run_job(self.params.plan_slice_s)
-            return
+            self.search_ms += (time.perf_counter() - t0) * 1e3
+            self._start_job("click", [])
+            self._run_job(math.inf)  # adds its own time to search_ms
+            t0 = time.perf_counter()
+            reached = self._plan_complete
+            edges = list(self._queue)
         self._plan_complete = reached
         if not reached:
             # seek: steer along the ray toward the target, searched again every tick period
@@ -649,7 +645,8 @@ class Controller:
             self._run_job(self.params.plan_slice_s)
 
     # -- planning spread over ticks ----------------------------------------------------------
-    def _start_job(self, kind: str, prefix: list[int]) -> None:
+    def _start_job(self, kind: str, prefix: list[int], budget_s: float | None = None,
+                   expansions: int | None = None) -> None:
         """Start planning from the end of ``prefix`` (queued edges played first)."""
         a = self._a
         node, pose = self._end_state()
@@ -659,7 +656,8 @@ class Controller:
             node = int(a["edge_dst"][e])
             eta_base += float(a["edge_duration"][e])
         clock = _SliceClock(self.clock)
-        budget, expansions = self.params.plan_budget_s, self.params.plan_expansions
+        budget = self.params.plan_budget_s if budget_s is None else budget_s
+        expansions = self.params.plan_expansions if expansions is None else expansions
         if kind == "click":
             steps = self._click_steps(node, pose, budget, expansions, clock)
         else:
@@ -723,13 +721,13 @@ class Controller:
         """The first of ``edges`` to walk while a plan of ``budget_s`` runs a slice a tick
         (with a tick to spare), so that it is ready when they end."""
         ticks = math.ceil(budget_s / max(self.params.plan_slice_s, 1e-6)) + 1
-        need = ticks * self._dt
+        need = ticks * self._dt - (self._time_to_node() - self.time)  # the edge playing counts
         out, t = [], 0.0
         for e in edges:
-            out.append(int(e))
-            t += float(self._a["edge_duration"][e])
             if t >= need:
                 break
+            out.append(int(e))
+            t += float(self._a["edge_duration"][e])
         return out
 
     def _prefix_left(self, job: _PlanJob) -> list[int] | None:
@@ -743,20 +741,33 @@ class Controller:
         return None
 
     def _adopt_click(self, stand, quick, job: _PlanJob, remaining: list[int]) -> None:
-        result = quick
-        if stand is not None and stand.reached and not (
-            quick.reached
-            and stand.arrive_time_s > quick.arrive_time_s + self.params.stand_delay_s
-        ):
-            result = stand
-        self._plan_complete = bool(result.reached)
-        if not result.reached:
-            return  # seek meanwhile (the prefix is queued); A* again in a second
-        self._queue = remaining + list(result.edges)
-        self._plan_eta = job.eta_base + float(result.arrive_time_s)
-        self._stop_plan = result is stand
+        """Choose among the plan being walked (from the click's first slice) and the two
+        the rest of the budget found: the soonest plan that ends standing, unless the
+        quickest walk through the target arrives more than ``stand_delay_s`` sooner."""
+        current = None
+        if self._plan_complete:
+            current = (self._plan_eta, self._stop_plan, None)
+        found = [(job.eta_base + float(r.arrive_time_s), is_stand, r)
+                 for r, is_stand in ((stand, True), (quick, False))
+                 if r is not None and r.reached]
+        options = ([current] if current else []) + found
+        if not options:
+            return  # seek meanwhile; A* again in a second
+        stands = [o for o in options if o[1]]
+        quickest = min(options, key=lambda o: o[0])
+        best_stand = min(stands, key=lambda o: o[0]) if stands else None
+        pick = quickest
+        if best_stand is not None and best_stand[0] <= quickest[0] + self.params.stand_delay_s:
+            pick = best_stand
+        if pick is current:
+            return
+        eta, is_stand, r = pick
+        self._queue = remaining + list(r.edges)
+        self._plan_eta = eta
+        self._plan_complete = True
+        self._stop_plan = is_stand
         # a quick plan is refined until a standing one is found (or it arrives)
-        self._plan_optimal = bool(result.optimal) and (self._stop_plan or self._idle is None)
+        self._plan_optimal = bool(r.optimal) and (is_stand or self._idle is None)
 
     def _adopt_refinement(self, result, job: _PlanJob, remaining: list[int]) -> None:
         if not result.reached:

@@ -193,23 +193,24 @@ class _CountingClock:
         return self.t
 
 
-def test_a_clicks_plan_runs_a_slice_a_tick_and_still_ends_standing(default_graph):
-    params = ControllerParams(max_expansions=400, plan_budget_s=0.045, plan_slice_s=0.008)
+def test_refinements_run_a_slice_a_tick_and_the_click_still_ends_standing(default_graph):
+    params = ControllerParams(max_expansions=400, plan_budget_s=0.045, plan_slice_s=0.008,
+                              refine_budget_s=0.02)
     clock = _CountingClock(2e-5)
     ctl = Controller(default_graph, params, clock=clock)
     start = ctl.pose.root
-    target = (float(start[0]) - 1.5, float(start[2]) + 5.0)
-    ctl.step(DT, Command(frozenset(), target, 0.0))
-    assert ctl._job is not None  # the plan goes on over the next ticks
-    slices = []
+    target = (float(start[0]) - 1.5, float(start[2]) + 7.0)
+    ctl.step(DT, Command(frozenset(), target, 0.0))  # the click's own plan: this tick
+    slices, spanning = [], 0
     for _ in range(round(20.0 / DT)):
         before = clock.t
         ctl.step(DT, Command())
-        if ctl._job is not None or before != clock.t:
-            slices.append(clock.t - before)
+        slices.append(clock.t - before)
+        spanning += ctl._job is not None  # a refinement goes on next tick
         if ctl.standing:
             break
     assert ctl.standing
     assert math.hypot(ctl.pose.root[0] - target[0], ctl.pose.root[2] - target[1]) <= 0.5
+    assert spanning >= 1
     # no tick planned for much longer than a slice (a few reads of the clock over)
     assert max(slices) < 0.008 + 0.004
