@@ -1,8 +1,9 @@
 """The runtime controller: commands in, poses out, at a fixed simulation step.
 
 ``Controller.step(dt, command)`` is an ordered pipeline of named steps (STYLE §11):
-read the command, smooth the wanted velocity, decide or plan, advance the playhead,
-pose out. It imports no pygame and no OpenGL; the window only draws what it returns.
+read the command, smooth the wanted velocity, decide or plan, advance the playhead, turn
+by the heading assist, pose out (with foot locking), then prepare the next queued edges.
+It imports no pygame and no OpenGL; the window only draws what it returns.
 
 User-visible conventions: metres, Y up, floor y = 0; heading in degrees for users, 0
 facing +Z and 90 facing +X; times in seconds. Arrow keys are relative to the camera:
@@ -194,7 +195,7 @@ class _PlanJob:
     steps: Generator[None, None, Any]
     clock: _SliceClock
     prefix: list[int]
-    segment: int
+    segment: _Segment  # the edge playing when it started
     eta_base: float  # absolute time at which the plan starts
     ms: float = 0.0  # wall time spent on it so far
 
@@ -244,6 +245,17 @@ class Controller:
         self.time = 0.0
         self._edge_time = 0.0
         world = start_transform(graph, start_edge, position, math.radians(heading_deg))
+        if self.params.blend not in ("crossfade", "inertialize"):
+            raise ValueError(
+                f"blend must be 'crossfade' or 'inertialize', not {self.params.blend!r}"
+            )
+        from motiongraph.inertialize import Inertializer
+
+        # before the first segment, whose frames are cached for the blend in use
+        self._inertia = (
+            Inertializer(self.params.inertia_halflife_s)
+            if self.params.blend == "inertialize" else None
+        )
         self._segment = self._make_segment(start_edge, world)
         #: planar transform the heading assist has added on top of the segment's world
         self._adjust = np.zeros(3)
@@ -272,7 +284,7 @@ class Controller:
         self._last_astar_t = -1e9
         self._new_target = False
         self._job: _PlanJob | None = None
-        #: planning ms of the last click's A* (all its slices)
+        #: wall-clock ms of the last click's A* (both searches)
         self.last_plan_ms = 0.0
         self._running = False
         self.events: list[tuple[float, str]] = []
@@ -285,6 +297,7 @@ class Controller:
         self._idle = idle_routes(graph, graph.labels)
         self._idling = False
         self._stood = False  # "standing" announced since the last stop
+        self._stand_after_jump = False
         self._stop_plan = False
         self._arrived = False
         label = np.asarray(a["edge_label"])
@@ -296,20 +309,11 @@ class Controller:
             self._label_routes(self._jump_edges) if self._jump is not None else None
         )
         self._run_hops = self._label_routes(label == self._run) if self._run is not None else None
-        if self.params.blend not in ("crossfade", "inertialize"):
-            raise ValueError(
-                f"blend must be 'crossfade' or 'inertialize', not {self.params.blend!r}"
-            )
         from motiongraph.footlock import FootLocker, fk_pose
-        from motiongraph.inertialize import Inertializer
 
         self._fk = fk_pose
         chains = np.asarray(a["leg_chains"], dtype=np.int64)
         self._locker = FootLocker(graph.skeleton, chains) if self.params.foot_lock else None
-        self._inertia = (
-            Inertializer(self.params.inertia_halflife_s)
-            if self.params.blend == "inertialize" else None
-        )
         self._dt = 1.0 / 60.0
         self.pose = self._pose_at(0.0)
         self._transition_weight = self.params.transition_weight
@@ -369,19 +373,21 @@ class Controller:
         """(P, 3) world floor points of the queued walk (for drawing), or None."""
         if not self._queue:
             return None
-        # drawn every frame, but it changes only with the plan or the edge being played
-        key = (id(self._segment), tuple(self._queue[:40]), tuple(np.round(self._adjust, 3)))
-        if self.__dict__.get("_path_key") == key:
+        # drawn every frame, but it changes only with the plan or the edge being played;
+        # the assist's turn (which changes every tick while turning) is applied afterwards
+        key = (self._segment, tuple(self._queue[:40]))
+        if self.__dict__.get("_path_key") != key:
+            a = self._a
+            _, pose = self._end_state(assisted=False)
+            pts = [np.array([pose[1], 0.0, pose[2]])]
+            for e in self._queue[:40]:
+                xz = planar.apply_xz(pose, a["edge_samples"][e].astype(np.float64))
+                pts.extend(np.column_stack([xz[:, 0], np.zeros(len(xz)), xz[:, 1]]))
+                pose = planar.compose(pose, a["edge_delta"][e])
+            self._path_key, self._path_cache = key, np.array(pts)
+        if not self._adjust.any():
             return self._path_cache
-        a = self._a
-        _, pose = self._end_state()
-        pts = [np.array([pose[1], 0.0, pose[2]])]
-        for e in self._queue[:40]:
-            xz = planar.apply_xz(pose, a["edge_samples"][e].astype(np.float64))
-            pts.extend(np.column_stack([xz[:, 0], np.zeros(len(xz)), xz[:, 1]]))
-            pose = planar.compose(pose, a["edge_delta"][e])
-        self._path_key, self._path_cache = key, np.array(pts)
-        return self._path_cache
+        return planar.apply(self._adjust, self._path_cache)
 
     def log_record(self) -> dict:
         """This tick's log entry (JSON-serialisable)."""
@@ -415,6 +421,11 @@ class Controller:
                 self.messages.append("this graph has no jump motion: Space is ignored")
             elif self._jump is not None:
                 self._jump_requested = True
+                # a jump from standing (or with no key held, when asked to stop then)
+                # lands into standing again
+                self._stand_after_jump = self._idle is not None and (
+                    self._idling or (self.params.stop_on_release
+                                     and not keys & {"up", "down", "left", "right"}))
                 self._idling = False
                 self._queue.clear()
         if keys != self._last_keys:
@@ -501,6 +512,8 @@ class Controller:
             if self._jump_requested and self._jump_edges[nxt]:
                 self._jump_requested = False
                 self.events.append((self.time, "jump"))
+                if self._stand_after_jump and not self._steering and self._target is None:
+                    self._stand()
         self._check_arrival()
 
     def _assist_heading(self, dt: float) -> None:
@@ -536,14 +549,15 @@ class Controller:
             self._adjust = rotate_about(self._adjust, step, px, pz)
 
     # -- decisions -------------------------------------------------------------------------
-    def _end_state(self) -> tuple[int, np.ndarray]:
-        """(node, world floor pose) where the current edge ends: where new edges can start."""
+    def _end_state(self, assisted: bool = True) -> tuple[int, np.ndarray]:
+        """(node, world floor pose) where the current edge ends: where new edges can start
+        (``assisted``: with the heading assist's turn so far, as the character will be)."""
         a = self._a
         e = self._segment.edge
         node = int(a["edge_dst"][e])
-        world = planar.compose(
-            self._adjust, planar.compose(self._segment.world, edge_transfer(self.graph, e))
-        )
+        world = planar.compose(self._segment.world, edge_transfer(self.graph, e))
+        if assisted:
+            world = planar.compose(self._adjust, world)
         f = int(a["node_frame"][node])
         return node, planar.compose(world, frame_transform(self.graph, f))
 
@@ -633,9 +647,9 @@ class Controller:
         return self.time + max(n / self._fps - self._edge_time, 0.0)
 
     def _refine_plan(self) -> None:
-        """A short A* from where the plan will be after its next edge; adopted only if it
-        arrives sooner (or, while the plan walks through the target, if it stands there
-        and is not much later).
+        """A short A* from where the plan will be after its next few edges (:meth:`_lead`),
+        a slice a tick; adopted only if it arrives sooner (or, while the plan walks
+        through the target, if it stands there and is not much later).
 
         The plan made at the click had one budget; the target is nearer now, so a small
         budget often finds a quicker way, and planning stays spread over ticks."""
@@ -645,8 +659,7 @@ class Controller:
             self._run_job(self.params.plan_slice_s)
 
     # -- planning spread over ticks ----------------------------------------------------------
-    def _start_job(self, kind: str, prefix: list[int], budget_s: float | None = None,
-                   expansions: int | None = None) -> None:
+    def _start_job(self, kind: str, prefix: list[int]) -> None:
         """Start planning from the end of ``prefix`` (queued edges played first)."""
         a = self._a
         node, pose = self._end_state()
@@ -656,24 +669,24 @@ class Controller:
             node = int(a["edge_dst"][e])
             eta_base += float(a["edge_duration"][e])
         clock = _SliceClock(self.clock)
-        budget = self.params.plan_budget_s if budget_s is None else budget_s
-        expansions = self.params.plan_expansions if expansions is None else expansions
+        budget, expansions = self.params.plan_budget_s, self.params.plan_expansions
         if kind == "click":
             steps = self._click_steps(node, pose, budget, expansions, clock)
         else:
             steps = self._astar_steps(node, pose, self.params.refine_budget_s,
-                                      max(1, expansions // 3), self._idle is not None, clock)
-        self._job = _PlanJob(kind, steps, clock, list(prefix), id(self._segment), eta_base)
+                                      expansions // 3, self._idle is not None, clock)
+        self._job = _PlanJob(kind, steps, clock, list(prefix), self._segment, eta_base)
 
     def _click_steps(self, node, pose, budget, expansions, clock):
         """A plan that ends standing at the target, then the quickest walk through it."""
         stand = None
+        left_n = expansions
         if self._idle is not None:
             stand = yield from self._astar_steps(node, pose, budget * 2 / 3,
                                                  expansions * 2 // 3, True, clock)
+            left_n = expansions - stand.expanded
         left = max(budget - clock(), 0.2 * budget)
-        quick = yield from self._astar_steps(node, pose, left, max(1, expansions // 3), False,
-                                             clock)
+        quick = yield from self._astar_steps(node, pose, left, left_n, False, clock)
         return stand, quick
 
     def _astar_steps(self, node, pose, budget_s, expansions, stand, clock):
@@ -733,7 +746,7 @@ class Controller:
     def _prefix_left(self, job: _PlanJob) -> list[int] | None:
         """The job's prefix edges not yet started, or None if the walk left the prefix."""
         seg, p = self._segment, job.prefix
-        if id(seg) == job.segment:
+        if seg is job.segment:
             return list(p) if self._queue[: len(p)] == p else None
         for k in range(1, len(p) + 1):  # k prefix edges started, the k-th playing now
             if seg.edge == p[k - 1] and self._queue[: len(p) - k] == p[k:]:
@@ -741,33 +754,22 @@ class Controller:
         return None
 
     def _adopt_click(self, stand, quick, job: _PlanJob, remaining: list[int]) -> None:
-        """Choose among the plan being walked (from the click's first slice) and the two
-        the rest of the budget found: the soonest plan that ends standing, unless the
-        quickest walk through the target arrives more than ``stand_delay_s`` sooner."""
-        current = None
-        if self._plan_complete:
-            current = (self._plan_eta, self._stop_plan, None)
-        found = [(job.eta_base + float(r.arrive_time_s), is_stand, r)
-                 for r, is_stand in ((stand, True), (quick, False))
-                 if r is not None and r.reached]
-        options = ([current] if current else []) + found
-        if not options:
+        """Take the plan that ends standing, unless the quickest walk through the target
+        arrives more than ``stand_delay_s`` sooner (or only one of them arrives)."""
+        result = quick
+        if stand is not None and stand.reached and not (
+            quick.reached
+            and stand.arrive_time_s > quick.arrive_time_s + self.params.stand_delay_s
+        ):
+            result = stand
+        self._plan_complete = bool(result.reached)
+        if not result.reached:
             return  # seek meanwhile; A* again in a second
-        stands = [o for o in options if o[1]]
-        quickest = min(options, key=lambda o: o[0])
-        best_stand = min(stands, key=lambda o: o[0]) if stands else None
-        pick = quickest
-        if best_stand is not None and best_stand[0] <= quickest[0] + self.params.stand_delay_s:
-            pick = best_stand
-        if pick is current:
-            return
-        eta, is_stand, r = pick
-        self._queue = remaining + list(r.edges)
-        self._plan_eta = eta
-        self._plan_complete = True
-        self._stop_plan = is_stand
+        self._queue = remaining + list(result.edges)
+        self._plan_eta = job.eta_base + float(result.arrive_time_s)
+        self._stop_plan = result is stand
         # a quick plan is refined until a standing one is found (or it arrives)
-        self._plan_optimal = bool(r.optimal) and (is_stand or self._idle is None)
+        self._plan_optimal = bool(result.optimal) and (self._stop_plan or self._idle is None)
 
     def _adopt_refinement(self, result, job: _PlanJob, remaining: list[int]) -> None:
         if not result.reached:
@@ -802,7 +804,7 @@ class Controller:
 
     def _route_to_jump(self) -> None:
         """Follow the quickest route to a jump edge (precomputed hops), then take it."""
-        self._queue = self._route(self._jump_hops, self._jump)
+        self._queue = self._route(self._jump_hops, self._jump_edges)
 
     def _route(self, hops: np.ndarray, goal: np.ndarray | int) -> list[int]:
         """The precomputed quickest route from where the current edge ends to the first
@@ -855,7 +857,7 @@ class Controller:
         node = int(a["edge_dst"][self._segment.edge])
         while self._queue and int(a["edge_src"][self._queue[0]]) != node:
             self._queue.clear()
-        if not self._queue and self._job is not None:
+        if self._job is not None and self._prefix_left(self._job) == []:
             self._run_job(math.inf)  # its plan starts here: finish it now
         if (not self._queue and self._target is not None and self._stop_plan
                 and self._plan_complete and self._idle.node[node]):
@@ -889,7 +891,12 @@ class Controller:
         if d <= self.params.arrive_radius_m and not self._arrived:
             self._arrived = True
             self.events.append((self.time, "arrived"))
-        done = self._on_loop() if self._stop_plan and self._plan_complete else self._arrived
+        # a plan that ends standing is done when it has run out on the standing loop (not
+        # when it passes over a loop edge, nor at the click of a character standing there)
+        done = (
+            (not self._queue and self._on_loop())
+            if self._stop_plan and self._plan_complete else self._arrived
+        )
         if not done:
             return
         self._hold_heading = self.pose.heading
@@ -925,8 +932,8 @@ class Controller:
         return hit
 
     def _prefetch(self) -> None:
-        """Prepare the clip-space frames of the next queued edge, if not yet cached: at most
-        one edge a tick, so that the tick an edge starts on only places it."""
+        """Prepare the clip-space frames of the next queued edges (up to three), if not yet
+        cached: at most one edge a tick, so that the tick an edge starts on only places it."""
         cache = self.__dict__.get("_local_cache", {})
         for e in self._queue[:3]:
             if e not in cache:

@@ -94,7 +94,9 @@ def follow_path(
         ``end_radius``) or has covered the path's length.
     info : dict
         ``rms_m`` and ``max_m`` path error (matched by arc length), ``edges`` (how many),
-        ``walk`` (the edges), ``seconds`` and ``reached``.
+        ``walk`` (the edges), ``seconds`` and ``reached``. With the assist off,
+        :func:`motiongraph.playback.play_walk` of ``walk`` plays the same motion; with it
+        on, the motion is that walk turned frame by frame.
     """
     from motiongraph.footlock import fk_pose
     from motiongraph.quality import path_error

@@ -210,7 +210,7 @@ def astar_iter(
     max_expansions: int = 1 << 62,
     clock: Callable[[], float] = time.perf_counter,
     finish: tuple | None = None,
-) -> tuple[list[int], bool, float, int, int, float, float, bool]:
+) -> Generator[None, None, tuple[list[int], bool, float, int, int, float, float, bool]]:
     """One A* pass from ``start_node`` to within ``radius`` of ``target`` (the kernel), as a
     generator: it yields every :data:`YIELD_EVERY` expansions and returns its result.
 
@@ -408,9 +408,10 @@ def astar_iter(
                 continue  # g + h is a lower bound of any plan through here
             f1 = g1 + h1 * heuristic_weight
             if finish is not None and heuristic_weight > 1.0:
-                # inflated passes also count this node's finishing route: arrivals are
-                # queued at g plus that price, and without it every state nearer the
-                # start would look cheaper than them (not admissible, like the turn term)
+                # inflated passes also count this node's finishing route (its price, with
+                # the jump penalty): arrivals are queued with the route's time added, and
+                # without it every state nearer the start would look cheaper than them
+                # (not admissible, like the turn term)
                 f1 += f_cost[n1]
             if turn and d1 > radius:
                 # bearing of the target in the new local frame (R^T of the world offset)
@@ -481,7 +482,7 @@ def plan_iter(
     heuristic_weights: Sequence[float] = HEURISTIC_WEIGHTS,
     turn_s_per_rad: float = TURN_S_PER_RAD,
     finish: Any = None,
-) -> PlanResult:
+) -> Generator[None, None, PlanResult]:
     """The cheapest walk from ``start_node`` that brings the root within ``radius`` of a target,
     as a generator that yields every :data:`YIELD_EVERY` expansions and returns a
     :class:`PlanResult` (:func:`plan_to_target` runs it to its end).

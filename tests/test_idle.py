@@ -214,3 +214,30 @@ def test_refinements_run_a_slice_a_tick_and_the_click_still_ends_standing(defaul
     assert spanning >= 1
     # no tick planned for much longer than a slice (a few reads of the clock over)
     assert max(slices) < 0.008 + 0.004
+
+
+def test_a_click_while_standing_walks_to_the_new_point_and_stands_there(default_graph):
+    ctl = Controller(default_graph, FAST, clock=lambda: 0.0)
+    start = ctl.pose.root
+    drive(ctl, 15.0, click=(float(start[0]), float(start[2]) + 3.0))
+    assert ctl.standing
+    here = ctl.pose.root.copy()
+    target = (float(here[0]) + 2.0, float(here[2]) + 3.0)
+    drive(ctl, 15.0, click=target)
+    assert ctl.standing
+    assert math.hypot(ctl.pose.root[0] - target[0], ctl.pose.root[2] - target[1]) <= 0.5
+    assert [e for _, e in ctl.events].count("standing") == 2
+
+
+def test_a_jump_from_standing_lands_into_standing_again(default_graph):
+    ctl = Controller(default_graph, FAST, clock=lambda: 0.0)
+    start = ctl.pose.root
+    drive(ctl, 15.0, click=(float(start[0]), float(start[2]) + 3.0))
+    assert ctl.standing
+    here = ctl.pose.root.copy()
+    drive(ctl, 0.1, keys={"space"})
+    drive(ctl, 10.0)
+    events = [e for _, e in ctl.events]
+    assert events.index("jump") < len(events) - 1 and events[-1] == "standing"
+    assert ctl.standing
+    assert math.hypot(*(ctl.pose.root[[0, 2]] - here[[0, 2]])) < 1.5
