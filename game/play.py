@@ -13,7 +13,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from motiongraph.cli.common import run_cli
+from motiongraph.cli.common import check_turn_assist, run_cli
 from motiongraph.errors import MotionGraphError
 
 
@@ -88,12 +88,8 @@ def _main(argv: Sequence[str] | None) -> int:
     graph = resolve_graph(args.graph, args.rebuild)
     from motiongraph.controller import ControllerParams
 
-    if not 0.0 <= args.turn_assist <= 720.0:
-        raise MotionGraphError(
-            f"--turn-assist expects 0 to 720 degrees per second, found {args.turn_assist:g}"
-        )
     params = ControllerParams(foot_lock=not args.no_footlock, blend=args.blend,
-                              heading_assist_deg_s=args.turn_assist,
+                              heading_assist_deg_s=check_turn_assist(args.turn_assist),
                               stop_on_release=args.stop_on_release)
     if args.headless:
         return _headless(graph, script, args, params)

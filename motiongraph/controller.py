@@ -36,6 +36,9 @@ from motiongraph.spring import critical_spring
 
 log = logging.getLogger(__name__)
 
+# jump edges and routes to jump and run edges, per graph (see search.cached_per_graph)
+_ROUTES: dict[tuple, Any] = {}
+
 KEYS = ("up", "down", "left", "right", "shift", "space")
 
 
@@ -290,7 +293,6 @@ class Controller:
         self.events: list[tuple[float, str]] = []
         self._speed = 0.0
         self._last_root = self._segment.roots[0].copy()
-        from motiongraph.contacts import flight_edges
         from motiongraph.idle import idle_routes
 
         #: the standing loop and the routes into it (None: the graph cannot stand still)
@@ -300,15 +302,10 @@ class Controller:
         self._stand_after_jump = False
         self._stop_plan = False
         self._arrived = False
-        label = np.asarray(a["edge_label"])
-        # a jump is its flight, not the standing frames around it in the same clip
-        self._jump_edges = (
-            (label == self._jump) & flight_edges(a) if self._jump is not None else None
+        # per graph, computed once (a harness or a game may make many controllers)
+        self._jump_edges, self._jump_hops, self._run_hops = self._search.cached_per_graph(
+            _ROUTES, graph, (self._jump, self._run), self._action_routes
         )
-        self._jump_hops = (
-            self._label_routes(self._jump_edges) if self._jump is not None else None
-        )
-        self._run_hops = self._label_routes(label == self._run) if self._run is not None else None
         from motiongraph.footlock import FootLocker, fk_pose
 
         self._fk = fk_pose
@@ -1005,6 +1002,17 @@ class Controller:
         if len(cand) == 0:
             cand = np.flatnonzero(a["edge_kind"] == CLIP)
         return int(cand[len(cand) // 2]) if len(cand) else 0
+
+    def _action_routes(self, a) -> tuple:
+        """Jump edges (a jump is its flight, not the standing frames around it in the same
+        clip), and each node's first edge toward a jump and toward a run edge."""
+        from motiongraph.contacts import flight_edges
+
+        label = np.asarray(a["edge_label"])
+        jump_edges = (label == self._jump) & flight_edges(a) if self._jump is not None else None
+        jump_hops = self._label_routes(jump_edges) if self._jump is not None else None
+        run_hops = self._label_routes(label == self._run) if self._run is not None else None
+        return jump_edges, jump_hops, run_hops
 
     def _label_routes(self, goal: np.ndarray) -> np.ndarray:
         """(N,) for each node, the first edge of the quickest route to an edge in ``goal``

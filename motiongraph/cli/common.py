@@ -64,3 +64,18 @@ def run_cli(
         )
         return 1
     return 0 if code is None else int(code)
+
+
+def check_turn_assist(deg_s: float) -> float:
+    """The ``--turn-assist`` rate (degrees per second) of mgplay and mgsynth, checked.
+
+    Raises
+    ------
+    MotionGraphError
+        Outside 0 to 720.
+    """
+    if not 0.0 <= deg_s <= 720.0:
+        raise MotionGraphError(
+            f"--turn-assist expects 0 to 720 degrees per second, found {deg_s:g}"
+        )
+    return deg_s

@@ -6,7 +6,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from motiongraph.cli.common import run_cli
+from motiongraph.cli.common import check_turn_assist, run_cli
 from motiongraph.errors import MotionGraphError
 
 
@@ -48,12 +48,9 @@ def _main(argv: Sequence[str] | None) -> int:
         from motiongraph.assist import AssistParams
         from motiongraph.pathfollow import follow_path, load_path
 
-        if not 0.0 <= args.turn_assist <= 720.0:
-            raise MotionGraphError(
-                f"--turn-assist expects 0 to 720 degrees per second, found {args.turn_assist:g}"
-            )
         points = load_path(args.path)
-        motion, info = follow_path(graph, points, assist=AssistParams(args.turn_assist))
+        rate = check_turn_assist(args.turn_assist)
+        motion, info = follow_path(graph, points, assist=AssistParams(rate))
         summary = (f"followed {len(points)} points: RMS error {info['rms_m']:.2f} m, "
                    f"max {info['max_m']:.2f} m")
     files = save_motion(args.output, motion)
