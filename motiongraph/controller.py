@@ -24,7 +24,7 @@ import numpy as np
 from motiongraph import planar, quat
 from motiongraph.assist import AssistParams, apply_to_pose, assist_step, pivot, rotate_about
 from motiongraph.baked import MotionGraph
-from motiongraph.graph import CLIP
+from motiongraph.graph import CLIP, quickest_routes
 from motiongraph.playback import (
     EdgeSegment,
     edge_segment,
@@ -472,8 +472,9 @@ class Controller:
         settled = self._pending_research and self.time - self._input_changed_t >= 0.05
         if self._target is None:
             self._drop_job()
+        planning = self._job is not None
         if self._target is not None:
-            if self._job is not None:
+            if planning:
                 self._run_job(self.params.plan_slice_s)
             elif not self._queue and self._stop_plan and self._plan_complete:
                 pass  # the plan has walked into the standing loop; it stands next edge
@@ -491,8 +492,8 @@ class Controller:
             self._last_search_t = self.time
         elif due or settled or not self._queue:
             self._steer()
-        if settled:
-            self._pending_research = False
+        if settled and not planning:
+            self._pending_research = False  # (a change during a plan is taken up after it)
 
     def _advance(self, dt: float) -> None:
         self._edge_time += dt
@@ -924,7 +925,7 @@ class Controller:
             inertial = self.__dict__.get("_inertia") is not None
             hit = edge_segment(self.graph, edge, switch=inertial)
             if len(cache) >= self.LOCAL_CACHE_EDGES:
-                cache.clear()
+                del cache[next(iter(cache))]  # the oldest
             cache[edge] = hit
         return hit
 
@@ -1016,33 +1017,14 @@ class Controller:
 
     def _label_routes(self, goal: np.ndarray) -> np.ndarray:
         """(N,) for each node, the first edge of the quickest route to an edge in ``goal``
-        ((E,) mask; -1: none). A reverse Dijkstra from those edges' sources over edge
-        durations, once at load."""
-        import heapq
-
+        ((E,) mask; -1: none), by edge durations: at a goal edge's source, that edge."""
         a = self._a
-        n = self.graph.num_nodes
-        dist = np.full(n, np.inf)
-        hop = np.full(n, -1, dtype=np.int64)
-        incoming: list[list[int]] = [[] for _ in range(n)]
-        for e in range(self.graph.num_edges):
-            incoming[int(a["edge_dst"][e])].append(e)
-        heap: list[tuple[float, int]] = []
-        for e in np.flatnonzero(goal):
-            s = int(a["edge_src"][e])
-            if dist[s] > 0:
-                dist[s] = 0.0
-                hop[s] = int(e)
-                heapq.heappush(heap, (0.0, s))
-        while heap:
-            d, v = heapq.heappop(heap)
-            if d > dist[v]:
-                continue
-            for e in incoming[v]:
-                u = int(a["edge_src"][e])
-                nd = d + float(a["edge_duration"][e])
-                if nd < dist[u]:
-                    dist[u] = nd
-                    hop[u] = e
-                    heapq.heappush(heap, (nd, u))
+        src = np.asarray(a["edge_src"], dtype=np.int64)
+        nodes = np.zeros(self.graph.num_nodes, dtype=bool)
+        first = np.full(self.graph.num_nodes, -1, dtype=np.int64)
+        for e in np.flatnonzero(goal)[::-1]:  # the lowest goal edge of a node wins
+            nodes[src[e]] = True
+            first[src[e]] = e
+        _, hop, _ = quickest_routes(src, np.asarray(a["edge_dst"], dtype=np.int64),
+                                    np.asarray(a["edge_duration"]), nodes, first)
         return hop

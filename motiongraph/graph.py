@@ -297,3 +297,58 @@ def _interp_rows(path: np.ndarray, ts: np.ndarray) -> np.ndarray:
     i1 = np.clip(i0 + 1, 0, len(path) - 1)
     a = (ts - i0)[:, None]
     return path[i0] * (1 - a) + path[i1] * a
+
+
+def quickest_routes(
+    src: np.ndarray, dst: np.ndarray, price: np.ndarray, goal: np.ndarray,
+    goal_hop: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """Each node's cheapest way to a goal node: one reverse Dijkstra over the edges.
+
+    Parameters
+    ----------
+    src, dst : (E,) int
+        Edge ends.
+    price : (E,) float
+        Non-negative edge costs.
+    goal : (N,) bool
+        Goal nodes (cost 0).
+    goal_hop : (N,) int, optional
+        The first edge to report at goal nodes (default -1: none).
+
+    Returns
+    -------
+    cost : (N,) float64
+        Inf where no goal is reachable.
+    hop : (N,) int64
+        First edge of the cheapest route; at goal nodes ``goal_hop`` (or -1).
+    order : list of int
+        Nodes in the order they were settled (cheapest first), so that a node's next node
+        always comes before it.
+    """
+    import heapq
+
+    n = len(goal)
+    cost = np.full(n, np.inf)
+    hop = np.full(n, -1, dtype=np.int64) if goal_hop is None else np.array(goal_hop, np.int64)
+    incoming: list[list[int]] = [[] for _ in range(n)]
+    for e, d in enumerate(dst.tolist()):
+        incoming[d].append(e)
+    src_l, price_l = src.tolist(), np.asarray(price, dtype=np.float64).tolist()
+    heap = [(0.0, int(v)) for v in np.flatnonzero(goal)]
+    cost[goal] = 0.0
+    heapq.heapify(heap)
+    order: list[int] = []
+    while heap:
+        d, v = heapq.heappop(heap)
+        if d > cost[v]:
+            continue
+        order.append(v)
+        for e in incoming[v]:
+            u = src_l[e]
+            nd = d + price_l[e]
+            if nd < cost[u]:
+                cost[u] = nd
+                hop[u] = e
+                heapq.heappush(heap, (nd, u))
+    return cost, hop, order

@@ -13,7 +13,6 @@ click-to-go walk standing at the target, and the controller to idle once it is t
 
 from __future__ import annotations
 
-import heapq
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -23,7 +22,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from motiongraph import planar
-from motiongraph.graph import CLIP
+from motiongraph.graph import CLIP, quickest_routes
 from motiongraph.search import cached_per_graph
 
 #: Standing: the root moves slower than this along the whole edge, m/s ...
@@ -138,27 +137,7 @@ def _compute(a: Mapping[str, np.ndarray], labels) -> IdleRoutes | None:
     label = np.asarray(a["edge_label"], dtype=np.int64)
     jump = labels.index("jump") if "jump" in labels else -1
     price = dur * np.where((label == jump) & ~stand, JUMP_PENALTY, 1.0)
-    cost = np.full(n_nodes, np.inf)
-    hop = np.full(n_nodes, -1, dtype=np.int64)
-    incoming: list[list[int]] = [[] for _ in range(n_nodes)]
-    for e in range(len(src)):
-        incoming[int(dst[e])].append(e)
-    heap = [(0.0, int(v)) for v in np.flatnonzero(node)]
-    cost[node] = 0.0
-    heapq.heapify(heap)
-    order = []
-    while heap:
-        d, v = heapq.heappop(heap)
-        if d > cost[v]:
-            continue
-        order.append(v)
-        for e in incoming[v]:
-            u = int(src[e])
-            nd = d + price[e]
-            if nd < cost[u]:
-                cost[u] = nd
-                hop[u] = e
-                heapq.heappush(heap, (nd, u))
+    cost, hop, order = quickest_routes(src, dst, price, node)
     # where each route ends, in the node's frame: settled in order of cost, so a node's
     # next node is always done before it
     end = np.zeros((n_nodes, 3))
