@@ -34,7 +34,7 @@ STAND_RISE_M = 0.05
 JUMP_PENALTY = 5.0
 
 #: Time step of the route tracks (see :attr:`IdleRoutes.track`), seconds.
-TRACK_DT_S = 0.1
+TRACK_DT_S = 0.05
 
 _CACHE: dict[tuple, Any] = {}
 

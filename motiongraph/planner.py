@@ -284,7 +284,10 @@ def astar_iter(
         f_cost, f_x, f_z, f_time, f_track, f_dt = finish
 
         def first_inside(n: int, th: float, x: float, z: float) -> float:
-            """Seconds along node n's finishing route until the root is within the radius."""
+            """Seconds along node n's finishing route until the root is within the radius
+            (0 if it is at the node already; else to the track's step)."""
+            if (x - gx) ** 2 + (z - gz) ** 2 <= r2:
+                return 0.0
             tr = f_track[n]
             ch, sh = cos(th), sin(th)
             wx = ch * tr[:, 0] + sh * tr[:, 1] + (x - gx)
