@@ -475,7 +475,8 @@ class Controller:
         planning = self._job is not None
         if self._target is not None:
             if planning:
-                self._run_job(self.params.plan_slice_s)
+                self._run_job(self._click_slice() if self._job.kind == "click"
+                              else self.params.plan_slice_s)
             elif not self._queue and self._stop_plan and self._plan_complete:
                 pass  # the plan has walked into the standing loop; it stands next edge
             elif not self._queue or settled or (due and not self._plan_complete):
@@ -602,9 +603,10 @@ class Controller:
         if result.edges:
             self._queue = list(result.edges)
 
-    def _plan(self) -> None:
+    def _plan(self, urgent: bool = False) -> None:
         """A* to the target; where A* only finds a partial plan within its budget, steer
-        toward the target by branch-and-bound instead, and plan again soon."""
+        toward the target by branch-and-bound instead, and plan again soon. ``urgent``:
+        the plan is needed now (the edge playing ends this tick)."""
         node, pose = self._end_state()
         t0 = time.perf_counter()
         target = np.array(self._target)
@@ -616,14 +618,16 @@ class Controller:
             return  # a complete A* plan is being followed: keep it (refined once a second)
         if not gated:
             # A* at most once a second while it only finds partial plans: a plan that
-            # ends standing at the target and the quickest walk through it, within this
-            # tick (refinements later run a slice a tick)
+            # ends standing at the target and the quickest walk through it, from where the
+            # edge playing ends, spread over the ticks left on that edge
             self._last_astar_t = self.time
             self._new_target = False
             self._plan_complete = False
             self.search_ms += (time.perf_counter() - t0) * 1e3
             self._start_job("click", [])
-            self._run_job(math.inf)  # adds its own time to search_ms
+            self._run_job(math.inf if urgent else self._click_slice())  # adds its own time
+            if self._job is not None:
+                return  # planning goes on next tick; the edge playing goes on meanwhile
             t0 = time.perf_counter()
             reached = self._plan_complete
             edges = list(self._queue)
@@ -727,6 +731,14 @@ class Controller:
             self._adopt_click(*result, job, remaining)
         else:
             self._adopt_refinement(result, job, remaining)
+
+    def _click_slice(self) -> float:
+        """This tick's share of a click's planning budget: what is left of it over the
+        ticks left on the edge playing, where the plan starts (at least a slice)."""
+        job = self._job
+        left = self.params.plan_budget_s - (job.clock() if job is not None else 0.0)
+        ticks = max(1, int((self._time_to_node() - self.time) / self._dt + 1e-9))
+        return max(self.params.plan_slice_s, left / ticks)
 
     def _lead(self, edges: list[int], budget_s: float) -> list[int]:
         """The first of ``edges`` to walk while a plan of ``budget_s`` runs a slice a tick
@@ -864,7 +876,7 @@ class Controller:
                 return e
         if not self._queue:
             if self._target is not None:
-                self._plan()
+                self._plan(urgent=True)
             elif self._jump_requested:
                 self._route_to_jump()
             elif self._idling:

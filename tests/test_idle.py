@@ -200,20 +200,26 @@ def test_refinements_run_a_slice_a_tick_and_the_click_still_ends_standing(defaul
     ctl = Controller(default_graph, params, clock=clock)
     start = ctl.pose.root
     target = (float(start[0]) - 1.5, float(start[2]) + 7.0)
-    ctl.step(DT, Command(frozenset(), target, 0.0))  # the click's own plan: this tick
-    slices, spanning = [], 0
+    before = clock.t
+    ctl.step(DT, Command(frozenset(), target, 0.0))
+    click = [clock.t - before]  # the click's own plan: spread over the edge playing
+    refine, spanning = [], 0
     for _ in range(round(20.0 / DT)):
+        kind = ctl._job.kind if ctl._job is not None else None
         before = clock.t
         ctl.step(DT, Command())
-        slices.append(clock.t - before)
-        spanning += ctl._job is not None  # a refinement goes on next tick
+        (click if kind == "click" else refine).append(clock.t - before)
+        spanning += ctl._job is not None and ctl._job.kind == "refine"
         if ctl.standing:
             break
     assert ctl.standing
     assert math.hypot(ctl.pose.root[0] - target[0], ctl.pose.root[2] - target[1]) <= 0.5
-    assert spanning >= 1
-    # no tick planned for much longer than a slice (a few reads of the clock over)
-    assert max(slices) < 0.008 + 0.004
+    assert spanning >= 1  # a refinement went on over ticks
+    # no refinement tick planned for much longer than a slice (a few clock reads over),
+    # and the click's plan kept to its budget however it was spread
+    assert max(refine) < 0.008 + 0.004
+    assert sum(click) < 0.045 + 0.01
+
 
 
 def test_a_click_while_standing_walks_to_the_new_point_and_stands_there(default_graph):
