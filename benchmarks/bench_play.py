@@ -63,13 +63,14 @@ def main() -> int:
             finally:
                 x.send_signal(signal.SIGTERM)
                 x.wait()
-    print("| mode | frames | mean fps | p50 ms | p99 ms | max ms "
+    print("| mode | frames | mean fps | p50 ms | p99 ms | max ms (at s) "
           "| verdict (≥ 60 fps, p99 ≤ 20 ms) |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for name, s in rows:
         ok = s["fps_mean"] >= 60 and s["frame_ms_p99"] <= 20
         print(f"| {name} | {s['frames']} | {s['fps_mean']:.1f} | {s['frame_ms_p50']:.1f} | "
-              f"{s['frame_ms_p99']:.1f} | {s['frame_ms_max']:.1f} | {'met' if ok else 'MISSED'} |")
+              f"{s['frame_ms_p99']:.1f} | {s['frame_ms_max']:.1f} ({s['frame_max_at_s']:.1f}) "
+              f"| {'met' if ok else 'MISSED'} |")
     return 0
 
 

@@ -103,6 +103,7 @@ class GameApp:
         self.recorded_held: set[str] = set()
         self.last_camera = 0.0
         self.all_frame_times: list[float] = []
+        self.frame_sim_times: list[float] = []
         self.parents = graph.skeleton.parents
         self.radii = _bone_radii(graph)
 
@@ -174,6 +175,7 @@ class GameApp:
                 frame_times.append(frame_dt)
                 if self.stats_path and frames > 0:
                     self.all_frame_times.append(now - self._frame_start)
+                    self.frame_sim_times.append(self.sim_time)
                 self._frame_start = now
                 for ev in window.poll_events():
                     action = inputs.handle(ev, window.size)
@@ -332,6 +334,9 @@ class GameApp:
                 "frame_ms_p50": float(np.percentile(ft, 50) * 1e3),
                 "frame_ms_p99": float(np.percentile(ft, 99) * 1e3),
                 "frame_ms_max": float(ft.max() * 1e3),
+                # when the longest frame ended, in simulation seconds (what the run did then)
+                "frame_max_at_s": (round(float(self.frame_sim_times[int(ft.argmax())]), 3)
+                                   if self.frame_sim_times else 0.0),
                 "sim_seconds": round(self.sim_time, 6),
             })
         if self.record_path and roots:

@@ -91,8 +91,9 @@ class ControllerParams:
     plan_slice_s : float
         Planning time per tick of the refinements: each runs a slice a tick, from the end
         of the next edges, while the character walks on (a plan still unfinished when it
-        is needed is finished then). A click's own A* runs within its tick: planning it
-        from a few edges ahead instead, a slice a tick, made arrivals up to 0.8 s later.
+        is needed is finished then). A click's own A* starts where the edge playing ends
+        and spreads ``plan_budget_s`` over the ticks left on it (at least a slice a
+        tick): planning it from a few edges ahead instead made arrivals up to 0.8 s later.
     """
 
     replan_interval_s: float = 0.1
