@@ -18,8 +18,9 @@ a first weighted pass (f = g + 3 h plus a turning term) finds a plan in a few mi
 then passes with ε = 2, 1.5 and 1 look for cheaper plans, pruned by the best cost so far,
 until the budget ends. Only a finished ε = 1 pass proves the plan optimal.
 
-The kernel (:func:`astar`) runs on the plain per-edge tables of
-:func:`motiongraph.search.edge_tables`; :func:`plan_to_target` is the wrapper.
+The kernel (:func:`astar_iter`) runs on the plain per-edge tables of
+:func:`motiongraph.search.edge_tables`; :func:`plan_iter` and :func:`plan_to_target` are
+the wrappers.
 """
 
 from __future__ import annotations
@@ -52,10 +53,10 @@ _COSTS: dict[tuple, tuple[weakref.ref[Any], tuple[list[float], list[float]]]] = 
 #: ε = 3 reaches most targets 2-15 m away on the bundled graph within a few milliseconds,
 #: while plain A* (ε = 1) needs 10⁵-10⁶ expansions there, seconds in Python.
 HEURISTIC_WEIGHTS = (3.0, 2.0, 1.5, 1.0)
-#: Turning term of the inflated passes, seconds per radian of bearing (see :func:`astar`).
+#: Turning term of the inflated passes, seconds per radian of bearing (see :func:`astar_iter`).
 TURN_S_PER_RAD = 1.0
 #: Weight of a finishing route's time after the root is within the goal radius (the stop
-#: itself), against 1 for the time before it (see :func:`astar`).
+#: itself), against 1 for the time before it (see :func:`astar_iter`).
 FINISH_REST_WEIGHT = 0.25
 #: Time to free a pass's records, as a fraction of the time the pass took (measured).
 TEARDOWN = 0.03
@@ -141,7 +142,7 @@ def heuristic_s(
     """A lower bound on the time from floor point (x, z) to within ``radius`` of the target.
 
     ``max(0, distance − radius) / speed``, seconds, with ``speed`` the top speed in m/s
-    (:func:`motiongraph.search.top_speed`); :func:`astar` inlines the same expression.
+    (:func:`motiongraph.search.top_speed`); :func:`astar_iter` inlines the same expression.
     """
     return max(0.0, math.hypot(target_x - x, target_z - z) - radius) / speed
 
@@ -185,12 +186,6 @@ def drive(steps: Generator[None, None, Any]) -> Any:
 #: A planning generator yields after every this many expansions, so a caller can spread a
 #: plan over several ticks (:class:`motiongraph.controller.Controller` does).
 YIELD_EVERY = 32
-
-
-def astar(*args: Any, **kwargs: Any) -> tuple[list[int], bool, float, int, int, float, float,
-                                              bool]:
-    """One A* pass, run to its end: :func:`astar_iter` with the same arguments."""
-    return drive(astar_iter(*args, **kwargs))
 
 
 def astar_iter(
@@ -521,7 +516,7 @@ def plan_iter(
     heuristic_weights : sequence of float
         ε of each pass, each >= 1; ``(1.0,)`` is plain A* only.
     turn_s_per_rad : float
-        Turning term of the passes with ε > 1 (see :func:`astar`), seconds per radian.
+        Turning term of the passes with ε > 1 (see :func:`astar_iter`), seconds per radian.
     finish : IdleRoutes, optional
         End standing: every walk continues with its last node's route into the standing
         loop (:func:`motiongraph.idle.idle_routes`), and the goal is that this route *ends*
