@@ -26,13 +26,13 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_distance import best_time, gemm_gflops, per_row_baseline
 
-from motiongraph import distance
-from motiongraph.assets import default_manifest
-from motiongraph.baked import MotionGraph
-from motiongraph.build import BuildParams, build
-from motiongraph.clipset import load_clipset
-from motiongraph.manifest import read_manifest
-from motiongraph.transitions import TransitionParams, joint_weights
+from motiongraph.build import distance
+from motiongraph.build.assets import default_manifest
+from motiongraph.build.clipset import load_clipset
+from motiongraph.build.manifest import read_manifest
+from motiongraph.build.pipeline import BuildParams, build
+from motiongraph.build.transitions import TransitionParams, joint_weights
+from motiongraph.runtime.graph import MotionGraph
 
 
 def main(argv=None) -> int:

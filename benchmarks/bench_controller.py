@@ -28,13 +28,13 @@ from pathlib import Path
 
 import numpy as np
 
-from motiongraph.assist import AssistParams
-from motiongraph.baked import MotionGraph
-from motiongraph.controller import Command, Controller, ControllerParams
-from motiongraph.fk import forward_kinematics
-from motiongraph.motion import Motion
-from motiongraph.pathfollow import follow_path
-from motiongraph.quality import foot_skate, max_joint_jump
+from motiongraph.core.fk import forward_kinematics
+from motiongraph.core.motion import Motion
+from motiongraph.runtime.assist import AssistParams
+from motiongraph.runtime.controller import Command, Controller, ControllerParams
+from motiongraph.runtime.graph import MotionGraph
+from motiongraph.sim.pathfollow import follow_path
+from motiongraph.sim.quality import foot_skate, max_joint_jump
 
 DT = 1.0 / 60.0
 

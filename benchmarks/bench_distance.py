@@ -1,8 +1,8 @@
-"""Benchmark of the tiled window-distance scan (motiongraph.distance).
+"""Benchmark of the tiled window-distance scan (motiongraph.build.distance).
 
 Measures, in one run on the same synthetic data:
 
-1. the tiled local-minimum scan (:func:`motiongraph.distance.find_local_minima`), in window
+1. the tiled local-minimum scan (:func:`motiongraph.build.distance.find_local_minima`), in window
    pairs per second over the whole N×N image (both triangles count, since the result holds
    both directions);
 2. a plain per-row numpy baseline: for each row a, the closed form vectorised over all b
@@ -30,7 +30,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from motiongraph import distance as dm
+from motiongraph.build import distance as dm
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from motiongraph.amc import read_amc
-from motiongraph.asf import AsfFile, read_asf
-from motiongraph.fk import forward_kinematics
+from motiongraph.core.fk import forward_kinematics
+from motiongraph.mocap.amc import read_amc
+from motiongraph.mocap.asf import AsfFile, read_asf
 
 CMU = Path(__file__).parent.parent / "assets" / "mocap" / "cmu16"
 

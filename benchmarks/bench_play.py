@@ -28,7 +28,7 @@ def run(graph: str, env: dict, tmp: Path, tag: str) -> dict:
     script = tmp / "bench.json"
     script.write_text(json.dumps(SCRIPT))
     stats = tmp / f"stats_{tag}.json"
-    args = [sys.executable, "-m", "game.play", graph, "--script", str(script), "--stats",
+    args = [sys.executable, "-m", "game.play.main", graph, "--script", str(script), "--stats",
             str(stats)]
     if tag == "offscreen":
         args.append("--offscreen")

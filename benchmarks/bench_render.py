@@ -132,9 +132,9 @@ def run_child(frames: int, size: tuple[int, int], offscreen: bool, screenshot: s
     from game.window import Window, configure_platform
 
     configure_platform(offscreen)
-    from game.camera import FollowCamera
-    from game.hud import Hud
-    from game.renderer import Renderer, Scene, gl
+    from game.render.camera import FollowCamera
+    from game.render.hud import Hud
+    from game.render.renderer import Renderer, Scene, gl
 
     win = Window(size=size, title="bench_render", offscreen=offscreen, resizable=False,
                  samples=samples)

@@ -1,11 +1,11 @@
-"""Benchmark of the walk searches (motiongraph.search, motiongraph.planner) on a baked graph.
+"""Benchmark of the walk searches (motiongraph.runtime.search and .planner) on a baked graph.
 
 Measures, in one run on the same graph:
 
-1. steering (:func:`motiongraph.search.steer_search`): ms per call over random start nodes and
-   wanted headings at the default 1.5 s horizon and 4 ms budget, and how close the anytime
-   answer is to the optimum (a few calls are also searched to the end);
-2. click-to-go (:func:`motiongraph.planner.plan_to_target`): ms per call over random targets
+1. steering (:func:`motiongraph.runtime.search.steer_search`): ms per call over random
+   start nodes and wanted headings at the default 1.5 s horizon and 4 ms budget, and how
+   close the anytime answer is to the optimum (a few calls are also searched to the end);
+2. click-to-go (:func:`motiongraph.runtime.planner.plan_to_target`): ms per call over random targets
    2–15 m away with the default 50 ms budget, the success rate, and the time to the first
    plan (the first, inflated pass alone);
 3. the pruning ratio: branch and bound run to the end against a plain exhaustive depth-first
@@ -34,9 +34,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from motiongraph.baked import MotionGraph
-from motiongraph.planner import plan_to_target
-from motiongraph.search import SearchWeights, edge_tables, steer_search
+from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.planner import plan_to_target
+from motiongraph.runtime.search import SearchWeights, edge_tables, steer_search
 
 
 def build_parser() -> argparse.ArgumentParser:

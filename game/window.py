@@ -9,11 +9,11 @@ Platform selection
 PyOpenGL chooses GLX or EGL once, when ``OpenGL.GL`` is first imported, from
 ``PYOPENGL_PLATFORM``; SDL chooses its video driver from ``SDL_VIDEODRIVER`` when the display
 starts. Both must agree, so :func:`configure_platform` sets the environment and must run before
-anything imports ``OpenGL.GL``. :class:`Window` calls it itself, and :mod:`game.renderer` and
-:mod:`game.hud` import OpenGL lazily, so an app that creates its ``Window`` before drawing needs
-nothing more. An app that imports OpenGL earlier must call ``configure_platform(offscreen)``
-first. pygame and OpenGL are imported lazily here too, after the environment is set (pygame
-reads ``PYGAME_HIDE_SUPPORT_PROMPT`` at import).
+anything imports ``OpenGL.GL``. :class:`Window` calls it itself, and
+:mod:`game.render.renderer` and :mod:`game.render.hud` import OpenGL lazily, so an app that
+creates its ``Window`` before drawing needs nothing more. An app that imports OpenGL earlier
+must call ``configure_platform(offscreen)`` first. pygame and OpenGL are imported lazily here
+too, after the environment is set (pygame reads ``PYGAME_HIDE_SUPPORT_PROMPT`` at import).
 
 Offscreen mode (``offscreen=True`` or ``SDL_VIDEODRIVER=offscreen`` in the environment) uses
 SDL's offscreen driver with EGL: a real GL context and framebuffer with no X server, for tests,
@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from motiongraph.errors import MotionGraphError
+from motiongraph.core.errors import MotionGraphError
 
 log = logging.getLogger(__name__)
 

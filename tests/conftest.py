@@ -25,7 +25,7 @@ def default_graph_path(tmp_path_factory):
 @_pytest.fixture(scope="session")
 def default_graph(default_graph_path):
     """The bundled graph, loaded."""
-    from motiongraph.baked import MotionGraph
+    from motiongraph.runtime.graph import MotionGraph
 
     return MotionGraph.load(default_graph_path)
 
@@ -41,7 +41,7 @@ BVH_16_15 = MOCAP_DIR / "bvh" / "16_15.bvh"
 @_pytest.fixture(scope="session")
 def cmu_asf():
     """The parsed CMU subject-16 skeleton file."""
-    from motiongraph.asf import read_asf
+    from motiongraph.mocap.asf import read_asf
 
     return read_asf(CMU_ASF)
 
@@ -49,7 +49,7 @@ def cmu_asf():
 @_pytest.fixture(scope="session")
 def amc_16_15(cmu_asf):
     """Take 16_15 (walk, 471 frames at 120 Hz) from its AMC file."""
-    from motiongraph.amc import read_amc
+    from motiongraph.mocap.amc import read_amc
 
     return read_amc(CMU_DIR / "16_15.amc", cmu_asf)
 
@@ -57,7 +57,7 @@ def amc_16_15(cmu_asf):
 @_pytest.fixture(scope="session")
 def bvh_16_15():
     """Take 16_15 from the MotionBuilder BVH conversion (cm, 120 Hz)."""
-    from motiongraph.bvh import read_bvh
+    from motiongraph.mocap.bvh import read_bvh
 
     return read_bvh(BVH_16_15)
 

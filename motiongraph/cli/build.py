@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from motiongraph.cli.common import run_cli
-from motiongraph.errors import BuildError
+from motiongraph.core.errors import BuildError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -53,8 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _params(args: argparse.Namespace):
-    from motiongraph.build import BuildParams
-    from motiongraph.transitions import TransitionParams
+    from motiongraph.build.pipeline import BuildParams
+    from motiongraph.build.transitions import TransitionParams
 
     weights = {}
     for item in args.joint_weight:
@@ -122,8 +122,8 @@ class _Bars:
 
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
-    from motiongraph.assets import default_manifest
-    from motiongraph.build import build, specs_from_paths
+    from motiongraph.build.assets import default_manifest
+    from motiongraph.build.pipeline import build, specs_from_paths
 
     params = _params(args)
     clips = args.clips or [str(default_manifest())]
@@ -147,7 +147,7 @@ def _main(argv: Sequence[str] | None) -> int:
         bars.close()
     total = time.perf_counter() - t0
     if args.report:
-        from motiongraph.report import write_report
+        from motiongraph.build.report import write_report
 
         t1 = time.perf_counter()
         write_report(args.report, result, clip_pair=args.report_clips)

@@ -6,7 +6,7 @@ import logging
 import sys
 from collections.abc import Callable, Sequence
 
-from motiongraph.errors import MotionGraphError
+from motiongraph.core.errors import MotionGraphError
 
 #: Exit code for bad input (a malformed file, a bad option value).
 EXIT_BAD_INPUT = 2

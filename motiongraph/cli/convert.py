@@ -24,16 +24,16 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from motiongraph import conventions
-from motiongraph.amc import CMU_FPS, read_amc
-from motiongraph.amc_writer import write_amc
-from motiongraph.asf import AsfFile, asf_path_for, read_asf
-from motiongraph.bvh import read_bvh
-from motiongraph.bvh_writer import write_bvh
 from motiongraph.cli.common import run_cli
-from motiongraph.errors import FormatError, MotionGraphError
-from motiongraph.motion import Motion, RawChannels
-from motiongraph.resample import resample
+from motiongraph.core import conventions
+from motiongraph.core.errors import FormatError, MotionGraphError
+from motiongraph.core.motion import Motion, RawChannels
+from motiongraph.core.resample import resample
+from motiongraph.mocap.amc import CMU_FPS, read_amc
+from motiongraph.mocap.amc_writer import write_amc
+from motiongraph.mocap.asf import AsfFile, asf_path_for, read_asf
+from motiongraph.mocap.bvh import read_bvh
+from motiongraph.mocap.bvh_writer import write_bvh
 
 PROG = "mgconvert"
 

@@ -20,7 +20,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def graph_summary(path: str) -> dict:
     """The summary of a graph file as a JSON-serialisable dict."""
-    from motiongraph.baked import MotionGraph
+    from motiongraph.runtime.graph import MotionGraph
 
     g = MotionGraph.load(path)
     s = g.meta["stats"]

@@ -7,7 +7,7 @@ import sys
 from collections.abc import Sequence
 
 from motiongraph.cli.common import check_turn_assist, run_cli
-from motiongraph.errors import MotionGraphError
+from motiongraph.core.errors import MotionGraphError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -30,12 +30,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
-    from motiongraph.baked import MotionGraph
-    from motiongraph.export import save_motion
+    from motiongraph.mocap.save import save_motion
+    from motiongraph.runtime.graph import MotionGraph
 
     graph = MotionGraph.load(args.graph)
     if args.random is not None:
-        from motiongraph.playback import play_walk, random_walk
+        from motiongraph.runtime.playback import play_walk, random_walk
 
         if not 0 < args.random <= 24 * 3600:
             raise MotionGraphError("--random expects seconds between 0 and 86400")
@@ -45,8 +45,8 @@ def _main(argv: Sequence[str] | None) -> int:
         motion = motion.slice(0, n)
         summary = f"random walk of {len(edges)} edges"
     else:
-        from motiongraph.assist import AssistParams
-        from motiongraph.pathfollow import follow_path, load_path
+        from motiongraph.runtime.assist import AssistParams
+        from motiongraph.sim.pathfollow import follow_path, load_path
 
         points = load_path(args.path)
         rate = check_turn_assist(args.turn_assist)

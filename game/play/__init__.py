@@ -1,0 +1,2 @@
+"""``mgplay``: the game application and its command line.
+"""

@@ -1,0 +1,2 @@
+"""Drawing: the OpenGL renderer, meshes, the HUD and the camera.
+"""

@@ -1,0 +1,2 @@
+"""``mgview``: the clip and graph viewer and its time slider.
+"""

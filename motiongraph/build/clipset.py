@@ -1,0 +1,185 @@
+"""A set of clips on one skeleton at one frame rate: the frame table a graph is built on.
+
+All clips are concatenated into one table with per-clip start and stop indices
+(a struct of arrays; see :mod:`motiongraph.core.conventions`).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from motiongraph.mocap.asf import AsfFile, read_asf
+from motiongraph.core.errors import BuildError, FormatError
+from motiongraph.core.fk import forward_kinematics
+from motiongraph.core.graphfile import file_sha256
+from motiongraph.build.manifest import ClipSpec
+from motiongraph.mocap.load import load_motion
+from motiongraph.core.resample import resample
+from motiongraph.core.skeleton import Skeleton
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, eq=False)
+class ClipSet:
+    """Clips concatenated into one frame table.
+
+    Attributes
+    ----------
+    skeleton : Skeleton
+    fps : float
+        Rate of every frame in the table.
+    root_positions : (F, 3) float64, metres
+    rotations : (F, J, 4) float64, local quaternions
+    positions : (F, J, 3) float64, world joint positions, metres
+    starts, stops : (C,) int64
+        Clip c is frames ``starts[c]`` … ``stops[c] - 1``.
+    clip_names : tuple of str, (C,)
+    clip_labels : tuple of str, (C,)
+    source_paths : tuple of str, (C,)
+    source_sha256 : tuple of str, (C,)
+    source_first : (C,) int64
+        1-based source frame number of each clip's first table frame.
+    source_fps : (C,) float64
+        Rate of each source file.
+    """
+
+    skeleton: Skeleton
+    fps: float
+    root_positions: np.ndarray
+    rotations: np.ndarray
+    positions: np.ndarray
+    starts: np.ndarray
+    stops: np.ndarray
+    clip_names: tuple[str, ...]
+    clip_labels: tuple[str, ...]
+    source_paths: tuple[str, ...]
+    source_sha256: tuple[str, ...]
+    source_first: np.ndarray
+    source_fps: np.ndarray
+
+    @property
+    def num_frames(self) -> int:
+        """F, frames in the table."""
+        return int(self.root_positions.shape[0])
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """Distinct labels in first-seen order."""
+        return tuple(dict.fromkeys(self.clip_labels))
+
+    def frame_clip(self) -> np.ndarray:
+        """(F,) clip index of every frame."""
+        out = np.empty(self.num_frames, dtype=np.int64)
+        for c, (a, b) in enumerate(zip(self.starts, self.stops, strict=True)):
+            out[a:b] = c
+        return out
+
+    def source_frame(self, frames: np.ndarray) -> np.ndarray:
+        """1-based source-file frame numbers (float) of table frames ``frames``."""
+        frames = np.asarray(frames)
+        clip = self.frame_clip()[frames]
+        local = frames - self.starts[clip]
+        return self.source_first[clip] + local * (self.source_fps[clip] / self.fps)
+
+
+def load_clipset(
+    specs: Sequence[ClipSpec],
+    fps: float,
+    min_frames: int = 2,
+    progress: Callable[[int, int], None] | None = None,
+) -> ClipSet:
+    """Load, trim and resample clips, then pose them.
+
+    Parameters
+    ----------
+    specs : sequence of ClipSpec
+    fps : float
+        Rate of the table (each clip is resampled to it).
+    min_frames : int
+        Clips shorter than this after trimming and resampling are an error (the
+        transition window length).
+    progress : callable(done, total), optional
+
+    Raises
+    ------
+    BuildError
+        Clips on different skeletons, or a clip too short for the window.
+    FormatError
+        Unreadable clips.
+    """
+    if not specs:
+        raise BuildError("no clips to build from: give AMC/BVH files, folders or a manifest")
+    asf_cache: dict[Path, AsfFile] = {}
+    skeleton: Skeleton | None = None
+    first_name = ""
+    roots, rots, starts, stops = [], [], [], []
+    names, labels, paths, shas, firsts, src_fps = [], [], [], [], [], []
+    total = 0
+    for k, spec in enumerate(specs):
+        asf = None
+        if spec.path.suffix.lower() == ".amc" and spec.asf is not None:
+            key = spec.asf.resolve()
+            if key not in asf_cache:
+                asf_cache[key] = read_asf(spec.asf)
+            asf = asf_cache[key]
+        motion = load_motion(spec.path, asf=asf, fps=spec.fps)
+        n = motion.num_frames
+        first = 1 if spec.first is None else spec.first
+        last = n if spec.last is None else min(spec.last, n)
+        if first > n:
+            raise FormatError(spec.path, None, f"a trim inside its {n} frames", f"first = {first}")
+        source_rate = motion.fps
+        motion = resample(motion.slice(first - 1, last), fps)
+        if skeleton is None:
+            skeleton = motion.skeleton
+            first_name = spec.path.name
+        elif not skeleton.same_structure(motion.skeleton):
+            raise BuildError(
+                f"{spec.path}: its skeleton differs from that of {first_name}; "
+                "build one graph per skeleton (retarget the clips first)"
+            )
+        if motion.num_frames < min_frames:
+            raise BuildError(
+                f"{spec.path}: {motion.num_frames} frames at {fps:g} Hz after trimming, shorter "
+                f"than the transition window of {min_frames} frames; drop the clip or use a "
+                "shorter --window"
+            )
+        roots.append(motion.root_positions)
+        rots.append(motion.rotations)
+        starts.append(total)
+        total += motion.num_frames
+        stops.append(total)
+        names.append(spec.path.stem)
+        labels.append(spec.label)
+        paths.append(str(spec.path))
+        shas.append(file_sha256(spec.path))
+        firsts.append(first)
+        src_fps.append(source_rate)
+        if progress is not None:
+            progress(k + 1, len(specs))
+    assert skeleton is not None  # specs is non-empty
+    root = np.concatenate(roots)
+    rot = np.concatenate(rots)
+    positions, _ = forward_kinematics(skeleton=skeleton, root_positions=root, rotations=rot)
+    return ClipSet(
+        skeleton=skeleton,
+        fps=float(fps),
+        root_positions=root,
+        rotations=rot,
+        positions=positions,
+        starts=np.array(starts, dtype=np.int64),
+        stops=np.array(stops, dtype=np.int64),
+        clip_names=tuple(names),
+        clip_labels=tuple(labels),
+        source_paths=tuple(paths),
+        source_sha256=tuple(shas),
+        source_first=np.array(firsts, dtype=np.int64),
+        source_fps=np.array(src_fps, dtype=np.float64),
+    )
+

@@ -1,0 +1,113 @@
+"""Clip manifests: which files make a graph, with a label and optional trim for each.
+
+A manifest is a TOML file::
+
+    skeleton = "cmu16/16.asf"   # for AMC clips; relative to the manifest
+    fps = 120                   # rate of AMC clips (the format stores none)
+
+    [[clip]]
+    file = "cmu16/16_15.amc"
+    label = "walk"
+    first = 8                   # optional: 1-based first and last frame kept, inclusive
+    last = 461
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from motiongraph.core.errors import FormatError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+
+@dataclass(frozen=True)
+class ClipSpec:
+    """One clip to load.
+
+    Attributes
+    ----------
+    path : Path
+        The AMC or BVH file.
+    label : str
+        Behaviour label (walk, run, jump, stop, …); ``"motion"`` when unknown.
+    first, last : int or None
+        1-based inclusive frame range to keep (None: from the start / to the end).
+    asf : Path or None
+        Skeleton for AMC clips.
+    fps : float or None
+        Rate of AMC clips.
+    """
+
+    path: Path
+    label: str = "motion"
+    first: int | None = None
+    last: int | None = None
+    asf: Path | None = None
+    fps: float | None = None
+
+
+def read_manifest(path: str | os.PathLike[str]) -> list[ClipSpec]:
+    """Read a clip manifest.
+
+    Raises
+    ------
+    FormatError
+        Malformed TOML, missing keys, wrong types, or files that do not exist.
+    """
+    p = Path(path)
+    try:
+        with open(p, "rb") as handle:
+            data = tomllib.load(handle)
+    except FileNotFoundError:
+        raise FormatError(p, None, "a clip manifest", "no such file") from None
+    except tomllib.TOMLDecodeError as exc:
+        line = getattr(exc, "lineno", None)
+        msg = str(exc).split(" (at line")[0]
+        raise FormatError(p, line, "valid TOML", msg) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise FormatError(p, None, "a readable clip manifest", str(exc)) from None
+    base = p.parent
+    skeleton = data.get("skeleton")
+    if skeleton is not None and not isinstance(skeleton, str):
+        raise FormatError(p, None, "skeleton = \"FILE.asf\"", repr(skeleton))
+    fps = data.get("fps")
+    if fps is not None and (not isinstance(fps, (int, float)) or fps <= 0):
+        raise FormatError(p, None, "fps = a positive number", repr(fps))
+    clips = data.get("clip")
+    if not isinstance(clips, list) or not clips:
+        raise FormatError(p, None, "one or more [[clip]] tables", "none")
+    out = []
+    for k, entry in enumerate(clips, start=1):
+        where = f"clip {k}"
+        if not isinstance(entry, dict) or not isinstance(entry.get("file"), str):
+            raise FormatError(p, None, f"file = \"...\" in {where}", repr(entry)[:60])
+        file = base / entry["file"]
+        if not file.is_file():
+            raise FormatError(p, None, f"an existing file for {where}", str(file))
+        label = entry.get("label", "motion")
+        if not isinstance(label, str) or not label:
+            raise FormatError(p, None, f"label = \"NAME\" in {where}", repr(label))
+        first, last = entry.get("first"), entry.get("last")
+        for name, value in (("first", first), ("last", last)):
+            if value is not None and (not isinstance(value, int) or value < 1):
+                raise FormatError(p, None, f"{name} = a frame number ≥ 1 in {where}", repr(value))
+        if first is not None and last is not None and last < first:
+            raise FormatError(p, None, f"last ≥ first in {where}", f"{first}..{last}")
+        out.append(
+            ClipSpec(
+                path=file,
+                label=label,
+                first=first,
+                last=last,
+                asf=(base / skeleton) if skeleton else None,
+                fps=float(fps) if fps else None,
+            )
+        )
+    return out

@@ -1,0 +1,291 @@
+"""The motion graph: nodes at transition endpoints, edges for clip runs and transitions.
+
+Built offline from a :class:`~motiongraph.build.clipset.ClipSet` and a list of transitions
+(:mod:`motiongraph.build.transitions`), pruned to its largest strongly connected component, and
+annotated with what search needs without forward kinematics.
+
+Frames and edges
+----------------
+A node is a frame of the table: the frame about to be played. A clip edge from node u to
+node v plays frames u … v-1 of one clip. A transition edge from node i (in clip A) to node
+j+1 (in clip B) plays the k blended frames A_{i+p} ⊕ B_{j-k+1+p}, p = 0 … k-1, where B is
+first moved by the transition's alignment (θ, x0, z0) into A's coordinates; playback then
+continues at B_{j+1}. So every edge that leaves a node starts with that node's frame.
+
+Each edge's search data is in the *local frame of its first frame*: origin at that frame's
+root on the floor, +Z along its facing (see :func:`facing`).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from motiongraph.core import planar
+from motiongraph.core import quat
+from motiongraph.build.clipset import ClipSet
+from motiongraph.core.blend import blend_weights
+from motiongraph.core.graphschema import CLIP, TRANSITION
+
+log = logging.getLogger(__name__)
+
+#: Planar samples stored per edge for search.
+EDGE_SAMPLES = 8
+
+
+@dataclass(frozen=True, eq=False)
+class Transitions:
+    """Transitions between windows, as arrays of length T.
+
+    Attributes
+    ----------
+    src : (T,) int64
+        Table frame where the blend starts (the first frame of source window A_i).
+    dst : (T,) int64
+        Table frame of the first frame of the destination window, B_{j-k+1}.
+    cost : (T,) float64
+        Weighted RMS point distance of the aligned windows, metres.
+    align : (T, 3) float64
+        (θ, x0, z0): the planar transform that moves B's coordinates onto A's.
+    """
+
+    src: np.ndarray
+    dst: np.ndarray
+    cost: np.ndarray
+    align: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.src.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class GraphStructure:
+    """Nodes and edges (before or after pruning).
+
+    Attributes
+    ----------
+    node_frame : (N,) int64
+        Table frame of each node.
+    edge_src, edge_dst : (E,) int64
+        Node indices.
+    edge_kind : (E,) int8
+        CLIP or TRANSITION.
+    edge_frame : (E,) int64
+        First table frame played (the source node's frame).
+    edge_length : (E,) int64
+        Frames played along the edge.
+    edge_transition : (E,) int64
+        Index into the transitions for TRANSITION edges, -1 for clip edges.
+    edge_cost : (E,) float64
+        Transition cost in metres (0 for clip edges).
+    """
+
+    node_frame: np.ndarray
+    edge_src: np.ndarray
+    edge_dst: np.ndarray
+    edge_kind: np.ndarray
+    edge_frame: np.ndarray
+    edge_length: np.ndarray
+    edge_transition: np.ndarray
+    edge_cost: np.ndarray
+
+    @property
+    def num_nodes(self) -> int:
+        """N."""
+        return int(self.node_frame.shape[0])
+
+    @property
+    def num_edges(self) -> int:
+        """E."""
+        return int(self.edge_src.shape[0])
+
+
+def build_structure(clips: ClipSet, transitions: Transitions, window: int) -> GraphStructure:
+    """Nodes at transition endpoints and clip ends; clip edges and transition edges.
+
+    Parameters
+    ----------
+    clips : ClipSet
+    transitions : Transitions
+        Every transition must satisfy ``src + window <= stop(A)`` and
+        ``dst + window < stop(B)`` (the arrival frame exists).
+    window : int
+        k, frames in a blend.
+    """
+    frame_clip = clips.frame_clip()
+    arrive = transitions.dst + window
+    nodes = np.unique(
+        np.concatenate([clips.starts, clips.stops - 1, transitions.src, arrive])
+    )
+    node_of = {int(f): n for n, f in enumerate(nodes)}
+    src, dst, kind, first, length, tindex, cost = [], [], [], [], [], [], []
+    # clip edges between consecutive nodes of a clip
+    node_clip = frame_clip[nodes]
+    for n in range(len(nodes) - 1):
+        if node_clip[n] == node_clip[n + 1]:
+            src.append(n)
+            dst.append(n + 1)
+            kind.append(CLIP)
+            first.append(nodes[n])
+            length.append(nodes[n + 1] - nodes[n])
+            tindex.append(-1)
+            cost.append(0.0)
+    for t in range(len(transitions)):
+        src.append(node_of[int(transitions.src[t])])
+        dst.append(node_of[int(arrive[t])])
+        kind.append(TRANSITION)
+        first.append(transitions.src[t])
+        length.append(window)
+        tindex.append(t)
+        cost.append(transitions.cost[t])
+    return GraphStructure(
+        node_frame=nodes.astype(np.int64),
+        edge_src=np.array(src, dtype=np.int64),
+        edge_dst=np.array(dst, dtype=np.int64),
+        edge_kind=np.array(kind, dtype=np.int8),
+        edge_frame=np.array(first, dtype=np.int64),
+        edge_length=np.array(length, dtype=np.int64),
+        edge_transition=np.array(tindex, dtype=np.int64),
+        edge_cost=np.array(cost, dtype=np.float64),
+    )
+
+
+def strongly_connected(num_nodes: int, src: np.ndarray, dst: np.ndarray) -> tuple[int, np.ndarray]:
+    """Strongly connected components (Tarjan, via scipy.sparse.csgraph).
+
+    Returns
+    -------
+    count : int
+    labels : (N,) int component of each node
+    """
+    adj = csr_matrix(
+        (np.ones(len(src), dtype=np.int8), (src, dst)), shape=(num_nodes, num_nodes)
+    )
+    return connected_components(adj, directed=True, connection="strong")
+
+
+def prune(graph: GraphStructure) -> tuple[GraphStructure, np.ndarray]:
+    """Keep the largest strongly connected component.
+
+    Every kept node then has an exit, and every kept node (so every label that survives)
+    is reachable from every other.
+
+    Returns
+    -------
+    pruned : GraphStructure
+        Nodes renumbered in frame order; edges in (source node, kind, frame) order.
+    kept_nodes : (N_kept,) int64
+        Indices of the kept nodes in the input graph.
+    """
+    _, comp = strongly_connected(graph.num_nodes, graph.edge_src, graph.edge_dst)
+    sizes = np.bincount(comp)
+    # the component with the most frames of clip edges wins ties
+    best = int(np.argmax(sizes))
+    keep = comp == best
+    kept_nodes = np.flatnonzero(keep)
+    renumber = np.full(graph.num_nodes, -1, dtype=np.int64)
+    renumber[kept_nodes] = np.arange(len(kept_nodes))
+    e = keep[graph.edge_src] & keep[graph.edge_dst]
+    order = np.lexsort((graph.edge_frame[e], graph.edge_kind[e], renumber[graph.edge_src[e]]))
+    sel = np.flatnonzero(e)[order]
+    pruned = GraphStructure(
+        node_frame=graph.node_frame[kept_nodes],
+        edge_src=renumber[graph.edge_src[sel]],
+        edge_dst=renumber[graph.edge_dst[sel]],
+        edge_kind=graph.edge_kind[sel],
+        edge_frame=graph.edge_frame[sel],
+        edge_length=graph.edge_length[sel],
+        edge_transition=graph.edge_transition[sel],
+        edge_cost=graph.edge_cost[sel],
+    )
+    return pruned, kept_nodes
+
+
+def facing(clips: ClipSet, sigma_s: float = 0.2) -> np.ndarray:
+    """Facing of every frame, radians (heading convention), smoothed within each clip.
+
+    The root's yaw swings about ±10° with each stride; a Gaussian filter over
+    ``sigma_s`` seconds of the unwrapped yaw gives the direction the character is going
+    to, which is what a player steers. Any per-frame reference frame composes exactly;
+    this one only has to be stable.
+
+    Returns
+    -------
+    (F,) float64
+    """
+    yaw = quat.yaw(clips.rotations[:, 0])
+    out = np.empty_like(yaw)
+    sigma = sigma_s * clips.fps
+    for a, b in zip(clips.starts, clips.stops, strict=True):
+        u = np.unwrap(yaw[a:b])
+        out[a:b] = gaussian_filter1d(u, sigma, mode="nearest") if sigma > 0 else u
+    return planar.wrap(out)
+
+
+def frame_poses(clips: ClipSet, heading: np.ndarray) -> np.ndarray:
+    """(F, 3) planar transform (heading, x, z) of each frame's local frame in clip coordinates."""
+    return planar.from_pose(clips.root_positions[:, [0, 2]], heading)
+
+
+def edge_search_data(
+    clips: ClipSet,
+    graph: GraphStructure,
+    transitions: Transitions,
+    heading: np.ndarray,
+    samples: int = EDGE_SAMPLES,
+) -> dict[str, np.ndarray]:
+    """What search needs per edge, in the local frame of the edge's first frame.
+
+    Returns
+    -------
+    dict with
+        ``edge_delta`` (E, 3) float64: planar transform (turn, dx, dz) from the edge's start
+        frame to the frame it arrives at (the next edge's start);
+        ``edge_samples`` (E, S, 2) float32: root floor positions (x, z) at S evenly spaced
+        times along the edge, the last one at the arrival;
+        ``edge_duration`` (E,) float64 seconds.
+    """
+    poses = frame_poses(clips, heading)
+    e_count = graph.num_edges
+    delta = np.empty((e_count, 3))
+    samp = np.empty((e_count, samples, 2))
+    root_xz = clips.root_positions[:, [0, 2]]
+    for e in range(e_count):
+        f0 = int(graph.edge_frame[e])
+        n = int(graph.edge_length[e])
+        inv0 = planar.inverse(poses[f0])
+        # fractional frames at which to sample, 1..n (n = arrival)
+        ts = np.linspace(n / samples, n, samples)
+        if graph.edge_kind[e] == CLIP:
+            end = poses[f0 + n]
+            path = root_xz[f0 : f0 + n + 1]
+            pts = _interp_rows(path, ts)
+        else:
+            t = int(graph.edge_transition[e])
+            align = transitions.align[t]
+            b0 = int(transitions.dst[t])
+            end = planar.compose(align, poses[b0 + n])
+            a_path = root_xz[f0 : f0 + n]
+            b_path = planar.apply_xz(align, root_xz[b0 : b0 + n + 1])
+            w = blend_weights(n)[:, None]
+            path = np.concatenate([w * a_path + (1 - w) * b_path[:n], b_path[n:]])
+            pts = _interp_rows(path, ts)
+        delta[e] = planar.compose(inv0, end)
+        samp[e] = planar.apply_xz(inv0, pts)
+    return {
+        "edge_delta": delta,
+        "edge_samples": samp.astype(np.float32),
+        "edge_duration": graph.edge_length.astype(np.float64) / clips.fps,
+    }
+
+
+def _interp_rows(path: np.ndarray, ts: np.ndarray) -> np.ndarray:
+    i0 = np.clip(np.floor(ts).astype(int), 0, len(path) - 1)
+    i1 = np.clip(i0 + 1, 0, len(path) - 1)
+    a = (ts - i0)[:, None]
+    return path[i0] * (1 - a) + path[i1] * a

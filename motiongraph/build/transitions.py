@@ -1,0 +1,232 @@
+"""Choosing transitions: local minima of the window distance image under a threshold.
+
+Costs are reported as the weighted RMS point distance of the aligned windows,
+``sqrt(D / W)`` in metres, where D is Kovar's summed squared distance and W the total
+point weight of a window: a number a user can read ("the clouds are 3 cm apart").
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from motiongraph.build import distance
+from motiongraph.build.clipset import ClipSet
+from motiongraph.core.errors import BuildError
+from motiongraph.build.structure import Transitions
+
+log = logging.getLogger(__name__)
+
+#: Substrings of joint names that get a low weight by default (they glitch in CMU data).
+LOW_WEIGHT_JOINTS = ("hand", "finger", "thumb", "wrist")
+
+
+@dataclass(frozen=True)
+class TransitionParams:
+    """How transitions are chosen.
+
+    Attributes
+    ----------
+    window_s : float
+        Window (and blend) length, seconds (Kovar: about 1/3 s).
+    threshold_m : float or None
+        Absolute threshold on the RMS point distance, metres. None: relative.
+    threshold_percentile : float
+        With no absolute threshold: this percentile of the RMS distances of random
+        window pairs (different motions included) is the threshold.
+    diag_band_s : float
+        Within one clip, skip pairs closer in time than this (they are trivially alike).
+    low_weight : float
+        Weight of hand, wrist and finger joints (others weigh 1).
+    joint_weights : mapping of str to float
+        Explicit weights by joint name; override the defaults.
+    stride : int
+        Coarse-to-fine search step (1: exhaustive).
+    bridges_per_pair : int
+        For each ordered pair of different labels (walk → run, …), also keep this many of
+        the best transitions even above the threshold, so that behaviours whose motions
+        never come close (walking and running do not, in the bundled data) still reach
+        each other. Their cost is stored, so search can weigh it.
+    bridge_max_m : float
+        Bridges are never worse than this RMS distance, metres.
+    label_threshold_cap : float
+        A label's own relative threshold is at most this multiple of the global one.
+    """
+
+    window_s: float = 1.0 / 3.0
+    threshold_m: float | None = None
+    threshold_percentile: float = 2.0
+    diag_band_s: float = 0.5
+    low_weight: float = 0.1
+    joint_weights: Mapping[str, float] = field(default_factory=dict)
+    stride: int = 1
+    bridges_per_pair: int = 6
+    bridge_max_m: float = 0.12
+    label_threshold_cap: float = 1.75
+
+    def window_frames(self, fps: float) -> int:
+        """k, the window length in frames at ``fps`` (at least 2)."""
+        return max(2, round(self.window_s * fps))
+
+
+def joint_weights(clips: ClipSet, params: TransitionParams) -> np.ndarray:
+    """(J,) weights: 1, low for hands and fingers, explicit ones from ``params``."""
+    names = clips.skeleton.names
+    w = np.ones(len(names))
+    for j, name in enumerate(names):
+        if any(s in name.lower() for s in LOW_WEIGHT_JOINTS):
+            w[j] = params.low_weight
+    for name, value in params.joint_weights.items():
+        if name not in names:
+            raise BuildError(
+                f"--joint-weight names '{name}', which is not a joint of the skeleton "
+                f"(joints: {', '.join(names[:8])}, …)"
+            )
+        if not value >= 0:
+            raise BuildError(f"--joint-weight {name}={value}: weights must be ≥ 0")
+        w[names.index(name)] = value
+    if not np.any(w > 0):
+        raise BuildError("all joint weights are zero: nothing to compare")
+    return w
+
+
+@dataclass(frozen=True, eq=False)
+class TransitionSearch:
+    """The result of :func:`find_transitions`, with figures for the summary and report."""
+
+    transitions: Transitions
+    threshold_m: float
+    label_threshold_m: dict[str, float]
+    window: int
+    features: distance.WindowFeatures
+    pairs: int
+    seconds: float
+    sample_costs: np.ndarray
+
+
+def find_transitions(
+    clips: ClipSet,
+    params: TransitionParams,
+    progress: Callable[[int, int], None] | None = None,
+) -> TransitionSearch:
+    """All transitions of a clip set.
+
+    Raises
+    ------
+    BuildError
+        When no transition is under the threshold (the message gives a threshold that
+        would give some).
+    """
+    import time
+
+    k = params.window_frames(clips.fps)
+    w = joint_weights(clips, params)
+    feats = distance.window_features(
+        clips.positions, clips.starts, clips.stops, k, w, dtype=np.float32
+    )
+    if feats.n_windows < 2:
+        raise BuildError(
+            f"only {feats.n_windows} window(s) of {k} frames in the clips: give longer clips "
+            "or a shorter --window"
+        )
+    wt = feats.total_weight
+    band = max(1, round(params.diag_band_s * clips.fps))
+    d, sa, sb = distance.sample_pair_distances(
+        feats, 40000, rng=0, diag_band=band, return_pairs=True
+    )
+    sample = np.sqrt(np.maximum(d, 0) / wt)
+    labels = np.array(clips.clip_labels)
+    sample_la = labels[feats.window_clip[sa]]
+    sample_lb = labels[feats.window_clip[sb]]
+    if params.threshold_m is not None:
+        thr_m = float(params.threshold_m)
+    else:
+        thr_m = float(np.percentile(sample, params.threshold_percentile))
+    # Within one label, the same percentile of that label's own pairs, if it is higher:
+    # some motions (running) are never as alike as others (walking) are.
+    label_thr = {}
+    for lab in clips.labels:
+        own = sample[(sample_la == lab) & (sample_lb == lab)]
+        rel = float(np.percentile(own, params.threshold_percentile)) if own.size > 50 else 0.0
+        rel = min(rel, thr_m * params.label_threshold_cap)
+        label_thr[lab] = thr_m if params.threshold_m is not None else max(thr_m, rel)
+    t0 = time.perf_counter()
+    scan_m = max(
+        max(label_thr.values()), params.bridge_max_m if params.bridges_per_pair > 0 else 0.0
+    )
+    minima = distance.find_local_minima(
+        feats, scan_m**2 * wt, band, stride=params.stride, progress=progress
+    )
+    seconds = time.perf_counter() - t0
+    n = feats.n_windows
+    # the arrival frame B_{j+1} must exist in B's clip
+    clip_stop = clips.stops[feats.window_clip[minima["b"]]]
+    ok = feats.window_start[minima["b"]] + k < clip_stop
+    minima = minima[ok]
+    cost = np.sqrt(np.maximum(minima["d"], 0.0) / wt)
+    la = labels[feats.window_clip[minima["a"]]]
+    lb = labels[feats.window_clip[minima["b"]]]
+    limit = np.full(len(minima), thr_m)
+    for lab, value in label_thr.items():
+        limit[(la == lab) & (lb == lab)] = value
+    keep = cost < limit
+    if params.bridges_per_pair > 0 and len(minima):
+        keep |= _bridges(clips, feats, minima, cost, params.bridges_per_pair)
+    minima = minima[keep]
+    if len(minima) == 0:
+        suggestion = float(np.percentile(sample, max(params.threshold_percentile * 2, 5.0)))
+        raise BuildError(
+            f"no transition found under the threshold of {thr_m * 100:.1f} cm; "
+            f"try --threshold {suggestion:.3f} (metres) or a higher --threshold-percentile"
+        )
+    tr = Transitions(
+        src=feats.window_start[minima["a"]].astype(np.int64),
+        dst=feats.window_start[minima["b"]].astype(np.int64),
+        cost=np.sqrt(np.maximum(minima["d"], 0.0) / wt),
+        align=np.stack([minima["theta"], minima["x0"], minima["z0"]], axis=1),
+    )
+    log.info("%d transitions under %.1f cm", len(tr), thr_m * 100)
+    return TransitionSearch(
+        transitions=tr,
+        threshold_m=thr_m,
+        label_threshold_m=label_thr,
+        window=k,
+        features=feats,
+        pairs=n * n,
+        seconds=seconds,
+        sample_costs=sample,
+    )
+
+
+def _bridges(
+    clips: ClipSet,
+    feats: distance.WindowFeatures,
+    minima: np.ndarray,
+    cost: np.ndarray,
+    per_pair: int,
+) -> np.ndarray:
+    """(M,) mask of the best ``per_pair`` minima for each ordered pair of different labels,
+    from distinct (source clip, destination clip) pairs so that they spread over the data."""
+    labels = np.array(clips.clip_labels)
+    ca = feats.window_clip[minima["a"]]
+    cb = feats.window_clip[minima["b"]]
+    la, lb = labels[ca], labels[cb]
+    mask = np.zeros(len(minima), dtype=bool)
+    for a in clips.labels:
+        for b in clips.labels:
+            if a == b:
+                continue
+            idx = np.flatnonzero((la == a) & (lb == b))
+            seen: set[tuple[int, int]] = set()
+            for i in idx[np.argsort(cost[idx], kind="stable")]:
+                key = (int(ca[i]), int(cb[i]))
+                if key in seen:
+                    continue
+                seen.add(key)
+                mask[i] = True
+                if len(seen) >= per_pair:
+                    break
+    return mask

@@ -1,0 +1,232 @@
+"""Writing Acclaim AMC motion files (and the ASF skeleton beside them).
+
+The skeleton is mapped to ASF bones by :func:`motiongraph.mocap.asf_writer.plan_asf`; each frame
+is a frame number (from 1) and one line per bone with dofs, values in the ``dof`` order:
+translations in ASF length units, angles in degrees (``:DEGREES``).
+
+Values
+------
+Rotation dofs: for a joint with axis C, the file holds the Euler angles of C⁻¹ · q · C in
+the bone's dof order. Where the clip still holds the numbers it was read with (an AMC, or a
+BVH joint whose channels the file keeps) and they reproduce the joint's rotations exactly,
+those numbers are written, so AMC → AMC gives the same numbers to the printed precision
+(the file's unwrapped root angles and its gimbal flips included). Otherwise the angles are
+decomposed with continuity (:func:`motiongraph.mocap.asf_writer.euler_continuous`), so curves do
+not jump by 360° or flip between the two Euler solutions.
+
+Translation dofs ``tx ty tz`` of the root are its world position; of another bone, the
+offset of its start from rest, in its axis frame: t = C⁻¹ (offset(t) − rest offset). A
+bone's ``l`` is the stretch of its children along its direction.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from motiongraph.core import quat
+from motiongraph.core.atomic import atomic_open
+from motiongraph.core.motion import Motion
+from motiongraph.mocap.asf import AsfFile
+from motiongraph.mocap.asf_writer import (
+    AsfPlan,
+    asf_text,
+    check_finite,
+    euler_continuous,
+    format_rows,
+    length_unit_for,
+    plan_asf,
+    raw_rotation_values,
+)
+
+
+def amc_values(motion: Motion, plan: AsfPlan) -> tuple[list[tuple[str, int]], np.ndarray]:
+    """The numbers of every AMC line.
+
+    Parameters
+    ----------
+    motion : Motion
+    plan : AsfPlan
+        From :func:`motiongraph.mocap.asf_writer.plan_asf` for ``motion.skeleton``.
+
+    Returns
+    -------
+    lines : list of (bone name, value count)
+        The bone lines of one frame, in order (the root first).
+    values : (F, C) float array
+        All values of each frame, in file units (ASF lengths, degrees).
+    """
+    sk = motion.skeleton
+    f = motion.num_frames
+    unit = plan.length_unit_m
+    trans = motion.translations
+    specs = [("root", 0, plan.root_dof, plan.root_rot_order, sk.axes[0])]
+    specs += [(b.name, b.joint, b.dof, b.rot_order, b.axis_q) for b in plan.bones
+              if b.joint is not None and b.dof]
+    dof_of = {j: dof for _, j, dof, _, _ in specs}
+    dir_of = {b.joint: b.vector / max(float(np.linalg.norm(b.vector)), 1e-300)
+              for b in plan.bones if b.joint is not None}
+    stretch: dict[int, np.ndarray] = {}  # metres, for bones with an 'l' dof
+    lines: list[tuple[str, int]] = []
+    blocks: list[np.ndarray] = []
+    angles = _rotation_values(motion, specs)
+    for (name, j, dof, _, axis), vals in zip(specs, angles, strict=True):
+        block = np.zeros((f, len(dof)))
+        rot = [k for k, d in enumerate(dof) if d[0] == "r"]
+        if rot:
+            block[:, rot] = vals
+        if j == 0:
+            for k, d in enumerate(dof):
+                if d[0] == "t":
+                    block[:, k] = motion.root_positions[:, "xyz".index(d[1])] / unit
+        elif trans is not None:
+            if "l" in dof:
+                stretch[j] = _stretch(motion, j, dir_of[j], dof_of)
+                block[:, dof.index("l")] = stretch[j] / unit
+            if any(d[0] == "t" for d in dof):
+                p = int(sk.parents[j])
+                moved = trans[:, j] - sk.offsets[j]
+                if p in stretch:
+                    moved = moved - stretch[p][:, None] * dir_of[p]
+                t = quat.mul_vec(quat.conj(axis), moved) / unit
+                for k, d in enumerate(dof):
+                    if d[0] == "t":
+                        block[:, k] = t[:, "xyz".index(d[1])]
+        lines.append((name, len(dof)))
+        blocks.append(block)
+    values = np.concatenate(blocks, axis=1) if blocks else np.zeros((f, 0))
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"{motion.name or 'motion'}: non-finite values cannot be written")
+    return lines, values
+
+
+def _rotation_values(motion: Motion, specs: list) -> list[np.ndarray | None]:
+    """Per AMC line, the (F, R) rotation dof values in degrees (None without rotations)."""
+    out: list[np.ndarray | None] = [None] * len(specs)
+    todo: dict[str, list[int]] = {}
+    for i, (_, j, dof, rot_order, axis) in enumerate(specs):
+        chans = [d for d in dof if d[0] == "r"]
+        if not chans:
+            continue
+        out[i] = raw_rotation_values(motion, j, chans, rot_order, axis=axis)
+        if out[i] is None:
+            todo.setdefault(rot_order, []).append(i)
+    for rot_order, items in todo.items():
+        # the angles of C⁻¹ q C, one continuous decomposition per rotation order
+        axes = np.array([specs[i][4] for i in items])
+        joints = [specs[i][1] for i in items]
+        local = quat.mul(quat.mul(quat.conj(axes), motion.rotations[:, joints]), axes)
+        eul = np.rad2deg(euler_continuous(local, rot_order))
+        for k, i in enumerate(items):
+            out[i] = eul[:, k]
+    return out
+
+
+def _stretch(motion: Motion, j: int, direction: np.ndarray, dof_of: dict) -> np.ndarray:
+    """(F,) metres: how far joint j's children are pushed along its bone direction."""
+    sk = motion.skeleton
+    kids = sk.children(j)
+    if not kids or motion.translations is None:
+        return np.zeros(motion.num_frames)
+    # a child without translation dofs of its own shows the stretch alone
+    plain = [c for c in kids if not any(d[0] == "t" for d in dof_of.get(c, ()))]
+    c = (plain or kids)[0]
+    return (motion.translations[:, c] - sk.offsets[c]) @ direction
+
+
+def amc_text(motion: Motion, plan: AsfPlan, precision: int = 6, asf_name: str = "") -> str:
+    """The AMC file text of a clip.
+
+    Parameters
+    ----------
+    motion : Motion
+    plan : AsfPlan
+        The skeleton's ASF mapping (:func:`motiongraph.mocap.asf_writer.plan_asf`).
+    precision : int
+        Digits after the decimal point (trailing zeros dropped).
+    asf_name : str
+        Skeleton file named in the ``#!OML:ASF`` header comment.
+    """
+    lines, values = amc_values(motion, plan)
+    rows = format_rows(values, precision)
+    out = [f"#!OML:ASF {asf_name}" if asf_name else "#!OML:ASF", ":FULLY-SPECIFIED", ":DEGREES"]
+    for frame, row in enumerate(rows, start=1):
+        out.append(str(frame))
+        k = 0
+        for name, n in lines:
+            out.append(" ".join([name, *row[k : k + n]]))
+            k += n
+    out.append("")
+    return "\n".join(out)
+
+
+def write_amc(
+    path: str | os.PathLike[str],
+    motion: Motion,
+    asf_path: str | os.PathLike[str] | None = None,
+    precision: int = 6,
+    *,
+    source_asf: AsfFile | None = None,
+    length_scale: float | None = None,
+) -> AsfPlan:
+    """Write a clip as AMC, and its skeleton as ASF when ``asf_path`` is given, atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.amc`` file.
+    motion : Motion
+        Any clip (read from AMC or BVH, resampled, scaled, synthesised).
+    asf_path : path-like, optional
+        Where to write the matching ``.asf``. Without it only the AMC is written; its
+        lines then fit the ASF the skeleton was read from (bones keep their dofs).
+    precision : int
+        Digits after the decimal point.
+    source_asf : AsfFile, optional
+        The ASF the clip was read with: keeps its length scale, bone ids, limits, masses,
+        documentation and axis numbers.
+    length_scale : float, optional
+        ASF ``:units length`` to write (one unit is 0.0254 / length_scale metres). Default:
+        the source's (CMU: 0.45), else the scale the raw AMC numbers were read with, else
+        1.0 (one unit = one inch, for clips from BVH).
+
+    Returns
+    -------
+    AsfPlan
+        The bone mapping used (connector bones, dofs, length unit).
+
+    Raises
+    ------
+    ValueError
+        A clip with no frames, or with NaN or infinite values.
+
+    Notes
+    -----
+    Both files are complete in memory before either is opened; each is written to a
+    temporary file and renamed, so a failure leaves no partial output.
+
+    Examples
+    --------
+    >>> m = load_motion("16_15.amc")  # doctest: +SKIP
+    >>> write_amc("copy.amc", m, "copy.asf")  # doctest: +SKIP
+    """
+    check_finite(motion)
+    if motion.num_frames == 0:
+        raise ValueError(f"{motion.name or 'motion'}: an AMC file needs at least one frame")
+    unit = length_unit_for(motion, source_asf, length_scale)
+    plan = plan_asf(motion.skeleton, unit, source_asf, motion)
+    asf_name = Path(asf_path).name if asf_path is not None else (
+        Path(source_asf.path).name if source_asf is not None else "")
+    amc = amc_text(motion, plan, precision, asf_name)
+    if asf_path is None:
+        with atomic_open(path, "w", newline="\n") as handle:
+            handle.write(amc)
+        return plan
+    asf = asf_text(plan, precision)
+    with atomic_open(path, "w", newline="\n") as h_amc, \
+            atomic_open(asf_path, "w", newline="\n") as h_asf:
+        h_amc.write(amc)
+        h_asf.write(asf)
+    return plan

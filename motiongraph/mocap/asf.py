@@ -1,0 +1,524 @@
+"""Acclaim ASF skeleton files: reading and writing.
+
+The whole format is read: ``:version``, ``:name``, ``:units`` (mass, length,
+``angle deg|rad``), ``:documentation``, ``:root`` (order, axis, position, orientation),
+``:bonedata`` (id, name, direction, length, axis with its order, dof in any order
+including ``tx ty tz l``, multi-line limits, bodymass, cofmass) and ``:hierarchy``.
+
+Units
+-----
+ASF lengths are in "ASF units": one inch divided by the ``:units length`` scale (CMU's
+files say ``length 0.45``, so one unit is 0.0254 / 0.45 = 0.056444 m, the CMU FAQ's
+conversion). Pass ``length_unit_m`` to override.
+
+Rotation convention (checked against two independent readers)
+-------------------------------------------------------------
+With E(order, angles) applying the axes in ``order`` (``XYZ``: X first):
+C = E(axis), M = E(dof angles), world(bone) = world(parent) · C · M · C⁻¹, and the bone
+ends at its start plus world(bone) · direction · length. The root's rotation is
+E(RX, RY, RZ) in the order of its ``order`` line.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from motiongraph.core import conventions, quat
+from motiongraph.core.atomic import atomic_write_text
+from motiongraph.core.errors import FormatError
+from motiongraph.core.skeleton import Skeleton
+from motiongraph.mocap.textio import parse_float, read_text
+
+_DOFS = ("rx", "ry", "rz", "tx", "ty", "tz", "l")
+
+
+@dataclass
+class AsfBone:
+    """One ``:bonedata`` entry, in file units (lengths in ASF units, angles as read)."""
+
+    name: str
+    id: int | None = None
+    direction: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    length: float = 0.0
+    axis: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    axis_order: str = "xyz"
+    dof: tuple[str, ...] = ()
+    limits: list[tuple[float, float]] = field(default_factory=list)
+    bodymass: float | None = None
+    cofmass: float | None = None
+    line: int = 0
+
+
+@dataclass
+class AsfFile:
+    """A parsed ASF file (file units), plus the :class:`Skeleton` built from it."""
+
+    path: str
+    version: str
+    name: str
+    mass_scale: float
+    length_scale: float
+    angle_unit: str  # "deg" or "rad"
+    documentation: str
+    root_order: tuple[str, ...]
+    root_axis_order: str
+    root_position: np.ndarray
+    root_orientation: np.ndarray
+    bones: dict[str, AsfBone]
+    children: dict[str, list[str]]
+    skeleton: Skeleton
+    #: For each skeleton joint, the ASF bone it stands for ("root" for joint 0, None for end sites).
+    joint_bones: tuple[str | None, ...]
+    length_unit_m: float
+
+
+def read_asf(path: str | os.PathLike[str], length_unit_m: float | None = None) -> AsfFile:
+    """Read an ASF file.
+
+    Parameters
+    ----------
+    path : path-like
+    length_unit_m : float, optional
+        Metres per ASF length unit. Default: 0.0254 / ``:units length``.
+
+    Returns
+    -------
+    AsfFile
+        With ``.skeleton`` in metres (see :mod:`motiongraph.core.conventions`).
+
+    Raises
+    ------
+    FormatError
+        On any malformed content, naming the file, line, expected and found.
+    """
+    text = read_text(path, "an ASF skeleton")
+    return _Parser(str(path), text, length_unit_m).parse()
+
+
+class _Parser:
+    def __init__(self, path: str, text: str, length_unit_m: float | None) -> None:
+        self.path = path
+        self.lines = text.split("\n")
+        #: the last line with content, for errors at the end of the file
+        self.last_line = len(text.rstrip().split("\n"))
+        self.length_unit_m = length_unit_m
+        self.i = 0  # index of the next line to read
+
+    # -- helpers -------------------------------------------------------------------------
+    def err(self, line: int | None, expected: str, found: str) -> FormatError:
+        return FormatError(self.path, line, expected, found)
+
+    def next_line(self) -> tuple[int, list[str]] | None:
+        """The next non-blank, non-comment line as (1-based number, tokens)."""
+        while self.i < len(self.lines):
+            raw = self.lines[self.i]
+            self.i += 1
+            stripped = raw.split("#", 1)[0].strip()
+            if stripped:
+                return self.i, stripped.split()
+        return None
+
+    def peek(self) -> tuple[int, list[str]] | None:
+        save = self.i
+        item = self.next_line()
+        self.i = save
+        return item
+
+    def floats(self, tokens: list[str], n: int, line: int, what: str) -> np.ndarray:
+        if len(tokens) != n:
+            raise self.err(line, f"{n} numbers for {what}", f"{len(tokens)} values")
+        return np.array([parse_float(t, self.path, line, f"a number for {what}") for t in tokens])
+
+    # -- sections ------------------------------------------------------------------------
+    def parse(self) -> AsfFile:
+        self.version = ""
+        self.name = ""
+        self.mass = 1.0
+        self.length = 1.0
+        self.angle = "deg"
+        self.doc: list[str] = []
+        self.root_order: tuple[str, ...] | None = None
+        self.root_axis = "xyz"
+        self.root_position = np.zeros(3)
+        self.root_orientation = np.zeros(3)
+        self.bones: dict[str, AsfBone] = {}
+        self.hierarchy: dict[str, list[str]] | None = None
+        seen_root = seen_bones = False
+        first = self.peek()
+        if first is None:
+            raise self.err(None, "an ASF skeleton", "no content")
+        if not first[1][0].startswith(":"):
+            raise self.err(first[0], "an ASF keyword such as ':version' or ':root'",
+                           " ".join(first[1]))
+        while (item := self.next_line()) is not None:
+            line, tok = item
+            key = tok[0].lower()
+            if key == ":version":
+                self.version = " ".join(tok[1:])
+            elif key == ":name":
+                self.name = " ".join(tok[1:])
+            elif key == ":units":
+                self.parse_units(tok[1:], line)
+            elif key == ":documentation":
+                self.parse_documentation(tok[1:])
+            elif key == ":root":
+                self.parse_root(tok[1:], line)
+                seen_root = True
+            elif key == ":bonedata":
+                self.parse_bonedata(line)
+                seen_bones = True
+            elif key == ":hierarchy":
+                self.parse_hierarchy(line)
+            elif key.startswith(":"):
+                # Unknown sections (e.g. ':skin') are skipped up to the next keyword.
+                self.skip_section()
+            else:
+                raise self.err(line, "an ASF keyword starting with ':'", " ".join(tok))
+        if not seen_root:
+            raise self.err(None, "a ':root' section", "none")
+        if not seen_bones:
+            raise self.err(None, "a ':bonedata' section", "none")
+        if self.hierarchy is None:
+            raise self.err(None, "a ':hierarchy' section", "none")
+        try:
+            return self.build()
+        except RecursionError:  # a hostile file; real skeletons are tens of bones deep
+            raise self.err(getattr(self, "hierarchy_line", None),
+                           "a bone hierarchy under 500 levels deep", "deeper nesting") from None
+
+    def skip_section(self) -> None:
+        while (nxt := self.peek()) is not None and not nxt[1][0].startswith(":"):
+            self.next_line()
+
+    def parse_units(self, rest: list[str], line: int) -> None:
+        items = [rest] if rest else []
+        while (nxt := self.peek()) is not None and not nxt[1][0].startswith(":"):
+            self.next_line()
+            items.append(nxt[1])
+            line = nxt[0]
+        for tok in items:
+            if len(tok) != 2:
+                raise self.err(line, "'mass|length|angle VALUE' in :units", " ".join(tok))
+            unit, value = tok[0].lower(), tok[1]
+            if unit == "angle":
+                if value.lower() not in ("deg", "rad", "degree", "degrees", "radian", "radians"):
+                    raise self.err(line, "angle deg or rad", value)
+                self.angle = "deg" if value.lower().startswith("deg") else "rad"
+            elif unit in ("mass", "length"):
+                v = parse_float(value, self.path, line, f"a {unit} scale")
+                if v <= 0:
+                    raise self.err(line, f"a positive {unit} scale", value)
+                if unit == "mass":
+                    self.mass = v
+                else:
+                    self.length = v
+            else:
+                raise self.err(line, "mass, length or angle in :units", tok[0])
+
+    def parse_documentation(self, rest: list[str]) -> None:
+        if rest:
+            self.doc.append(" ".join(rest))
+        while (nxt := self.peek()) is not None and not nxt[1][0].startswith(":"):
+            self.next_line()
+            self.doc.append(" ".join(nxt[1]))
+
+    def parse_root(self, rest: list[str], line: int) -> None:
+        while (nxt := self.peek()) is not None and not nxt[1][0].startswith(":"):
+            self.next_line()
+            line, tok = nxt
+            key = tok[0].lower()
+            if key == "order":
+                order = tuple(t.lower() for t in tok[1:])
+                bad = [t for t in order if t not in ("tx", "ty", "tz", "rx", "ry", "rz")]
+                if bad or len(set(order)) != len(order) or not order:
+                    raise self.err(line, "root order from TX TY TZ RX RY RZ", " ".join(tok[1:]))
+                self.root_order = order
+            elif key == "axis":
+                if len(tok) != 2:
+                    raise self.err(line, "root axis order such as XYZ", " ".join(tok[1:]))
+                self.root_axis = _axis_order(tok[1], self.path, line)
+            elif key == "position":
+                self.root_position = self.floats(tok[1:], 3, line, "root position")
+            elif key == "orientation":
+                self.root_orientation = self.floats(tok[1:], 3, line, "root orientation")
+            else:
+                raise self.err(line, "order, axis, position or orientation in :root", tok[0])
+        if self.root_order is None:
+            raise self.err(line, "an 'order' line in :root", "none")
+
+    def parse_bonedata(self, line: int) -> None:
+        while (nxt := self.peek()) is not None and not nxt[1][0].startswith(":"):
+            self.next_line()
+            line, tok = nxt
+            if tok[0].lower() != "begin":
+                raise self.err(line, "'begin' of a bone", " ".join(tok))
+            bone = self.parse_bone(line)
+            if bone.name in self.bones or bone.name == "root":
+                raise self.err(bone.line, "a unique bone name", f"'{bone.name}' again")
+            self.bones[bone.name] = bone
+        if not self.bones:
+            raise self.err(line, "at least one bone in :bonedata", "none")
+
+    def parse_bone(self, begin_line: int) -> AsfBone:
+        bone = AsfBone(name="", line=begin_line)
+        have = set()
+        while True:
+            item = self.next_line()
+            if item is None:
+                raise self.err(self.last_line, f"'end' of the bone begun at line {begin_line}",
+                               "the end of the file")
+            line, tok = item
+            key = tok[0].lower()
+            if key == "end":
+                break
+            if key.startswith(":"):
+                raise self.err(line, f"'end' of the bone begun at line {begin_line}", tok[0])
+            have.add(key)
+            if key == "id":
+                if len(tok) != 2 or not re.fullmatch(r"-?[0-9]+", tok[1]):
+                    raise self.err(line, "an integer bone id", " ".join(tok[1:]))
+                bone.id = int(tok[1])
+            elif key == "name":
+                if len(tok) != 2:
+                    raise self.err(line, "one bone name", " ".join(tok[1:]))
+                bone.name = tok[1]
+                bone.line = line
+            elif key == "direction":
+                bone.direction = self.floats(tok[1:], 3, line, "bone direction")
+            elif key == "length":
+                bone.length = self.floats(tok[1:], 1, line, "bone length")[0]
+                if bone.length < 0:
+                    raise self.err(line, "a non-negative bone length", tok[1])
+            elif key == "axis":
+                if len(tok) != 5:
+                    raise self.err(line, "axis: 3 angles and an order such as XYZ",
+                                   " ".join(tok[1:]))
+                bone.axis = self.floats(tok[1:4], 3, line, "bone axis")
+                bone.axis_order = _axis_order(tok[4], self.path, line)
+            elif key == "dof":
+                dof = tuple(t.lower() for t in tok[1:])
+                bad = [t for t in dof if t not in _DOFS]
+                if bad:
+                    raise self.err(line, "dof names from rx ry rz tx ty tz l", bad[0])
+                if len(set(dof)) != len(dof):
+                    raise self.err(line, "each dof once", " ".join(tok[1:]))
+                bone.dof = dof
+            elif key == "limits":
+                bone.limits = self.parse_limits(tok[1:], line, bone)
+            elif key in ("bodymass", "cofmass"):
+                setattr(bone, key, self.floats(tok[1:], 1, line, key)[0])
+            else:
+                raise self.err(line, "a bone field (id, name, direction, length, axis, dof, "
+                               "limits, bodymass, cofmass) or 'end'", tok[0])
+        for needed in ("name", "direction", "length"):
+            if needed not in have:
+                raise self.err(begin_line, f"a '{needed}' in the bone", "none")
+        if "limits" in have and len(bone.limits) != len(bone.dof):
+            raise self.err(begin_line, f"{len(bone.dof)} limits for bone '{bone.name}'",
+                           f"{len(bone.limits)}")
+        norm = float(np.linalg.norm(bone.direction))
+        if norm < 1e-12 and bone.length > 0:
+            raise self.err(bone.line, f"a non-zero direction for bone '{bone.name}'", "0 0 0")
+        if norm > 0:
+            bone.direction = bone.direction / norm
+        return bone
+
+    def parse_limits(self, first: list[str], line: int, bone: AsfBone) -> list[tuple[float, float]]:
+        """Limits ``(lo hi)`` pairs, one per dof, possibly over several lines."""
+        text = " ".join(first)
+        count = len(bone.dof)
+        pairs = _limit_pairs(text)
+        while len(pairs) < count:
+            nxt = self.peek()
+            if nxt is None or not nxt[1][0].startswith("("):
+                break
+            self.next_line()
+            line = nxt[0]
+            text += " " + " ".join(nxt[1])
+            pairs = _limit_pairs(text)
+        out = []
+        for lo, hi in pairs:
+            out.append((_limit_value(lo, self.path, line), _limit_value(hi, self.path, line)))
+        if len(out) != count:
+            raise self.err(line, f"{count} limit pairs for bone '{bone.name or '?'}'",
+                           f"{len(out)}")
+        return out
+
+    def parse_hierarchy(self, line: int) -> None:
+        item = self.next_line()
+        if item is None or item[1][0].lower() != "begin":
+            raise self.err(item[0] if item else self.last_line, "'begin' after :hierarchy",
+                           " ".join(item[1]) if item else "the end of the file")
+        hierarchy: dict[str, list[str]] = {}
+        parent_of: dict[str, str] = {}
+        while True:
+            item = self.next_line()
+            if item is None:
+                raise self.err(self.last_line, "'end' of :hierarchy", "the end of the file")
+            line, tok = item
+            if tok[0].lower() == "end":
+                break
+            if tok[0].startswith(":"):
+                raise self.err(line, "'end' of :hierarchy", tok[0])
+            parent, kids = tok[0], tok[1:]
+            if parent != "root" and parent not in self.bones:
+                raise self.err(line, "a bone defined in :bonedata", f"unknown bone '{parent}'")
+            for kid in kids:
+                if kid not in self.bones:
+                    what = "the root as a child" if kid == "root" else f"unknown bone '{kid}'"
+                    raise self.err(line, "a bone defined in :bonedata", what)
+                if kid in parent_of:
+                    raise self.err(line, f"one parent for bone '{kid}'",
+                                   f"'{parent_of[kid]}' and '{parent}'")
+                parent_of[kid] = parent
+            hierarchy.setdefault(parent, []).extend(kids)
+            self.hierarchy_line = line
+        # every bone must hang off the root, with no cycles
+        reached = set()
+        stack = ["root"]
+        while stack:
+            node = stack.pop()
+            for kid in hierarchy.get(node, []):
+                if kid in reached:
+                    continue
+                reached.add(kid)
+                stack.append(kid)
+        missing = [b for b in self.bones if b not in reached]
+        if missing:
+            cyc = [b for b in missing if b in parent_of]
+            if cyc:
+                raise self.err(line, "a hierarchy without cycles reaching every bone from root",
+                               f"a cycle through '{cyc[0]}'")
+            raise self.err(line, f"bone '{missing[0]}' in :hierarchy", "no parent for it")
+        self.hierarchy = hierarchy
+
+    # -- skeleton ------------------------------------------------------------------------
+    def build(self) -> AsfFile:
+        assert self.hierarchy is not None and self.root_order is not None
+        unit = self.length_unit_m if self.length_unit_m else conventions.INCH_M / self.length
+        deg = self.angle == "deg"
+        names: list[str] = ["root"]
+        parents: list[int] = [-1]
+        offsets: list[np.ndarray] = [self.root_position * unit]
+        channels: list[tuple[str, ...]] = [self.root_order]
+        rot_orders: list[str] = ["".join(c[1] for c in self.root_order if c.startswith("r"))]
+        axes: list[np.ndarray] = [quat.from_euler(self.root_orientation, self.root_axis, deg)]
+        ends: list[bool] = [False]
+        joint_bones: list[str | None] = ["root"]
+        taken = set(self.bones) | {"root"}
+
+        def visit(bone_name: str, parent_index: int) -> None:
+            bone = self.bones[bone_name]
+            if parent_index == 0:
+                offset = np.zeros(3)
+            else:
+                pb = self.bones[names[parent_index]]
+                offset = pb.direction * pb.length * unit
+            index = len(names)
+            names.append(bone_name)
+            parents.append(parent_index)
+            offsets.append(offset)
+            channels.append(bone.dof)
+            rot_orders.append("".join(d[1] for d in bone.dof if d.startswith("r")))
+            axes.append(quat.from_euler(bone.axis, bone.axis_order, deg))
+            ends.append(False)
+            joint_bones.append(bone_name)
+            kids = self.hierarchy.get(bone_name, [])
+            for kid in kids:
+                visit(kid, index)
+            if not kids:
+                end_name = f"{bone_name}_end"
+                while end_name in taken:
+                    end_name += "_"
+                taken.add(end_name)
+                names.append(end_name)
+                parents.append(index)
+                offsets.append(bone.direction * bone.length * unit)
+                channels.append(())
+                rot_orders.append("")
+                axes.append(quat.identity())
+                ends.append(True)
+                joint_bones.append(None)
+
+        for kid in self.hierarchy.get("root", []):
+            visit(kid, 0)
+        skeleton = Skeleton(
+            tuple(names),
+            np.array(parents),
+            np.array(offsets),
+            tuple(channels),
+            tuple(rot_orders),
+            np.array(axes),
+            np.array(ends),
+        )
+        return AsfFile(
+            path=self.path,
+            version=self.version,
+            name=self.name,
+            mass_scale=self.mass,
+            length_scale=self.length,
+            angle_unit=self.angle,
+            documentation="\n".join(self.doc),
+            root_order=self.root_order,
+            root_axis_order=self.root_axis,
+            root_position=self.root_position,
+            root_orientation=self.root_orientation,
+            bones=self.bones,
+            children=self.hierarchy,
+            skeleton=skeleton,
+            joint_bones=tuple(joint_bones),
+            length_unit_m=unit,
+        )
+
+
+def _axis_order(token: str, path: str, line: int) -> str:
+    order = token.lower()
+    if len(order) != 3 or set(order) != {"x", "y", "z"}:
+        raise FormatError(path, line, "an axis order such as XYZ", token)
+    return order
+
+
+def _limit_pairs(text: str) -> list[tuple[str, str]]:
+    body = text.replace("(", " ( ").replace(")", " ) ").split()
+    pairs = []
+    k = 0
+    while k + 3 < len(body) + 1 and k < len(body):
+        if body[k] != "(" or k + 3 >= len(body) or body[k + 3] != ")":
+            break
+        pairs.append((body[k + 1], body[k + 2]))
+        k += 4
+    return pairs
+
+
+def _limit_value(token: str, path: str, line: int) -> float:
+    t = token.lower()
+    if t in ("inf", "+inf", "infinity"):
+        return float("inf")
+    if t in ("-inf", "-infinity"):
+        return float("-inf")
+    return parse_float(token, path, line, "a limit value")
+
+
+def asf_path_for(amc_path: str | os.PathLike[str]) -> Path | None:
+    """The one ``.asf`` file beside an AMC file, or None if there are none or several.
+
+    A file ``16.asf`` is preferred for ``16_15.amc`` (the CMU naming).
+    """
+    amc = Path(amc_path)
+    candidates = sorted(amc.parent.glob("*.asf")) + sorted(amc.parent.glob("*.ASF"))
+    candidates = sorted(set(candidates))
+    if len(candidates) == 1:
+        return candidates[0]
+    prefix = amc.stem.split("_")[0]
+    named = [c for c in candidates if c.stem == prefix]
+    return named[0] if len(named) == 1 else None
+
+
+def write_asf(path: str | os.PathLike[str], asf_text: str) -> None:
+    """Write ASF text atomically (see :func:`motiongraph.mocap.asf_writer.skeleton_to_asf_text`)."""
+    atomic_write_text(path, asf_text)

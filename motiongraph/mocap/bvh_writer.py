@@ -1,0 +1,212 @@
+"""Writing BVH (Biovision Hierarchy) files.
+
+Layout
+------
+Every joint of the skeleton that is not a leaf end site becomes a ``ROOT``/``JOINT`` named
+after it, at its bone start (``OFFSET`` = its rest offset); end-site joints become
+``End Site`` blocks. The root has six channels, positions first; every other joint has
+three rotation channels, so standard readers (Blender, pybvh) that expect exactly that
+import the file. Dof-less joints (CMU's ``lhipjoint``) get three rotation channels of
+zeros. Joints whose offset changes over time (translation channels, or an ASF ``l``
+stretch on the parent) get ``Xposition Yposition Zposition`` first; as in the reader,
+those values *replace* the OFFSET.
+
+Rotation channels
+-----------------
+``CHANNELS 3 Zrotation Xrotation Yrotation`` means Rz @ Rx @ Ry (see
+:mod:`motiongraph.mocap.bvh`). By default a joint whose rotation order has three axes keeps that
+order (a BVH joint its channel listing; an ASF ``dof rx ry rz`` joint, X applied first, is
+written ``Zrotation Yrotation Xrotation``, so where its axis is zero the numbers are the
+AMC's), and any other joint is written ``Zrotation Yrotation Xrotation``. Where the clip
+still holds the numbers it was read with and they reproduce the rotations, those are
+written (BVH → BVH keeps the file's numbers); otherwise the angles are decomposed with
+continuity (:func:`motiongraph.mocap.asf_writer.euler_continuous`).
+
+Units: lengths are written in ``unit_m`` metres per unit, centimetres by default.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+
+import numpy as np
+
+from motiongraph.core import conventions
+from motiongraph.core.atomic import atomic_open
+from motiongraph.core.motion import Motion
+from motiongraph.core.skeleton import Skeleton
+from motiongraph.mocap.asf_writer import check_finite, euler_continuous, format_number, format_rows
+from motiongraph.mocap.asf_writer import raw_rotation_values as _raw_rotation_values
+
+#: Rotation channel listing for joints without three rotation channels of their own.
+DEFAULT_CHANNEL_ORDER = "zyx"
+_BAD_NAME = re.compile(r"[\s{}]")
+_AXIS_NAME = {"x": "X", "y": "Y", "z": "Z"}
+
+
+def _is_end(skeleton: Skeleton, j: int) -> bool:
+    return bool(skeleton.end_sites[j]) and not skeleton.children(j)
+
+
+def _listing(skeleton: Skeleton, j: int, channel_order: str | None) -> str:
+    """Rotation channel listing of joint j, e.g. ``"zxy"`` for Zrotation Xrotation Yrotation.
+
+    A joint whose rotation order has three axes keeps it (the listing is the application
+    order reversed); others get :data:`DEFAULT_CHANNEL_ORDER`.
+    """
+    if channel_order is not None:
+        return channel_order
+    order = skeleton.rot_orders[j]
+    if len(order) == 3 and len(set(order)) == 3:
+        return order[::-1]
+    return DEFAULT_CHANNEL_ORDER
+
+
+def _moving_offset(motion: Motion, j: int) -> bool:
+    sk = motion.skeleton
+    if j == 0:
+        return True
+    if any(c[0] == "t" for c in sk.channels[j]):
+        return True
+    if motion.translations is None or motion.num_frames == 0:
+        return False
+    return bool(np.any(motion.translations[:, j] != sk.offsets[j]))
+
+
+def bvh_text(
+    motion: Motion,
+    unit_m: float = conventions.BVH_DEFAULT_UNIT_M,
+    precision: int = 6,
+    channel_order: str | None = None,
+) -> str:
+    """The BVH file text of a clip (see :func:`write_bvh`)."""
+    if not unit_m > 0:
+        raise ValueError(f"unit_m must be positive, got {unit_m}")
+    if channel_order is not None:
+        channel_order = channel_order.lower()
+        if len(channel_order) != 3 or set(channel_order) != {"x", "y", "z"}:
+            raise ValueError(f"channel_order must list x, y and z once, got {channel_order!r}")
+    check_finite(motion)
+    sk = motion.skeleton
+    f = motion.num_frames
+    names = _bvh_names(sk)
+    fmt = lambda v: format_number(float(v), precision)  # noqa: E731
+    written = [j for j in range(sk.num_joints) if not _is_end(sk, j) or _moving_offset(motion, j)]
+    listing = {j: _listing(sk, j, channel_order) for j in written}
+    angles = _rotation_channels(motion, listing)
+    head: list[str] = ["HIERARCHY"]
+    blocks: list[np.ndarray] = []
+
+    def end_site(offset: np.ndarray, pad: str) -> None:
+        head.append(f"{pad}End Site")
+        head.append(f"{pad}{{")
+        head.append(f"{pad}  OFFSET " + " ".join(fmt(v / unit_m) for v in offset))
+        head.append(f"{pad}}}")
+
+    def visit(j: int, depth: int) -> None:
+        pad = "  " * depth
+        if j not in listing:
+            end_site(sk.offsets[j], pad)
+            return
+        head.append(f"{pad}{'ROOT' if j == 0 else 'JOINT'} {names[j]}")
+        head.append(f"{pad}{{")
+        head.append(f"{pad}  OFFSET " + " ".join(fmt(v / unit_m) for v in sk.offsets[j]))
+        labels: list[str] = []
+        if _moving_offset(motion, j):
+            if j == 0:
+                pos = motion.root_positions
+            elif motion.translations is not None:
+                pos = motion.translations[:, j]
+            else:
+                pos = np.broadcast_to(sk.offsets[j], (f, 3))
+            labels += ["Xposition", "Yposition", "Zposition"]
+            blocks.append(np.asarray(pos) / unit_m)
+        labels += [_AXIS_NAME[a] + "rotation" for a in listing[j]]
+        blocks.append(angles[j])
+        head.append(f"{pad}  CHANNELS {len(labels)} " + " ".join(labels))
+        for c in sk.children(j):
+            visit(c, depth + 1)
+        if _is_end(sk, j):
+            # a tip that moves (an ASF 'l' stretch) needs channels: a joint ending here
+            end_site(np.zeros(3), pad + "  ")
+        head.append(f"{pad}}}")
+
+    visit(0, 0)
+    values = np.concatenate(blocks, axis=1)
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"{motion.name or 'motion'}: non-finite values cannot be written")
+    head += ["MOTION", f"Frames: {f}", f"Frame Time: {1.0 / motion.fps:.10g}"]
+    rows = format_rows(values, precision)
+    return "\n".join(head + [" ".join(r) for r in rows]) + "\n"
+
+
+def _rotation_channels(motion: Motion, listing: dict[int, str]) -> dict[int, np.ndarray]:
+    """(F, 3) degrees per joint, in its channel listing order: raw numbers or decomposed."""
+    out: dict[int, np.ndarray] = {}
+    todo: dict[str, list[int]] = {}
+    for j, lst in listing.items():
+        vals = _raw_rotation_values(motion, j, ["r" + a for a in lst], lst[::-1])
+        if vals is None:
+            todo.setdefault(lst, []).append(j)
+        else:
+            out[j] = vals
+    for lst, joints in todo.items():
+        # applied last-to-first; one continuous decomposition for all joints of an order
+        eul = np.rad2deg(euler_continuous(motion.rotations[:, joints], lst[::-1]))
+        for k, j in enumerate(joints):
+            out[j] = eul[:, k, ::-1]
+    return out
+
+
+def _bvh_names(sk: Skeleton) -> list[str]:
+    """Joint names usable in BVH (no spaces or braces), unique."""
+    out: list[str] = []
+    seen: set[str] = set()
+    for name in sk.names:
+        n = _BAD_NAME.sub("_", name) or "joint"
+        while n in seen:
+            n += "_"
+        seen.add(n)
+        out.append(n)
+    return out
+
+
+def write_bvh(
+    path: str | os.PathLike[str],
+    motion: Motion,
+    unit_m: float = conventions.BVH_DEFAULT_UNIT_M,
+    precision: int = 6,
+    channel_order: str | None = None,
+) -> None:
+    """Write a clip as BVH, atomically.
+
+    Parameters
+    ----------
+    path : path-like
+    motion : Motion
+        Any clip (from AMC or BVH, resampled, scaled, synthesised).
+    unit_m : float
+        Metres per BVH length unit (0.01: centimetres).
+    precision : int
+        Digits after the decimal point (trailing zeros dropped). At 6, positions are exact
+        to 5e-7 units and angles to 5e-7°.
+    channel_order : str, optional
+        Rotation channel listing for every joint, e.g. ``"zxy"`` for ``Zrotation Xrotation
+        Yrotation`` (that is Rz @ Rx @ Ry). Default: each joint's own rotation order when it
+        has three axes, else ``"zyx"``.
+
+    Notes
+    -----
+    ``Frame Time`` is 1 / fps with 10 significant digits (120 Hz: 0.008333333333).
+    Re-reading the file with :func:`motiongraph.mocap.bvh.read_bvh` gives the same world joint
+    positions to the printed precision; end sites get the reader's names
+    (``{parent}_end``).
+
+    Examples
+    --------
+    >>> write_bvh("16_15.bvh", load_motion("16_15.amc"))  # doctest: +SKIP
+    """
+    text = bvh_text(motion, unit_m, precision, channel_order)
+    with atomic_open(path, "w", newline="\n") as handle:
+        handle.write(text)

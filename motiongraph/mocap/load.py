@@ -1,0 +1,62 @@
+"""Loading any supported mocap file by its extension (.amc with its .asf, or .bvh)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from motiongraph.core import conventions
+from motiongraph.core.errors import FormatError
+from motiongraph.core.motion import Motion
+from motiongraph.mocap.amc import CMU_FPS, read_amc
+from motiongraph.mocap.asf import AsfFile, asf_path_for, read_asf
+from motiongraph.mocap.bvh import read_bvh
+
+SUPPORTED = (".amc", ".bvh")
+
+
+def load_motion(
+    path: str | os.PathLike[str],
+    asf: AsfFile | str | os.PathLike[str] | None = None,
+    fps: float | None = None,
+    bvh_unit_m: float = conventions.BVH_DEFAULT_UNIT_M,
+    asf_unit_m: float | None = None,
+) -> Motion:
+    """Read an AMC (with its ASF) or a BVH file.
+
+    Parameters
+    ----------
+    path : path-like
+        ``.amc`` or ``.bvh``.
+    asf : AsfFile or path-like, optional
+        The skeleton for an AMC file. Default: the one ``.asf`` file beside it.
+    fps : float, optional
+        Frame rate of an AMC file (default 120 Hz, CMU's). Ignored for BVH, which
+        states its own.
+    bvh_unit_m : float
+        Metres per BVH length unit.
+    asf_unit_m : float, optional
+        Metres per ASF length unit (default from the ASF ``:units``).
+
+    Raises
+    ------
+    FormatError
+        Unsupported extension, a missing skeleton, or malformed content.
+    """
+    p = Path(path)
+    ext = p.suffix.lower()
+    if ext == ".bvh":
+        return read_bvh(p, unit_m=bvh_unit_m)
+    if ext == ".amc":
+        if asf is None:
+            found = asf_path_for(p)
+            if found is None:
+                raise FormatError(
+                    p, None, "a skeleton for this AMC file (give it with --asf SKELETON.asf)",
+                    "no single .asf file beside it",
+                )
+            asf = found
+        if not isinstance(asf, AsfFile):
+            asf = read_asf(asf, length_unit_m=asf_unit_m)
+        return read_amc(p, asf, fps=fps or CMU_FPS)
+    raise FormatError(p, None, "a .amc or .bvh motion file", f"'{p.suffix or 'no extension'}'")

@@ -1,0 +1,404 @@
+"""Foot locking: keep planted feet still with two-bone IK, and let go smoothly.
+
+Per leg, the locker keeps a horizontal *correction* c (x, z; metres) that is added to the
+leg's pivot (the toe by default, or the ankle) before IK:
+
+- when a contact starts, the pivot's output place (input + c, so nothing jumps) is
+  locked on the floor plane;
+- while in contact, c = lock − input pivot, so the pivot stays put in x and z while its
+  height follows the data. Two-bone IK on hip–knee–ankle moves the ankle by c, and the
+  ankle's local rotation is set so the foot keeps its world orientation from the input;
+- the lock is released when the contact ends or when |c| exceeds ``unlock_radius``.
+  Then c decays to zero with a critically damped spring (Holden's
+  ``decay_spring_implicit``), starting from its current velocity, so the foot leaves with
+  no jump in position or velocity.
+
+With c = 0 a leg is left as it is (no IK at all). The per-tick cost is one single-pose
+FK (:func:`fk_pose`, pointer jumping) plus two plain-float IK solves, about 0.1–0.15 ms
+for 38 joints.
+
+Example: at 30 Hz, a figure whose whole pose slides forward 3 cm a frame while both
+feet are flagged as planted keeps its feet still through frame 6 (18 cm behind the
+input). At frame 7 the correction would be 21 cm, past the 0.2 m radius: the lock lets
+go, and with ``blend_halflife=0.05`` the feet are within 1 mm of the input by frame 15.
+On the way no step is longer than 9 cm, where a hard release would jump 21 cm at once
+(the decay starts from the locked foot's zero speed).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from functools import lru_cache
+from typing import NamedTuple
+
+import numpy as np
+
+from motiongraph.core.skeleton import Skeleton
+from motiongraph.runtime.ik import REACH_MARGIN_M, Mat3, two_bone_ik_scalar
+
+#: The quadratic form of a unit quaternion's rotation matrix: ``R.ravel() = (q ⊗ q) @ M``.
+_QUAD = np.zeros((16, 9))
+for _r, _terms in enumerate(
+    [
+        [(0, 0, 1), (1, 1, 1), (2, 2, -1), (3, 3, -1)],  # w² + x² − y² − z²
+        [(1, 2, 1), (2, 1, 1), (0, 3, -1), (3, 0, -1)],  # 2(xy − wz)
+        [(1, 3, 1), (3, 1, 1), (0, 2, 1), (2, 0, 1)],  # 2(xz + wy)
+        [(1, 2, 1), (2, 1, 1), (0, 3, 1), (3, 0, 1)],  # 2(xy + wz)
+        [(0, 0, 1), (1, 1, -1), (2, 2, 1), (3, 3, -1)],  # w² − x² + y² − z²
+        [(2, 3, 1), (3, 2, 1), (0, 1, -1), (1, 0, -1)],  # 2(yz − wx)
+        [(1, 3, 1), (3, 1, 1), (0, 2, -1), (2, 0, -1)],  # 2(xz − wy)
+        [(2, 3, 1), (3, 2, 1), (0, 1, 1), (1, 0, 1)],  # 2(yz + wx)
+        [(0, 0, 1), (1, 1, -1), (2, 2, -1), (3, 3, 1)],  # w² − x² − y² + z²
+    ]
+):
+    for _i, _j, _s in _terms:
+        _QUAD[_i * 4 + _j, _r] = _s
+
+
+@lru_cache(maxsize=16)
+def _jump_tables(skeleton: Skeleton) -> tuple[np.ndarray, ...]:
+    """Ancestor tables for FK by pointer jumping: ancestor 1, 2, 4, … of each joint.
+
+    Index J is an identity sentinel ("no ancestor"). After step s every joint holds the
+    product of its own transform and those of its 2^(s+1) − 1 nearest ancestors.
+    """
+    parents = skeleton.parents
+    j = len(parents)
+    depth = np.zeros(j, dtype=np.int64)
+    for k in range(1, j):
+        depth[k] = depth[parents[k]] + 1
+    anc = np.append(np.where(parents < 0, j, parents), j)
+    tables = []
+    reach = 1
+    while True:
+        tables.append(anc)
+        if reach > int(depth.max()):
+            break
+        anc = anc[anc]
+        reach *= 2
+    return tuple(tables)
+
+
+def fk_pose(
+    skeleton: Skeleton, root: np.ndarray, rotations: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Forward kinematics of one pose: world joint positions and rotation matrices.
+
+    One vectorised quaternion → matrix conversion, then pointer jumping: each joint's
+    4×4 transform is multiplied by its ancestor's 1, 2, 4, … levels up, so a skeleton of
+    depth D takes ⌈log2(D + 1)⌉ batched matrix products rather than J small ones (38
+    CMU joints: 4 products, about 50 µs, against 0.2 ms for the per-joint loop).
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    root : (3,) metres
+        World position of joint 0.
+    rotations : (J, 4) local unit quaternions; the root's is in the world
+
+    Returns
+    -------
+    positions : (J, 3) metres, world
+    world_rots : (J, 3, 3) world rotation matrices
+    """
+    q = np.asarray(rotations, dtype=float)
+    j = q.shape[0]
+    norm2 = np.sum(q * q, axis=-1)
+    mats = ((q[:, :, None] * q[:, None, :]).reshape(j, 16) @ _QUAD) / norm2[:, None]
+    t = np.zeros((j + 1, 4, 4))
+    t[:j, :3, :3] = mats.reshape(j, 3, 3)
+    t[:j, :3, 3] = skeleton.offsets
+    t[0, :3, 3] = root
+    t[:, 3, 3] = 1.0
+    t[j, :3, :3] = np.eye(3)
+    for anc in _jump_tables(skeleton):
+        t = t[anc] @ t
+    return t[:j, :3, 3], t[:j, :3, :3]
+
+
+class _Leg(NamedTuple):
+    parent: int  # the hip's parent
+    hip: int
+    knee: int
+    ankle: int
+    pivot: int  # the joint kept still: toe or ankle
+    ankle_sub: np.ndarray  # the ankle and everything under it (moves rigidly)
+    others: list[int]  # other joints under the hip or knee (FK again; none in CMU legs)
+
+
+class FootLocker:
+    """Per-tick foot locking for one character (it keeps state between calls).
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    leg_chains : (2, 5) int
+        Hip, knee, ankle, toe and toe-tip joints of the left and right legs
+        (:func:`motiongraph.core.contacts.leg_chains`, or the graph's ``leg_chains`` array).
+    unlock_radius : float, metres
+        A lock lets go when the locked pivot is farther than this (horizontally) from the
+        input pivot (Holden's demo uses 0.2 m).
+    blend_halflife : float, seconds
+        Half-life of the critically damped decay of the correction after a release.
+    pivot : {"toe", "ankle"}
+        The joint that stays put while locked. The toe suits toe-based contacts
+        (:func:`motiongraph.core.contacts.foot_contacts`): the heel may still roll up about it.
+        With "ankle" the ankle stays put and the toe follows the foot's orientation.
+    reach_margin : float, metres
+        IK reach slack, see :func:`motiongraph.runtime.ik.two_bone_ik`.
+    eps : float
+        Corrections below this many metres (and their velocities, m/s) count as zero.
+
+    Raises
+    ------
+    ValueError
+        When ``leg_chains`` is not (2, 5), a chain is not a parent → child run of joints,
+        or a parameter is out of range.
+    """
+
+    def __init__(
+        self,
+        skeleton: Skeleton,
+        leg_chains: np.ndarray,
+        unlock_radius: float = 0.2,
+        blend_halflife: float = 0.05,
+        pivot: str = "toe",
+        reach_margin: float = REACH_MARGIN_M,
+        eps: float = 1e-6,
+    ) -> None:
+        chains = np.asarray(leg_chains, dtype=np.int64)
+        j = skeleton.num_joints
+        if chains.shape != (2, 5):
+            raise ValueError(f"leg_chains must be (2, 5) joint indices, got {chains.shape}")
+        if np.any(chains < 1) or np.any(chains >= j):
+            raise ValueError(f"leg_chains must index non-root joints 1..{j - 1}, got {chains}")
+        for leg in chains:
+            for parent, child in itertools.pairwise(leg.tolist()):
+                if skeleton.parents[child] != parent:
+                    raise ValueError(
+                        f"leg chain {leg.tolist()}: joint {child} ({skeleton.names[child]}) "
+                        f"is not a child of joint {parent} ({skeleton.names[parent]})"
+                    )
+        if pivot not in ("toe", "ankle"):
+            raise ValueError(f"pivot must be 'toe' or 'ankle', got {pivot!r}")
+        if not unlock_radius > 0 or not blend_halflife > 0:
+            raise ValueError(
+                f"unlock_radius and blend_halflife must be positive, got {unlock_radius} "
+                f"and {blend_halflife}"
+            )
+        self.skeleton = skeleton
+        self.leg_chains = chains
+        self.unlock_radius = float(unlock_radius)
+        self.blend_halflife = float(blend_halflife)
+        self.pivot = pivot
+        self.reach_margin = float(reach_margin)
+        self.eps = float(eps)
+        self._damping = 2.0 * math.log(2.0) / self.blend_halflife  # y of the decay
+        self._legs = [self._leg_joints(leg) for leg in chains.tolist()]
+        self.reset()
+
+    def _leg_joints(self, leg: list[int]) -> _Leg:
+        """The joints one leg's correction touches."""
+        parents = self.skeleton.parents
+        hip, knee, ankle, toe = leg[:4]
+        j = self.skeleton.num_joints
+        sub: dict[int, set[int]] = {hip: {hip}, ankle: {ankle}}
+        for k in range(1, j):
+            for top in (hip, ankle):
+                if int(parents[k]) in sub[top]:
+                    sub[top].add(k)
+        ankle_sub = np.array(sorted(sub[ankle]), dtype=np.int64)
+        others = sorted(sub[hip] - sub[ankle] - {hip, knee})
+        pivot = toe if self.pivot == "toe" else ankle
+        return _Leg(int(parents[hip]), hip, knee, ankle, pivot, ankle_sub, others)
+
+    def reset(self) -> None:
+        """Forget all locks and corrections (e.g. after a teleport)."""
+        self._contact = [False, False]
+        self._locked = [False, False]
+        self._lock = [[0.0, 0.0], [0.0, 0.0]]
+        self._c = [[0.0, 0.0], [0.0, 0.0]]
+        self._v = [[0.0, 0.0], [0.0, 0.0]]
+
+    @property
+    def locked(self) -> np.ndarray:
+        """(2,) bool: which feet are locked now."""
+        return np.array(self._locked)
+
+    @property
+    def corrections(self) -> np.ndarray:
+        """(2, 3) metres: the horizontal offsets added to each leg's pivot (y is 0)."""
+        return np.array([[c[0], 0.0, c[1]] for c in self._c])
+
+    def apply(
+        self, root: np.ndarray, rotations: np.ndarray, contacts: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Lock planted feet in one pose and advance the locker by ``dt``.
+
+        Parameters
+        ----------
+        root : (3,) metres, world position of the root
+        rotations : (J, 4) local unit quaternions (the root's in the world)
+        contacts : (2,) bool
+            Whether the left and right feet are planted in this pose.
+        dt : float, seconds since the previous call
+
+        Returns
+        -------
+        rotations : (J, 4)
+            The input rotations with the hip, knee and ankle of corrected legs changed
+            (a copy; the input is not modified).
+        positions : (J, 3) metres
+            World joint positions of the corrected pose.
+        """
+        positions, world = fk_pose(self.skeleton, root, rotations)
+        out_rot = None
+        for side in (0, 1):
+            p = positions[self._legs[side].pivot]
+            cx, cz = self._update(side, bool(contacts[side]), float(p[0]), float(p[2]), dt)
+            if cx == 0.0 and cz == 0.0:
+                continue
+            if out_rot is None:
+                out_rot = np.array(rotations, dtype=float, copy=True)
+                positions = positions.copy()
+            self._solve(side, positions, world, out_rot, cx, cz)
+        return (np.array(rotations, dtype=float) if out_rot is None else out_rot), positions
+
+    # -- per leg ---------------------------------------------------------------------------
+    def _update(self, side: int, contact: bool, px: float, pz: float, dt: float
+                ) -> tuple[float, float]:
+        """Advance leg ``side``'s lock state; return its correction (x, z)."""
+        c, v, lock = self._c[side], self._v[side], self._lock[side]
+        if contact and not self._contact[side]:
+            # lock where the pivot is drawn now (input + correction): no jump
+            lock[0], lock[1] = px + c[0], pz + c[1]
+            self._locked[side] = True
+        elif self._locked[side] and not contact:
+            self._locked[side] = False
+        self._contact[side] = contact
+        if self._locked[side]:
+            nx, nz = lock[0] - px, lock[1] - pz
+            if math.hypot(nx, nz) > self.unlock_radius:
+                self._locked[side] = False
+            else:
+                if dt > 0:
+                    v[0], v[1] = (nx - c[0]) / dt, (nz - c[1]) / dt
+                c[0], c[1] = nx, nz
+        if not self._locked[side] and dt > 0:
+            # decay_spring_implicit: critically damped, from the current velocity
+            y = self._damping
+            e = math.exp(-y * dt)
+            for k in (0, 1):
+                j1 = v[k] + c[k] * y
+                c[k], v[k] = e * (c[k] + j1 * dt), e * (v[k] - j1 * y * dt)
+            if max(abs(c[0]), abs(c[1])) < self.eps and max(abs(v[0]), abs(v[1])) < self.eps:
+                c[0] = c[1] = v[0] = v[1] = 0.0
+        return c[0], c[1]
+
+    def _solve(self, side: int, positions: np.ndarray, world: np.ndarray,
+               out_rot: np.ndarray, cx: float, cz: float) -> None:
+        """IK leg ``side`` so its ankle moves by (cx, 0, cz); update rotations, positions."""
+        par, hip, knee, ankle, _, ankle_sub, others = self._legs[side]
+        a = positions[hip].tolist()
+        b = positions[knee].tolist()
+        c = positions[ankle].tolist()
+        target = (c[0] + cx, c[1], c[2] + cz)
+        # pole: the knee's current offset from the hip → ankle line keeps its swivel; a
+        # straight leg bends toward the root's forward (+Z of its frame)
+        dx, dy, dz = c[0] - a[0], c[1] - a[1], c[2] - a[2]
+        ux, uy, uz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+        k = (ux * dx + uy * dy + uz * dz) / max(dx * dx + dy * dy + dz * dz, 1e-18)
+        pole = (ux - k * dx, uy - k * dy, uz - k * dz)
+        if pole[0] * pole[0] + pole[1] * pole[1] + pole[2] * pole[2] < 1e-12:
+            pole = tuple(world[0][:, 2].tolist())
+        swing, hinge = two_bone_ik_scalar(
+            a, b, c, target, pole, reach_margin=self.reach_margin
+        )
+        wp = _flat(world[par])
+        wh = _flat(world[hip])
+        wk = _flat(world[knee])
+        wa = _flat(world[ankle])
+        wh1 = _mul(swing, wh)
+        wk1 = _mul(_mul(swing, hinge), wk)
+        for joint, mat in (
+            (hip, _tmul(wp, wh1)),
+            (knee, _tmul(wh1, wk1)),
+            (ankle, _tmul(wk1, wa)),
+        ):
+            q = _quat(mat)
+            old = out_rot[joint]
+            if q[0] * old[0] + q[1] * old[1] + q[2] * old[2] + q[3] * old[3] < 0.0:
+                q = (-q[0], -q[1], -q[2], -q[3])
+            out_rot[joint] = q
+        knee1 = _apply(swing, (ux, uy, uz))
+        vx, vy, vz = c[0] - b[0], c[1] - b[1], c[2] - b[2]
+        lower = _apply(_mul(swing, hinge), (vx, vy, vz))
+        positions[knee] = (a[0] + knee1[0], a[1] + knee1[1], a[2] + knee1[2])
+        shift = (a[0] + knee1[0] + lower[0] - c[0], a[1] + knee1[1] + lower[1] - c[1],
+                 a[2] + knee1[2] + lower[2] - c[2])
+        positions[ankle_sub] += shift
+        if others:
+            self._refresh(others, positions, world, out_rot, {hip: wh1, knee: wk1})
+
+    def _refresh(self, joints: list[int], positions: np.ndarray, world: np.ndarray,
+                 out_rot: np.ndarray, changed: dict[int, Mat3]) -> None:
+        """FK for joints under the hip or knee that are not in the ankle's subtree."""
+        from motiongraph.core import quat
+
+        parents = self.skeleton.parents
+        offsets = self.skeleton.offsets
+        mats = {k: np.array(m).reshape(3, 3) for k, m in changed.items()}
+        for k in joints:
+            p = int(parents[k])
+            wp = mats[p] if p in mats else world[p]
+            positions[k] = positions[p] + wp @ offsets[k]
+            mats[k] = wp @ quat.to_matrix(out_rot[k])
+
+
+# -- plain-float 3×3 helpers (row-major 9-tuples) ------------------------------------------
+def _flat(m: np.ndarray) -> Mat3:
+    return tuple(m.ravel().tolist())  # type: ignore[return-value]
+
+
+def _mul(a: Mat3, b: Mat3) -> Mat3:
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
+    return (a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
+            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
+            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8)
+
+
+def _tmul(a: Mat3, b: Mat3) -> Mat3:
+    """``aᵀ @ b``."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
+    return (a0 * b0 + a3 * b3 + a6 * b6, a0 * b1 + a3 * b4 + a6 * b7, a0 * b2 + a3 * b5 + a6 * b8,
+            a1 * b0 + a4 * b3 + a7 * b6, a1 * b1 + a4 * b4 + a7 * b7, a1 * b2 + a4 * b5 + a7 * b8,
+            a2 * b0 + a5 * b3 + a8 * b6, a2 * b1 + a5 * b4 + a8 * b7, a2 * b2 + a5 * b5 + a8 * b8)
+
+
+def _apply(m: Mat3, v: tuple[float, float, float]) -> tuple[float, float, float]:
+    x, y, z = v
+    return (m[0] * x + m[1] * y + m[2] * z, m[3] * x + m[4] * y + m[5] * z,
+            m[6] * x + m[7] * y + m[8] * z)
+
+
+def _quat(m: Mat3) -> tuple[float, float, float, float]:
+    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd: largest term first)."""
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = m
+    tr = m00 + m11 + m22
+    if tr >= m00 and tr >= m11 and tr >= m22:
+        s = 2.0 * math.sqrt(max(1.0 + tr, 1e-300))
+        q = (0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s)
+    elif m00 >= m11 and m00 >= m22:
+        s = 2.0 * math.sqrt(max(1.0 + m00 - m11 - m22, 1e-300))
+        q = ((m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s)
+    elif m11 >= m22:
+        s = 2.0 * math.sqrt(max(1.0 - m00 + m11 - m22, 1e-300))
+        q = ((m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s)
+    else:
+        s = 2.0 * math.sqrt(max(1.0 - m00 - m11 + m22, 1e-300))
+        q = ((m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s)
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)

@@ -1,0 +1,224 @@
+"""Offline path synthesis: follow a floor polyline with incremental branch-and-bound.
+
+Kovar's scheme: search a walk over a horizon that minimises the arc-length path error,
+commit its first part, and search again from there, until the character reaches the end
+of the path. The character starts at the first point facing along the first segment. The
+runtime's heading assist turns it toward the path as it plays (see :func:`follow_path`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from motiongraph.core import planar, quat
+from motiongraph.core.errors import ScriptError
+from motiongraph.core.graphschema import CLIP
+from motiongraph.core.motion import Motion
+from motiongraph.runtime.assist import AssistParams, apply_to_pose, assist_step, pivot, rotate_about
+from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.playback import edge_segment, edge_transfer, frame_transform
+
+#: Longest path accepted, metres.
+MAX_PATH_M = 10_000.0
+
+
+def load_path(path: str | os.PathLike[str]) -> np.ndarray:
+    """Read ``{"points": [[x, z], ...]}`` (metres); at least two distinct points.
+
+    Raises
+    ------
+    ScriptError
+        One line naming the file and what is wrong.
+    """
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScriptError(f"{p}: no such path file") from None
+    except json.JSONDecodeError as exc:
+        raise ScriptError(f"{p}:{exc.lineno}: expected JSON, found {exc.msg}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScriptError(f"{p}: cannot read the path file: {exc}") from None
+    pts = data.get("points") if isinstance(data, dict) else None
+    if not isinstance(pts, list) or len(pts) < 2:
+        raise ScriptError(f"{p}: expected {{\"points\": [[x, z], ...]}} with 2 or more points")
+    out = []
+    for i, q in enumerate(pts):
+        ok = isinstance(q, list) and len(q) == 2 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in q
+        )
+        if not ok:
+            raise ScriptError(f"{p}: point {i}: expected [x, z] in metres, found {q!r}"[:120])
+        out.append([float(q[0]), float(q[1])])
+    arr = np.array(out)
+    seg = np.linalg.norm(np.diff(arr, axis=0), axis=1)
+    if seg.sum() < 1e-6:
+        raise ScriptError(f"{p}: the points are all the same; a path needs length")
+    if seg.sum() > MAX_PATH_M:
+        raise ScriptError(f"{p}: the path is {seg.sum():.0f} m long; at most {MAX_PATH_M:.0f} m")
+    return arr[np.concatenate([[True], seg > 1e-9])]
+
+
+def follow_path(
+    graph: MotionGraph,
+    points: np.ndarray,
+    horizon_s: float = 1.5,
+    commit_s: float = 0.5,
+    max_expansions: int = 10_000,
+    transition_weight: float = 0.1,
+    end_radius: float = 0.5,
+    max_seconds: float | None = None,
+    assist: AssistParams | None = None,
+    lookahead_m: float = 1.0,
+) -> tuple[Motion, dict]:
+    """Motion that follows the floor polyline ``points`` (P, 2).
+
+    The walk is Kovar's: branch-and-bound over ``horizon_s`` minimising the arc-length path
+    error, ``commit_s`` of it committed, then searched again from there. While it plays,
+    the heading assist (:mod:`motiongraph.runtime.assist`, the runtime's, default 90°/s) turns the
+    character toward the path point ``lookahead_m`` further along in arc length than the
+    distance it has walked, on top of the graph's motion and about the planted foot; tight
+    curves then need no sharper turning clips than the data has. ``AssistParams(0)`` plays
+    the pure graph walk.
+
+    Returns
+    -------
+    motion : Motion
+        At the graph's rate, ending when the root reaches the last point (within
+        ``end_radius``) or has covered the path's length.
+    info : dict
+        ``rms_m`` and ``max_m`` path error (matched by arc length), ``edges`` (how many),
+        ``walk`` (the edges), ``seconds`` and ``reached``. With the assist off,
+        :func:`motiongraph.runtime.playback.play_walk` of ``walk`` plays the same motion; with it
+        on, the motion is that walk turned frame by frame.
+    """
+    from motiongraph.runtime.footlock import fk_pose
+    from motiongraph.runtime.search import SearchWeights, path_search
+    from motiongraph.sim.quality import path_error
+
+    assist = AssistParams() if assist is None else assist
+    a = graph.arrays
+    fps = graph.fps
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    length = float(arc[-1])
+    heading = math.atan2(points[1, 0] - points[0, 0], points[1, 1] - points[0, 1])
+    walk = graph.label_index("walk")
+    cand = np.flatnonzero((a["edge_kind"] == CLIP) & (a["edge_label"] == (walk or 0)))
+    start_edge = int(cand[0]) if len(cand) else 0
+    node = int(a["edge_src"][start_edge])
+    pose = np.array([heading, points[0, 0], points[0, 1]])
+    labels = graph.labels
+    label_cost = tuple(3.0 if n in ("jump", "stop") else (1.0 if n == "run" else 0.0)
+                       for n in labels)
+    # bounded by expansions, not time: the same path gives the same motion on any machine
+    weights = SearchWeights(transition_weight=transition_weight, label_cost=label_cost,
+                            horizon_s=horizon_s, budget_s=math.inf,
+                            max_expansions=max_expansions)
+    limit = max_seconds if max_seconds is not None else 3.0 * length / 0.5 + 10.0
+    toes = np.asarray(a["leg_chains"], dtype=np.int64)[:, 3]
+    edges: list[int] = []
+    roots: list[np.ndarray] = []
+    rots: list[np.ndarray] = []
+    travelled = 0.0
+    elapsed = 0.0
+    prev = pose[1:].copy()
+    end = points[-1]
+    done = False
+    while not done and elapsed < limit:
+        result = path_search(graph, node, pose, points, travelled, weights=weights)
+        chosen = result.edges or [int(graph.out_edges(node)[0])]
+        spent = 0.0
+        for e in chosen:
+            # the edge placed where the walk is (clip-to-world), plus the assist's turn
+            f0 = int(a["edge_frame"][e])
+            world = planar.compose(pose, planar.inverse(frame_transform(graph, f0)))
+            local = edge_segment(graph, e)
+            after = planar.compose(world, edge_transfer(graph, e))
+            h_next = float(a["frame_heading"][local.node_frame] + after[0])
+            adjust = np.zeros(3)
+            n = len(local.root)
+            for i in range(n):
+                root = planar.apply(world, local.root[i])
+                rot = local.rot[i].copy()
+                rot[0] = quat.mul(quat.from_yaw(world[0]), rot[0])
+                h = float(local.heading[i] + world[0])
+                if adjust.any():
+                    root, rot[0] = apply_to_pose(adjust, root, rot[0])
+                    h += float(adjust[0])
+                roots.append(root)
+                rots.append(rot)
+                q = root[[0, 2]]
+                travelled += float(np.hypot(*(q - prev)))
+                prev = q
+                if _at_end(q, end, travelled, length, end_radius):
+                    done = True
+                    break
+                if assist.rate_deg_s <= 0:
+                    continue
+                if i + 1 < n:
+                    own = float(local.heading[i + 1] - local.heading[i]) * fps
+                    step_m = local.root[i + 1] - local.root[i]
+                else:
+                    own = float(planar.wrap(h_next - (local.heading[i] + world[0]))) * fps
+                    step_m = planar.apply(after, a["frame_root"][local.node_frame][None])[0] \
+                        - planar.apply(world, local.root[i])
+                speed = math.hypot(float(step_m[0]), float(step_m[2])) * fps
+                ahead = _point_at(points, arc, travelled + lookahead_m)
+                wanted = math.atan2(ahead[0] - q[0], ahead[1] - q[1])
+                step = assist_step(wanted, h, own, speed, 1.0 / fps, assist)
+                if step != 0.0:
+                    positions = fk_pose(graph.skeleton, root, rot)[0]
+                    px, pz = pivot(positions, toes, local.contacts[i], root)
+                    adjust = rotate_about(adjust, step, px, pz)
+            edges.append(int(e))
+            pose = planar.compose(adjust, planar.compose(pose, a["edge_delta"][e]))
+            node = int(a["edge_dst"][e])
+            d = float(a["edge_duration"][e])
+            spent += d
+            elapsed += d
+            if done or spent >= commit_s:
+                break
+    motion = Motion(graph.skeleton, np.array(roots), quat.normalize(np.array(rots)), fps,
+                    name="path")
+    xz = motion.root_positions[:, [0, 2]]
+    dist = np.hypot(*(xz - end).T)
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xz, axis=0).T))])
+    # end at the first arrival near the last point, or else at the closest approach to it,
+    # once most of the length is covered (a closed path starts at its end)
+    late = cum >= 0.8 * length
+    reached = np.flatnonzero((dist <= end_radius) & late)
+    if len(reached):
+        cut = int(reached[0])
+    elif late.any():
+        cut = int(np.flatnonzero(late)[np.argmin(dist[late])])
+    else:
+        cut = len(xz) - 1
+    motion = motion.slice(0, cut + 1)
+    xz = xz[: cut + 1]
+    rms, mx = path_error(xz, points)
+    return motion, {"rms_m": rms, "max_m": mx, "edges": len(edges), "walk": edges,
+                    "seconds": motion.duration, "reached": bool(dist[cut] <= end_radius)}
+
+
+def _point_at(points: np.ndarray, arc: np.ndarray, s: float) -> np.ndarray:
+    """The polyline's point at arc length ``s`` (clamped to its ends), metres."""
+    s = min(max(s, 0.0), float(arc[-1]))
+    k = min(int(np.searchsorted(arc, s, side="right")) - 1, len(points) - 2)
+    u = (s - arc[k]) / max(arc[k + 1] - arc[k], 1e-12)
+    return points[k] + u * (points[k + 1] - points[k])
+
+
+def _at_end(q: np.ndarray, end: np.ndarray, travelled: float, length: float, radius: float) -> bool:
+    """Whether the walk has reached the path's end. Near the last point counts only after
+    most of the length is covered, so that a closed path (a circle) does not end at once;
+    a walk 1.5 times the path's length ends anyway."""
+    near = float(np.hypot(*(q - end))) <= radius
+    return (near and travelled >= 0.8 * length) or travelled >= 1.5 * length
+
