@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from game.input import InputState
+from game.render.camera import camera_record
+from game.render.figure import bone_radii
 from motiongraph.runtime.controller import Command, Controller
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.sim.headless import TICK_HZ, ScriptPlayer
@@ -105,7 +107,7 @@ class GameApp:
         self.all_frame_times: list[float] = []
         self.frame_sim_times: list[float] = []
         self.parents = graph.skeleton.parents
-        self.radii = _bone_radii(graph)
+        self.radii = bone_radii(graph.skeleton)
 
     def run(self) -> int:
         """Open the window and play until Esc, the window closes or the duration ends."""
@@ -246,7 +248,7 @@ class GameApp:
                     if log_file is not None:
                         rec = self.controller.log_record()
                         rec["camera_heading"] = round(math.degrees(cam_h), 4)
-                        rec.update(_camera_record(camera, window.size))
+                        rec.update(camera_record(camera, window.size))
                         rec["joints"] = np.round(pose.positions, 5).tolist()
                         if command.click is not None:
                             rec["click"] = [round(float(v), 6) for v in command.click]
@@ -272,7 +274,7 @@ class GameApp:
                 if self.screenshot_every and frames % self.screenshot_every == 0:
                     shot = self.out_dir / f"frame_{frames:06d}.png"
                     window.save_screenshot(shot)
-                    side = _camera_record(camera, window.size)
+                    side = camera_record(camera, window.size)
                     side["joints"] = np.round(positions, 5).tolist()
                     side["t"] = round(self.sim_time, 6)
                     _write_json(shot.with_suffix(".json"), side)
@@ -360,18 +362,6 @@ def _write_json(path: Path, data: dict) -> None:
     atomic_write_text(path, json.dumps(data, separators=(",", ":")) + "\n")
 
 
-def _camera_record(camera, size: tuple[int, int]) -> dict:
-    """The camera as the log records it: view and projection matrices and the window size,
-    so that a test can project joints to pixels and cast click rays independently."""
-    w, h = size
-    return {
-        "camera_yaw": round(math.degrees(camera.yaw), 4),
-        "view": np.round(camera.view_matrix(), 6).ravel().tolist(),
-        "proj": np.round(camera.projection_matrix(w / max(h, 1)), 6).ravel().tolist(),
-        "size": [int(w), int(h)],
-    }
-
-
 def _record_input(recorded: list[Event], held: set[str], t: float, command: Command) -> None:
     """Append the changes in ``command`` since the last tick, for --save-script.
 
@@ -386,20 +376,3 @@ def _record_input(recorded: list[Event], held: set[str], t: float, command: Comm
     if command.click is not None:
         x, z = float(command.click[0]), float(command.click[1])
         recorded.append(Event(round(t, 6), click=(x, z)))
-
-
-def _bone_radii(graph: MotionGraph) -> np.ndarray:
-    """Per-bone radii (metres) by joint name: a thicker torso, thin fingers."""
-    names = graph.skeleton.names
-    r = np.full(len(names), 0.035)
-    for j, n in enumerate(names):
-        low = n.lower()
-        if any(s in low for s in ("back", "thorax", "hip")):
-            r[j] = 0.07
-        elif "neck" in low or "head" in low:
-            r[j] = 0.05
-        elif any(s in low for s in ("finger", "thumb", "hand")):
-            r[j] = 0.018
-        elif any(s in low for s in ("femur", "tibia")):
-            r[j] = 0.05
-    return r

@@ -13,7 +13,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from motiongraph.cli.common import check_turn_assist, run_cli
+from motiongraph.cli.common import check_turn_assist, run_cli, window_size
 from motiongraph.core.errors import MotionGraphError
 
 
@@ -51,18 +51,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise MotionGraphError(
-            f"--size expects WIDTHxHEIGHT such as 1280x720, found '{text}'"
-        ) from None
-    if not (64 <= w <= 16384 and 64 <= h <= 16384):
-        raise MotionGraphError(f"--size {text}: width and height must be 64 to 16384 pixels")
-    return w, h
-
-
 def resolve_graph(arg: str | None, rebuild: bool = False):
     """Load the graph named on the command line, or the cached default graph."""
     from motiongraph.build.cache import default_graph
@@ -77,7 +65,7 @@ def resolve_graph(arg: str | None, rebuild: bool = False):
 
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
-    size = _size(args.size)
+    size = window_size(args.size)
     if args.headless and not args.script:
         raise MotionGraphError("--headless needs --script run.json (the input to play)")
     script = None

@@ -525,3 +525,15 @@ class FollowCamera:
             return None
         hit = origin + t * d
         return float(hit[0]), float(hit[2])
+
+
+def camera_record(camera: FollowCamera, size: tuple[int, int]) -> dict:
+    """The camera as the log records it: view and projection matrices and the window size,
+    so that a test can project joints to pixels and cast click rays independently."""
+    w, h = size
+    return {
+        "camera_yaw": round(math.degrees(camera.yaw), 4),
+        "view": np.round(camera.view_matrix(), 6).ravel().tolist(),
+        "proj": np.round(camera.projection_matrix(w / max(h, 1)), 6).ravel().tolist(),
+        "size": [int(w), int(h)],
+    }

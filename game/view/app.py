@@ -48,15 +48,15 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
-from game.play.app import _bone_radii, _camera_record
+from game.render.camera import camera_record
+from game.render.figure import bone_radii
 from game.render.renderer import RenderParams
 from game.view.slider import Slider
-from motiongraph.cli.common import run_cli
+from motiongraph.cli.common import positive_number, run_cli, window_size
 from motiongraph.core import planar, quat
 from motiongraph.core.errors import FormatError, MotionGraphError
 from motiongraph.core.fk import forward_kinematics
@@ -357,7 +357,7 @@ def clips_show(motions: Sequence[Motion], overlay: bool = False) -> Show:
             name=m.name or f"clip {i + 1}", positions=planar.apply(t, pos),
             parents=np.asarray(m.skeleton.parents), fps=float(m.fps),
             colour=track_colour(i, overlay and i > 0),
-            radii=_bone_radii(SimpleNamespace(skeleton=m.skeleton))
+            radii=bone_radii(m.skeleton)
             * (GHOST_RADIUS if overlay and i > 0 else 1.0), transform=t,
             ghost=overlay and i > 0))
     n = max(timeline_length(tr.num_frames, tr.fps, fps) for tr in tracks)
@@ -457,7 +457,7 @@ class GraphBrowser:
     def __init__(self, graph: MotionGraph) -> None:
         self.graph = graph
         a = graph.arrays
-        self.radii = _bone_radii(graph)
+        self.radii = bone_radii(graph.skeleton)
         self.parents = np.asarray(graph.skeleton.parents)
         self.clips = [(c, clip_frames(graph, c)) for c in range(len(graph.meta["clips"]))]
         self.clips = [(c, idx) for c, idx in self.clips if idx.size]
@@ -946,7 +946,7 @@ def _sidecar(viewer: Viewer, camera: Any, size: tuple[int, int]) -> dict[str, An
     """Frame, joints drawn (all figures, concatenated) and camera matrices."""
     figs = viewer.figures()
     out = viewer.state()
-    out.update(_camera_record(camera, size))
+    out.update(camera_record(camera, size))
     out["joints"] = np.round(np.concatenate([p for _, p, _ in figs]), 5).tolist()
     out["figure_joints"] = [int(p.shape[0]) for _, p, _ in figs]
     return out
@@ -1257,7 +1257,7 @@ def export(viewer: Viewer, dest: Path, fmt: str = "png", frames: tuple[int, int]
     Image ``frame_NNNNNN.png`` (numbered from 0) comes with ``frame_NNNNNN.json``: the
     timeline frame and time, each track's frame, the joints drawn (all figures,
     concatenated; ``figure_joints`` gives the counts) and the camera's view and projection
-    matrices, row-major, as :func:`game.play.app._camera_record` writes them.
+    matrices, row-major, as :func:`game.render.camera.camera_record` writes them.
     """
     from game.render.camera import FollowCamera
     from game.render.hud import Hud
@@ -1374,16 +1374,6 @@ def _finish_ffmpeg(proc: subprocess.Popen, dest: Path) -> None:
 
 
 # =========================================================================== CLI
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}") from None
-    if not 0 < value < float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of mgview."""
     p = argparse.ArgumentParser(
@@ -1401,7 +1391,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--clip", help="graph clip to start on: its name or its number")
     p.add_argument("--transition", type=int, metavar="EDGE",
                    help="graph transition edge to start on (its number on the HUD)")
-    p.add_argument("--context", type=_positive, default=CONTEXT_S, metavar="SECONDS",
+    p.add_argument("--context", type=positive_number, default=CONTEXT_S, metavar="SECONDS",
                    help=f"seconds shown before and after a transition's blend "
                    f"(default {CONTEXT_S:g})")
     p.add_argument("--size", default="1280x720", help="window or image size WxH")
@@ -1411,7 +1401,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="format of S screenshots (default png)")
     p.add_argument("--offscreen", action="store_true",
                    help="run the window loop with no display (SDL offscreen + EGL), for tests")
-    p.add_argument("--duration", type=_positive, metavar="SECONDS",
+    p.add_argument("--duration", type=positive_number, metavar="SECONDS",
                    help="quit the window after this many seconds")
     g = p.add_argument_group("export (no window)")
     g.add_argument("--export", metavar="DIR|VIDEO",
@@ -1421,16 +1411,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="image format for --export DIR (default png)")
     g.add_argument("--range", metavar="A:B",
                    help="timeline frames A to B-1 (either may be left out; default all)")
-    g.add_argument("--fps", type=_positive, help="output frame rate (default the clip's)")
+    g.add_argument("--fps", type=positive_number, help="output frame rate (default the clip's)")
     g.add_argument("--hud", action="store_true", help="draw the HUD and slider in exports")
     return p
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    from game.play.main import _size
 
     args = build_parser().parse_args(argv)
-    size = _size(args.size)
+    size = window_size(args.size)
     if args.export is None and (args.range or args.fps or args.hud):
         raise UsageError("--range, --fps and --hud go with --export")
     dest = Path(args.export) if args.export else None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import logging
 import sys
 from collections.abc import Callable, Sequence
@@ -79,3 +80,39 @@ def check_turn_assist(deg_s: float) -> float:
             f"--turn-assist expects 0 to 720 degrees per second, found {deg_s:g}"
         )
     return deg_s
+
+
+def positive_number(text: str) -> float:
+    """An argparse type: a finite number above 0.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Not a number, not above 0, or not finite.
+    """
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}")
+    return value
+
+
+def window_size(text: str) -> tuple[int, int]:
+    """``--size WIDTHxHEIGHT`` of the windowed tools, in pixels (64 to 16384 each).
+
+    Raises
+    ------
+    MotionGraphError
+        Not of that form, or out of range.
+    """
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise MotionGraphError(
+            f"--size expects WIDTHxHEIGHT such as 1280x720, found '{text}'"
+        ) from None
+    if not (64 <= w <= 16384 and 64 <= h <= 16384):
+        raise MotionGraphError(f"--size {text}: width and height must be 64 to 16384 pixels")
+    return w, h

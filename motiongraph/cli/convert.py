@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from motiongraph.cli.common import run_cli
+from motiongraph.cli.common import positive_number, run_cli
 from motiongraph.core import conventions
 from motiongraph.core.errors import FormatError, MotionGraphError
 from motiongraph.core.motion import Motion, RawChannels
@@ -40,16 +40,6 @@ PROG = "mgconvert"
 
 class UsageError(MotionGraphError):
     """A command line that names files that cannot be used together."""
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}")
-    return value
 
 
 def _precision(text: str) -> int:
@@ -71,13 +61,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output .bvh, or .amc (the .asf is written beside it)")
     p.add_argument("--asf", metavar="SKELETON.asf",
                    help="skeleton of an AMC input (default: the one .asf beside it)")
-    p.add_argument("--fps", type=_positive, help="resample to this frame rate (Hz)")
-    p.add_argument("--scale", type=_positive, default=1.0,
+    p.add_argument("--fps", type=positive_number, help="resample to this frame rate (Hz)")
+    p.add_argument("--scale", type=positive_number, default=1.0,
                    help="multiply all lengths and positions by this factor (default 1)")
-    p.add_argument("--amc-fps", type=_positive, default=CMU_FPS,
+    p.add_argument("--amc-fps", type=positive_number, default=CMU_FPS,
                    help=f"frame rate of an AMC input, which does not store one "
                    f"(default {CMU_FPS:g}, CMU's)")
-    p.add_argument("--bvh-unit-m", type=_positive, default=conventions.BVH_DEFAULT_UNIT_M,
+    p.add_argument("--bvh-unit-m", type=positive_number, default=conventions.BVH_DEFAULT_UNIT_M,
                    help="metres per BVH length unit, for BVH input and output "
                    "(default 0.01: centimetres)")
     p.add_argument("--precision", type=_precision, default=6,

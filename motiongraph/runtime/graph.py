@@ -7,9 +7,9 @@ and offers the small accessors that playback and search use.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Callable, Hashable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -17,6 +17,8 @@ from motiongraph.core.errors import GraphFileError
 from motiongraph.core.graphfile import read_graph_file
 from motiongraph.core.graphschema import KIND
 from motiongraph.core.skeleton import Skeleton
+
+T = TypeVar("T")
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,6 +38,24 @@ class MotionGraph:
     meta: dict[str, Any]
     skeleton: Skeleton
     path: str = ""
+    _derived: dict[Hashable, Any] = field(default_factory=dict, init=False, repr=False)
+
+    def derived(self, key: Hashable, compute: Callable[[MotionGraph], T]) -> T:
+        """A table derived from this graph's arrays, computed on first use and kept with
+        the graph (search tables, route tables, per-weight costs).
+
+        Parameters
+        ----------
+        key : hashable
+            Names the table and whatever else it depends on (e.g. weight values).
+        compute : callable(MotionGraph) -> table
+            Called once per key.
+        """
+        try:
+            return self._derived[key]
+        except KeyError:
+            out = self._derived[key] = compute(self)
+            return out
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> MotionGraph:
