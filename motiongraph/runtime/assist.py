@@ -73,6 +73,52 @@ def assist_step(
     return max(-cap, min(cap, step))
 
 
+def assist_on_edge(
+    wanted: float, headings: np.ndarray, roots: np.ndarray, i0: int, u: float,
+    adjust_theta: float, fps: float, dt: float, params: AssistParams,
+) -> float:
+    """:func:`assist_step` at a point of a placed edge, between two of its frames.
+
+    Parameters
+    ----------
+    wanted : float
+        Wanted heading, radians.
+    headings : (n+1,) float
+        World facing of the edge's frames, radians (unwrapped).
+    roots : (n+1, 3) float
+        World root positions of the edge's frames, metres.
+    i0, u : int, float
+        The point: frame ``i0`` and the fraction ``u`` (0 to 1) of the way to ``i0 + 1``.
+    adjust_theta : float
+        The turn the assist has added so far, radians.
+    fps : float
+        Frame rate of the edge's frames, Hz (frame differences become rates).
+    dt : float
+        Step, seconds.
+    params : AssistParams
+
+    Returns
+    -------
+    float
+        The extra turn for this step, radians.
+    """
+    h0, h1 = float(headings[i0]), float(headings[i0 + 1])
+    r0, r1 = roots[i0], roots[i0 + 1]
+    return assist_step(
+        wanted, h0 * (1 - u) + h1 * u + adjust_theta, (h1 - h0) * fps,
+        math.hypot(float(r1[0] - r0[0]), float(r1[2] - r0[2])) * fps, dt, params,
+    )
+
+
+def turn_about_planted(adjust: np.ndarray, step: float, positions: np.ndarray,
+                       toes: np.ndarray, contacts: np.ndarray | None, root: np.ndarray
+                       ) -> np.ndarray:
+    """``adjust`` (3,) followed by a turn of ``step`` radians about the planted toes (see
+    :func:`pivot`; the root when no foot is planted)."""
+    px, pz = pivot(positions, toes, contacts, root)
+    return rotate_about(adjust, step, px, pz)
+
+
 def rotate_about(adjust: np.ndarray, step: float, px: float, pz: float) -> np.ndarray:
     """``adjust`` (3,) followed by a turn of ``step`` radians about the floor point (px, pz)."""
     theta, ax, az = (float(v) for v in adjust)

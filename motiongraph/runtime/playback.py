@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -80,6 +81,32 @@ def start_transform(
     f0 = int(graph.arrays["edge_frame"][edge])
     world = planar.from_pose(np.asarray(position, dtype=float), np.asarray(heading, dtype=float))
     return planar.compose(world, planar.inverse(frame_transform(graph, f0)))
+
+
+def default_start_edge(graph: MotionGraph, first: bool = False) -> int:
+    """The edge a walk starts on by default: a clip edge of the walking label.
+
+    Parameters
+    ----------
+    graph : MotionGraph
+    first : bool
+        The first such edge (the start of the walking data, as path following takes it)
+        instead of the middle one (away from clip ends, as the controller takes it).
+
+    Returns
+    -------
+    int
+        An edge index; without walking clip edges, a clip edge of any label; edge 0 in a
+        graph with no clip edges.
+    """
+    a = graph.arrays
+    walk = graph.label_index("walk")
+    cand = np.flatnonzero((a["edge_kind"] == CLIP) & (a["edge_label"] == (walk or 0)))
+    if len(cand) == 0:
+        cand = np.flatnonzero(a["edge_kind"] == CLIP)
+    if len(cand) == 0:
+        return 0
+    return int(cand[0] if first else cand[len(cand) // 2])
 
 
 def to_world(
@@ -198,3 +225,65 @@ def edge_segment(graph: MotionGraph, edge: int, switch: bool = False) -> EdgeSeg
         contacts = np.where(w[:, None] >= 0.5, ca, cb)
     contacts = np.concatenate([contacts, np.array(a["frame_contact"][node_frame])[None]])
     return EdgeSegment(root, quat.unroll(rot, axis=0), np.unwrap(heading), contacts, node_frame)
+
+
+@dataclass(eq=False)
+class PlacedEdge:
+    """An edge's frames placed in the world, and the frame that follows it.
+
+    Equality is identity: a walk that comes back to an edge places it anew.
+
+    Attributes
+    ----------
+    edge : int
+    world : (3,) float64
+        The edge's clip-to-world planar transform.
+    roots : (n+1, 3) float64
+        World root positions, metres; the last is the first frame of whatever follows (the
+        arrival node's frame, in the coordinates after the edge).
+    rots : (n+1, J, 4) float64
+        Local rotations, the root's in the world; on one hemisphere frame to frame.
+    headings : (n+1,) float64
+        World facing, radians, unwrapped along the edge.
+    contacts : (n+1, 2) bool
+        Planted feet (left, right).
+    """
+
+    edge: int
+    world: np.ndarray
+    roots: np.ndarray
+    rots: np.ndarray
+    headings: np.ndarray
+    contacts: np.ndarray
+
+
+def place_edge(graph: MotionGraph, edge: int, world: np.ndarray, local: EdgeSegment
+               ) -> PlacedEdge:
+    """Put ``local`` (:func:`edge_segment` of ``edge``) into the world by ``world``.
+
+    Parameters
+    ----------
+    graph : MotionGraph
+    edge : int
+    world : (3,) float64
+        Clip-to-world planar transform of the edge (see :func:`start_transform`).
+    local : EdgeSegment
+    """
+    a = graph.arrays
+    root, rot, local_h, contacts, node_frame = local
+    n = len(root)
+    after = planar.compose(world, edge_transfer(graph, edge))
+    root_n = a["frame_root"][node_frame][None].astype(np.float64)
+    rot_n = a["frame_rot"][node_frame][None].astype(np.float64)
+    root_w = np.concatenate([planar.apply(world, root), planar.apply(after, root_n)])
+    rots = np.concatenate([rot, rot_n])
+    yaw = np.concatenate([np.full(n, world[0]), [after[0]]])
+    # a constant yaw keeps the clip's frames on one hemisphere; only the last may flip
+    rots[:, 0] = quat.mul(quat.from_yaw(yaw), rots[:, 0])
+    flip = np.sum(rots[n] * rots[n - 1], axis=-1) < 0.0
+    rots[n][flip] *= -1.0
+    heads = np.empty(n + 1)
+    heads[:n] = local_h + world[0]
+    last = a["frame_heading"][node_frame] + after[0]
+    heads[n] = heads[n - 1] + planar.wrap(last - heads[n - 1])
+    return PlacedEdge(edge, world, root_w, rots, heads, contacts)

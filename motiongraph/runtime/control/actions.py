@@ -1,0 +1,76 @@
+"""Routes to the graph's actions: its jump edges, and each node's quickest way to a jump and
+to a run edge. They depend only on the graph, so they are kept with it
+(:meth:`MotionGraph.derived`) and shared by every controller on it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.routes import flight_edges, quickest_routes
+
+
+@dataclass(frozen=True)
+class ActionRoutes:
+    """Attributes
+    ----------
+    jump_edges : (E,) bool or None
+        Jump edges: a jump is its flight, not the standing frames around it in the same
+        clip (None: the graph has no jump label).
+    jump_hops, run_hops : (N,) int64 or None
+        For each node, the first edge of the quickest route to a jump edge and to a run
+        edge (-1: none; None: no such label).
+    """
+
+    jump_edges: np.ndarray | None
+    jump_hops: np.ndarray | None
+    run_hops: np.ndarray | None
+
+
+def action_routes(graph: MotionGraph) -> ActionRoutes:
+    """The graph's :class:`ActionRoutes`, computed once per graph."""
+    return graph.derived("controller.action_routes", _compute)
+
+
+def _compute(graph: MotionGraph) -> ActionRoutes:
+    a = graph.arrays
+    jump, run = graph.label_index("jump"), graph.label_index("run")
+    label = np.asarray(a["edge_label"])
+    jump_edges = (label == jump) & flight_edges(a) if jump is not None else None
+    jump_hops = label_routes(graph, jump_edges) if jump is not None else None
+    run_hops = label_routes(graph, label == run) if run is not None else None
+    return ActionRoutes(jump_edges, jump_hops, run_hops)
+
+
+def label_routes(graph: MotionGraph, goal: np.ndarray) -> np.ndarray:
+    """(N,) for each node, the first edge of the quickest route to an edge in ``goal``
+    ((E,) bool; -1: none), by edge durations: at a goal edge's source, that edge."""
+    a = graph.arrays
+    src = np.asarray(a["edge_src"], dtype=np.int64)
+    nodes = np.zeros(graph.num_nodes, dtype=bool)
+    first = np.full(graph.num_nodes, -1, dtype=np.int64)
+    for e in np.flatnonzero(goal)[::-1]:  # the lowest goal edge of a node wins
+        nodes[src[e]] = True
+        first[src[e]] = e
+    _, hop, _ = quickest_routes(src, np.asarray(a["edge_dst"], dtype=np.int64),
+                                np.asarray(a["edge_duration"]), nodes, first)
+    return hop
+
+
+def follow(graph: MotionGraph, hops: np.ndarray, node: int, goal: np.ndarray | int,
+           max_edges: int) -> list[int]:
+    """The precomputed quickest route from ``node`` up to the first edge in ``goal`` (an
+    (E,) bool mask, or a label index), at most ``max_edges`` edges long."""
+    a = graph.arrays
+    route = []
+    for _ in range(max_edges):
+        e = int(hops[node])
+        if e < 0:
+            break
+        route.append(e)
+        if goal[e] if isinstance(goal, np.ndarray) else a["edge_label"][e] == goal:
+            break
+        node = int(a["edge_dst"][e])
+    return route

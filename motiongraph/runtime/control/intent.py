@@ -1,0 +1,168 @@
+"""The intent stage: keys and clicks in, a wanted heading and a floor target out.
+
+Arrow keys are relative to the camera: Up walks away from the camera, Left goes
+screen-left. Headings are radians, 0 facing +Z and +π/2 facing +X.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from motiongraph.core.spring import critical_spring
+
+#: The keys a command may hold.
+KEYS = ("up", "down", "left", "right", "shift", "space")
+
+#: Arrow keys and the heading each asks for, degrees relative to the camera.
+_ARROWS = {"up": 0.0, "left": 90.0, "down": 180.0, "right": -90.0}
+
+
+@dataclass
+class Command:
+    """What the player wants this tick.
+
+    Attributes
+    ----------
+    keys : frozenset of str
+        Held keys among :data:`KEYS`.
+    click : (x, z) or None
+        A new floor target (metres), this tick only.
+    camera_heading : float
+        Camera yaw, radians (the floor direction the camera looks along).
+    """
+
+    keys: frozenset[str] = frozenset()
+    click: tuple[float, float] | None = None
+    camera_heading: float = 0.0
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One tick's command, read.
+
+    Attributes
+    ----------
+    space_pressed : bool
+        Space went down this tick.
+    arrows_held : bool
+        Some arrow key is held (even if opposite ones cancel out).
+    steering : bool
+        The held arrows ask for a heading (it is then :attr:`Intent.hold_heading`).
+    released : bool
+        The arrows asked for a heading last tick and no longer do.
+    click : (x, z) or None
+        A new floor target, metres.
+    """
+
+    space_pressed: bool
+    arrows_held: bool
+    steering: bool
+    released: bool
+    click: tuple[float, float] | None
+
+
+class Intent:
+    """Keys and clicks to a wanted heading, smoothed by a critically damped spring.
+
+    Parameters
+    ----------
+    heading : float
+        Start heading, radians (held until a key asks for another).
+    halflife_s : float
+        Half-life of the spring that smooths the wanted velocity, seconds.
+    settle_s : float
+        A change of input is settled once the keys have been steady this long, seconds.
+    has_jump, has_run : bool
+        Whether the graph can jump and run (Space and Shift are ignored, with one message
+        each, when it cannot).
+    """
+
+    def __init__(self, heading: float, halflife_s: float, settle_s: float,
+                 has_jump: bool, has_run: bool) -> None:
+        self.halflife_s = halflife_s
+        self.settle_s = settle_s
+        self.has_jump = has_jump
+        self.has_run = has_run
+        #: heading the arrows ask for (or the last one asked for), radians
+        self.hold_heading = heading
+        #: (2,) spring-smoothed wanted velocity (unit when settled) and its rate, 1/s
+        self.wanted_v = np.zeros(2)
+        self.wanted_dv = np.zeros(2)
+        self.steering = False
+        self.running = False
+        #: an input change not yet searched for (taken up once it has settled)
+        self.pending = False
+        self._changed_t = 0.0
+        self._last_keys: frozenset[str] = frozenset()
+        self._warned: set[str] = set()
+
+    def read(self, command: Command, now: float) -> tuple[Reading, list[str]]:
+        """Read this tick's command at time ``now`` (seconds).
+
+        Returns
+        -------
+        reading : Reading
+        messages : list of str
+            One-time notes for the player (a key the graph cannot act on).
+        """
+        messages = []
+        keys = frozenset(k for k in command.keys if k in KEYS)
+        space = "space" in keys and "space" not in self._last_keys
+        if space and not self.has_jump:
+            space = False
+            if "no-jump" not in self._warned:
+                self._warned.add("no-jump")
+                messages.append("this graph has no jump motion: Space is ignored")
+        if keys != self._last_keys:
+            self._changed_t = now
+            self.pending = True
+        self._last_keys = keys
+        vec = np.zeros(2)
+        for k, deg in _ARROWS.items():
+            if k in keys:
+                h = command.camera_heading + math.radians(deg)
+                vec += (math.sin(h), math.cos(h))
+        steering = bool(np.hypot(*vec) > 1e-9)
+        if steering:
+            self.hold_heading = math.atan2(vec[0], vec[1])
+        released = self.steering and not steering
+        self.steering = steering
+        self.running = "shift" in keys and self.has_run
+        if "shift" in keys and not self.has_run and "no-run" not in self._warned:
+            self._warned.add("no-run")
+            messages.append("this graph has no run motion: Shift is ignored")
+        click = None
+        if command.click is not None:
+            click = (float(command.click[0]), float(command.click[1]))
+            self.pending = True
+        arrows = bool(keys & _ARROWS.keys())
+        return Reading(space, arrows, steering, released, click), messages
+
+    def smooth(self, dt: float) -> None:
+        """Move the wanted velocity toward :attr:`hold_heading` by ``dt`` seconds."""
+        h = self.hold_heading
+        goal = np.array([math.sin(h), math.cos(h)])
+        self.wanted_v, self.wanted_dv = critical_spring(
+            self.wanted_v, self.wanted_dv, goal, self.halflife_s, dt
+        )
+
+    def hold(self, heading: float) -> None:
+        """Want ``heading`` (radians) from now on, as if the spring had settled there."""
+        self.hold_heading = heading
+        self.wanted_v = np.array([math.sin(heading), math.cos(heading)])
+        self.wanted_dv = np.zeros(2)
+
+    def settled(self, now: float) -> bool:
+        """Whether an input change waits for a search and has been steady long enough."""
+        return self.pending and now - self._changed_t >= self.settle_s
+
+    def wanted_heading(self) -> float:
+        """The smoothed wanted heading, radians (the held one while the spring is at rest
+        at zero velocity)."""
+        v = self.wanted_v
+        if np.hypot(*v) < 1e-6:
+            return self.hold_heading
+        return math.atan2(v[0], v[1])

@@ -1,0 +1,207 @@
+"""The mode stage: what the character is doing, and every change of it.
+
+The mode is one of :class:`Mode`. It is read off three sub-states, each named for what it
+remembers, because a few of them outlive a change of mode and the controller honours them
+afterwards:
+
+- ``goal`` — a floor target to go to (GOING while set). A click sets it; steering keys
+  and arriving clear it.
+- ``jump`` — a Space press whose jump edge has not been reached (JUMPING, or pending
+  during GOING: a walk that passes a jump edge then takes it, and after arriving the
+  character goes to jump).
+- ``idle`` — stopping and standing: :attr:`Idle.STOPPING` on the way into the standing
+  loop, :attr:`Idle.STOOD` once "standing" is announced. It can outlast a pending jump
+  (the character stands again after it) and, when the keys are let go on the tick after a
+  click made while they were held, run under a goal.
+
+A goal goes before a jump, and a jump before standing: :attr:`ModeStage.mode`.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from motiongraph.runtime.control.actions import ActionRoutes
+from motiongraph.runtime.control.intent import Intent, Reading
+from motiongraph.runtime.control.planning import PlanScheduler
+from motiongraph.runtime.control.playhead import Playhead
+from motiongraph.runtime.control.posing import Pose
+from motiongraph.runtime.control.telemetry import Telemetry
+from motiongraph.runtime.idle import IdleRoutes
+from motiongraph.runtime.playback import PlacedEdge
+
+
+class Mode(enum.Enum):
+    """What the character is doing."""
+
+    STEERING = "steering"  # walking (or running) where the arrow keys point
+    GOING = "going"  # to a clicked floor point
+    JUMPING = "jumping"  # on the way to a jump edge, for a Space press
+    STOPPING = "stopping"  # on the way into the standing loop
+    STANDING = "standing"  # in the standing loop ("standing" announced)
+
+
+class Idle(enum.Enum):
+    """The standing sub-state."""
+
+    OFF = "off"
+    STOPPING = "stopping"
+    STOOD = "stood"
+
+
+@dataclass
+class Goal:
+    """A floor target (x, z metres), and whether "arrived" was announced for it."""
+
+    point: tuple[float, float]
+    arrived: bool = False
+
+
+@dataclass(frozen=True)
+class JumpRequest:
+    """A Space press not yet jumped; ``stand_after``: land into standing again (a jump
+    from standing, or with no arrow held when letting go stops)."""
+
+    stand_after: bool
+
+
+class ModeStage:
+    """Holds the mode and makes its transitions.
+
+    Parameters
+    ----------
+    playhead : Playhead
+        Its queue is cleared or set to the way into the standing loop on a change of mode.
+    scheduler : PlanScheduler
+        Told of new targets.
+    idle : IdleRoutes or None
+        The standing loop (None: the graph cannot stand still).
+    routes : ActionRoutes
+    telemetry : Telemetry
+        Receives the events "target", "arrived", "standing" and "jump".
+    stop_on_release : bool
+    arrive_radius_m : float
+    """
+
+    def __init__(self, playhead: Playhead, scheduler: PlanScheduler, idle: IdleRoutes | None,
+                 routes: ActionRoutes, telemetry: Telemetry, stop_on_release: bool,
+                 arrive_radius_m: float) -> None:
+        self.playhead = playhead
+        self.scheduler = scheduler
+        self.idle_routes = idle
+        self.routes = routes
+        self.telemetry = telemetry
+        self.stop_on_release = stop_on_release
+        self.arrive_radius_m = arrive_radius_m
+        self.goal: Goal | None = None
+        self.jump: JumpRequest | None = None
+        self.idle = Idle.OFF
+
+    @property
+    def mode(self) -> Mode:
+        """The mode: a goal goes before a jump, a jump before standing."""
+        if self.goal is not None:
+            return Mode.GOING
+        if self.jump is not None:
+            return Mode.JUMPING
+        if self.idle is Idle.STOOD:
+            return Mode.STANDING
+        if self.idle is Idle.STOPPING:
+            return Mode.STOPPING
+        return Mode.STEERING
+
+    def on_loop(self) -> bool:
+        """Whether the edge playing is on the standing loop."""
+        return self.idle_routes is not None and bool(
+            self.idle_routes.edge[self.playhead.segment.edge])
+
+    @property
+    def standing(self) -> bool:
+        """Stopping or standing, and in the standing loop now."""
+        return self.idle is not Idle.OFF and self.on_loop()
+
+    # -- transitions -----------------------------------------------------------------------
+    def on_input(self, reading: Reading, now: float) -> None:
+        """The changes a tick's input makes: Space asks for a jump, arrows steer (letting
+        them go stops, with ``stop_on_release``), a click sets a goal."""
+        queue = self.playhead.queue
+        if reading.space_pressed:
+            self.jump = JumpRequest(self.idle_routes is not None and (
+                self.idle is not Idle.OFF
+                or (self.stop_on_release and not reading.arrows_held)))
+            self.idle = Idle.OFF
+            queue.clear()
+        if reading.steering:
+            self.goal = None
+            if self.idle is not Idle.OFF:
+                self.idle = Idle.OFF
+                queue.clear()
+        elif reading.released and self.stop_on_release and self.idle_routes is not None:
+            self.stand()
+        if reading.click is not None:
+            self.goal = Goal(reading.click)
+            self.scheduler.new_goal()
+            self.idle = Idle.OFF
+            self.playhead.queue.clear()
+            self.telemetry.event(now, "target")
+
+    def stand(self) -> None:
+        """Stop and stand: take the quickest way into the standing loop, then idle in it
+        until a key, a click or Space."""
+        self.idle = Idle.STOPPING
+        self.jump = None
+        node, _ = self.playhead.end_state()
+        self.playhead.queue = self.idle_routes.route(
+            np.asarray(self.playhead.graph.arrays["edge_dst"]), node)
+
+    def on_edge_started(self, segment: PlacedEdge, steering: bool, now: float) -> None:
+        """A new edge plays: a jump edge fulfils a pending jump ("jump"), and the character
+        then stands if the jump asked for it and nothing else is wanted."""
+        if self.jump is not None and self.routes.jump_edges[segment.edge]:
+            stand_after = self.jump.stand_after
+            self.jump = None
+            self.telemetry.event(now, "jump")
+            if stand_after and not steering and self.goal is None:
+                self.stand()
+
+    def check_arrival(self, pose: Pose, intent: Intent, now: float) -> None:
+        """Click-to-go: "arrived" when the root first comes within the radius; with a plan
+        that ends standing, the goal is done when it has run out on the standing loop, else
+        at once; the character then stops where the graph can stand."""
+        goal = self.goal
+        if goal is None:
+            return
+        d = math.hypot(pose.root[0] - goal.point[0], pose.root[2] - goal.point[1])
+        if d <= self.arrive_radius_m and not goal.arrived:
+            goal.arrived = True
+            self.telemetry.event(now, "arrived")
+        sched = self.scheduler
+        # a plan that ends standing is done when it has run out on the standing loop (not
+        # when it passes over a loop edge, nor at the click of a character standing there)
+        done = (
+            (not self.playhead.queue and self.on_loop())
+            if sched.ends_standing and sched.complete else goal.arrived
+        )
+        if not done:
+            return
+        intent.hold(pose.heading)
+        self.goal = None
+        sched.ends_standing = False
+        if self.idle_routes is not None:
+            if self.on_loop():
+                self.idle = Idle.STOPPING
+                self.playhead.queue.clear()
+            else:
+                self.stand()
+        else:
+            self.playhead.queue.clear()
+
+    def announce_standing(self, now: float) -> None:
+        """"standing", once per stop, when the stopping character reaches the loop."""
+        if self.idle is Idle.STOPPING and self.on_loop():
+            self.idle = Idle.STOOD
+            self.telemetry.event(now, "standing")

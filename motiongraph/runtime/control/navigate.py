@@ -1,0 +1,233 @@
+"""The navigation stage: which edges to queue in each mode.
+
+Steering searches by branch-and-bound (:func:`motiongraph.runtime.search.steer_search`)
+toward the wanted heading every ``replan_interval_s``; going to a point plans by A* (see
+:mod:`motiongraph.runtime.control.planning`) and, while A* has only partial plans, seeks
+along the ray to the target; a jump or a run follows a precomputed route to its edges;
+stopping follows the way into the standing loop and then loops in it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from motiongraph.core.graphschema import CLIP
+from motiongraph.runtime import search
+from motiongraph.runtime.control.actions import ActionRoutes, follow
+from motiongraph.runtime.control.intent import Intent
+from motiongraph.runtime.control.mode import Idle, Mode, ModeStage
+from motiongraph.runtime.control.params import ControllerParams
+from motiongraph.runtime.control.planning import PlanScheduler
+from motiongraph.runtime.control.playhead import Playhead
+from motiongraph.runtime.control.telemetry import Telemetry
+from motiongraph.runtime.graph import MotionGraph
+
+
+class Navigator:
+    """Fills the playhead's queue for the mode.
+
+    Parameters
+    ----------
+    graph : MotionGraph
+    params : ControllerParams
+    playhead, scheduler, mode, intent, telemetry
+        The stages it reads and fills.
+    routes : ActionRoutes
+    clock : callable() -> float
+        Wall clock for the steering search's budget, seconds.
+    """
+
+    def __init__(self, graph: MotionGraph, params: ControllerParams, playhead: Playhead,
+                 scheduler: PlanScheduler, mode: ModeStage, intent: Intent,
+                 telemetry: Telemetry, routes: ActionRoutes,
+                 clock: Callable[[], float]) -> None:
+        self.graph = graph
+        self._a = graph.arrays
+        self.params = params
+        self.playhead = playhead
+        self.scheduler = scheduler
+        self.mode = mode
+        self.intent = intent
+        self.telemetry = telemetry
+        self.routes = routes
+        self.clock = clock
+        self._run = graph.label_index("run")
+        #: when steering (or seeking) last searched, seconds
+        self.last_search_t = -1e9
+
+    def wanted_heading(self) -> float | None:
+        """Wanted heading (radians) while steering, else None."""
+        if self.mode.mode is not Mode.STEERING:
+            return None
+        return self.intent.wanted_heading()
+
+    # -- each tick -------------------------------------------------------------------------
+    def decide(self) -> None:
+        """Search or plan if the mode asks for it this tick."""
+        now = self.playhead.tick.now
+        p, sched, queue = self.params, self.scheduler, self.playhead.queue
+        due = now - self.last_search_t >= p.replan_interval_s
+        settled = self.intent.settled(now)
+        goal = self.mode.goal
+        if goal is None:
+            sched.drop()
+        planning = sched.job is not None
+        if goal is not None:
+            if planning:
+                sched.run_tick()
+            elif not queue and sched.ends_standing and sched.complete:
+                pass  # the plan has walked into the standing loop; it stands next edge
+            elif not queue or settled or (due and not sched.complete):
+                self.plan()
+            elif not sched.optimal and now - sched.last_astar_t >= p.plan_interval_s:
+                sched.refine(goal.point)
+        elif self.mode.jump is not None:
+            if not queue:
+                self._route_to_jump()
+        elif self.mode.idle is not Idle.OFF:
+            pass  # the queue holds the way into the standing loop; next_edge loops in it
+        elif self._wants_run_route():
+            node, _ = self.playhead.end_state()
+            self.playhead.queue = follow(self.graph, self.routes.run_hops, node, self._run,
+                                         p.max_route_edges)
+            self.last_search_t = now
+        elif due or settled or not queue:
+            self.steer()
+        if settled and not planning:
+            self.intent.pending = False  # (a change during a plan is taken up after it)
+
+    def next_edge(self) -> int:
+        """The edge to play when the one playing ends (the playhead is still on it)."""
+        a = self._a
+        ph, sched, mode = self.playhead, self.scheduler, self.mode
+        node = int(a["edge_dst"][ph.segment.edge])
+        while ph.queue and int(a["edge_src"][ph.queue[0]]) != node:
+            ph.queue.clear()
+        if sched.job is not None and sched.prefix_left(sched.job) == []:
+            sched.run(math.inf)  # its plan starts here: finish it now
+        if (not ph.queue and mode.goal is not None and sched.ends_standing
+                and sched.complete and mode.idle_routes.node[node]):
+            e = self._idle_edge(node)  # a plan that ends standing has arrived: stand
+            if e is not None:
+                return e
+        if not ph.queue:
+            if mode.goal is not None:
+                self.plan(urgent=True)
+            elif mode.jump is not None:
+                self._route_to_jump()
+            elif mode.idle is not Idle.OFF:
+                e = self._idle_edge(node)
+                if e is not None:
+                    return e
+                ph.queue = mode.idle_routes.route(np.asarray(a["edge_dst"]), node)
+            else:
+                self.steer()
+        if ph.queue and int(a["edge_src"][ph.queue[0]]) == node:
+            return ph.queue.pop(0)
+        # never freeze: any exit will do (every node has one after pruning)
+        out = self.graph.out_edges(node)
+        clip = [e for e in out if a["edge_kind"][e] == CLIP]
+        return int(clip[0] if clip else out[0])
+
+    # -- searches --------------------------------------------------------------------------
+    def _weights(self) -> search.SearchWeights:
+        p = self.params
+        return search.SearchWeights(
+            transition_weight=p.transition_weight,
+            label_cost=search.steering_label_costs(self.graph.labels, run=self.intent.running,
+                                                   cost=p.steer_label_cost),
+            horizon_s=p.horizon_s,
+            budget_s=p.search_budget_s,
+            max_expansions=p.max_expansions,
+            heading_weight=p.heading_weight,
+        )
+
+    def steer(self) -> None:
+        """Branch-and-bound toward the wanted heading from where the edge playing ends,
+        keeping the queued walk if nothing better is found."""
+        node, pose = self.playhead.end_state()
+        wanted = self.wanted_heading()
+        t0 = time.perf_counter()
+        queue = self.playhead.queue
+        queued = bool(queue) and int(self._a["edge_src"][queue[0]]) == node
+        incumbent = queue if queued else ()
+        result = search.steer_search(
+            self.graph, node, pose, wanted if wanted is not None else pose[0],
+            weights=self._weights(), clock=self.clock, incumbent=incumbent,
+        )
+        self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
+        self.last_search_t = self.playhead.tick.now
+        if result.edges:
+            self.playhead.queue = list(result.edges)
+
+    def plan(self, urgent: bool = False) -> None:
+        """A* to the goal; where A* only finds a partial plan within its budget, steer
+        toward the goal by branch-and-bound instead, and plan again soon. ``urgent``: the
+        plan is needed now (the edge playing ends this tick)."""
+        ph, sched, now = self.playhead, self.scheduler, self.playhead.tick.now
+        node, pose = ph.end_state()
+        t0 = time.perf_counter()
+        target = np.array(self.mode.goal.point)
+        reached = False
+        edges: list[int] = []
+        gated = not (ph.queue == [] or now - sched.last_astar_t >= self.params.plan_interval_s
+                     or sched.fresh)
+        if gated and sched.complete and ph.queue:
+            return  # a complete A* plan is being followed: keep it (and refine it)
+        if not gated:
+            # A* at most once per plan_interval_s while it only finds partial plans: a plan
+            # that ends standing at the target and the quickest walk through it, from where
+            # the edge playing ends, spread over the ticks left on that edge
+            sched.last_astar_t = now
+            sched.fresh = False
+            sched.complete = False
+            self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
+            sched.start("click", [], self.mode.goal.point)
+            sched.run(math.inf if urgent else sched.click_slice())  # adds its own time
+            if sched.job is not None:
+                return  # planning goes on next tick; the edge playing goes on meanwhile
+            t0 = time.perf_counter()
+            reached = sched.complete
+            edges = list(ph.queue)
+        sched.complete = reached
+        if not reached:
+            # seek: steer along the ray toward the target, searched again every tick period
+            toward = math.atan2(target[0] - pose[1], target[1] - pose[2])
+            found = search.steer_search(
+                self.graph, node, pose, toward, weights=self._weights(), clock=self.clock
+            )
+            edges = list(found.edges)
+        self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
+        self.last_search_t = now
+        ph.queue = edges
+
+    # -- routes ----------------------------------------------------------------------------
+    def _route_to_jump(self) -> None:
+        """Follow the quickest route to a jump edge (precomputed hops), then take it."""
+        node, _ = self.playhead.end_state()
+        self.playhead.queue = follow(self.graph, self.routes.jump_hops, node,
+                                     self.routes.jump_edges, self.params.max_route_edges)
+
+    def _idle_edge(self, node: int) -> int | None:
+        """The edge to stand on from a node of the standing loop: the clip goes on where
+        it stands, else the cheapest standing transition."""
+        a = self._a
+        loop = self.mode.idle_routes.edge
+        out = [int(e) for e in self.graph.out_edges(node) if loop[e]]
+        if not out:
+            return None
+        return min(out, key=lambda e: (a["edge_kind"][e] != CLIP, float(a["edge_cost"][e]), e))
+
+    def _wants_run_route(self) -> bool:
+        """Shift is held but the character is not running and no run edge is planned: the
+        run edges are farther than steering's horizon sees (few walk→run transitions)."""
+        if not self.intent.running or self._run is None:
+            return False
+        a = self._a
+        if a["edge_label"][self.playhead.segment.edge] == self._run:
+            return False
+        return not any(a["edge_label"][e] == self._run for e in self.playhead.queue)

@@ -1,0 +1,301 @@
+"""The planning scheduler: click-to-go A* plans run as jobs, a slice of planning time a tick,
+while the character walks on.
+
+A click's job plans, from where the edge playing ends, a walk that ends standing at the
+target and the quickest walk through it; its budget is spread over the ticks left on that
+edge. A refinement job plans again from a few queued edges ahead, a slice a tick, and is
+adopted only when it improves the plan. Planning time is counted by a :class:`SliceClock`
+that stands still between slices, so that a budget counts the plan's own time.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Generator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from motiongraph.core import planar
+from motiongraph.runtime import planner, search
+from motiongraph.runtime.control.params import ControllerParams
+from motiongraph.runtime.control.playhead import Playhead
+from motiongraph.runtime.control.telemetry import Telemetry
+from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.idle import IdleRoutes
+from motiongraph.runtime.playback import PlacedEdge
+
+
+class SliceClock:
+    """Planning time only: a clock that runs while a plan job runs and stands still between
+    its slices.
+
+    Parameters
+    ----------
+    base : callable() -> float
+        The wall clock, seconds.
+    """
+
+    def __init__(self, base: Callable[[], float]) -> None:
+        self.base = base
+        self.spent = 0.0
+        self.start: float | None = None
+
+    def __call__(self) -> float:
+        return self.spent + (self.base() - self.start if self.start is not None else 0.0)
+
+    def resume(self) -> None:
+        self.start = self.base()
+
+    def pause(self) -> None:
+        if self.start is not None:
+            self.spent += self.base() - self.start
+            self.start = None
+
+
+@dataclass
+class PlanJob:
+    """A plan in progress: its generator, planning clock, and where it starts (after the
+    queued ``prefix`` edges, as seen from the segment ``segment``)."""
+
+    kind: str  # "click" or "refine"
+    steps: Generator[None, None, Any]
+    clock: SliceClock
+    prefix: list[int]
+    segment: PlacedEdge  # the edge playing when it started
+    eta_base: float  # absolute time at which the plan starts, seconds
+    ms: float = 0.0  # wall time spent on it so far
+
+
+class PlanScheduler:
+    """Runs click-to-go plans over ticks and adopts their results into the queue.
+
+    Parameters
+    ----------
+    graph : MotionGraph
+    params : ControllerParams
+    playhead : Playhead
+        Its queue receives adopted plans; its end state is where plans start.
+    idle : IdleRoutes or None
+        The standing loop (None: plans cannot end standing).
+    telemetry : Telemetry
+        Receives the planning time.
+    clock : callable() -> float
+        Wall clock for the budgets, seconds.
+    """
+
+    def __init__(self, graph: MotionGraph, params: ControllerParams, playhead: Playhead,
+                 idle: IdleRoutes | None, telemetry: Telemetry,
+                 clock: Callable[[], float]) -> None:
+        self.graph = graph
+        self.params = params
+        self.playhead = playhead
+        self.idle = idle
+        self.telemetry = telemetry
+        self.clock = clock
+        self.job: PlanJob | None = None
+        #: the queue holds a plan that reaches the target
+        self.complete = False
+        #: the plan is A*'s optimum (no refinement needed)
+        self.optimal = False
+        #: the plan ends standing on the standing loop at the target
+        self.ends_standing = False
+        #: a click not yet planned for (A* runs at once, not gated by plan_interval_s)
+        self.fresh = False
+        #: absolute arrival time of the plan, seconds
+        self.eta = math.inf
+        #: when A* last started, seconds
+        self.last_astar_t = -1e9
+        self._weights = planner.PlanWeights(
+            transition_weight=params.plan_transition_weight,
+            label_cost=tuple(params.plan_label_cost_s if n in ("stop", "jump") else 0.0
+                             for n in graph.labels),
+        )
+
+    # -- jobs ------------------------------------------------------------------------------
+    def new_goal(self) -> None:
+        """A click: drop the plan in progress; the next plan is for the new target."""
+        self.drop()
+        self.fresh = True
+        self.ends_standing = False
+
+    def drop(self) -> None:
+        """Abandon the plan in progress, if any."""
+        if self.job is not None:
+            self.job.steps.close()
+            self.job = None
+
+    def start(self, kind: str, prefix: list[int], target: tuple[float, float]) -> None:
+        """Start planning (``kind`` "click" or "refine") to ``target`` (x, z metres) from the
+        end of ``prefix`` (queued edges played first)."""
+        a = self.graph.arrays
+        node, pose = self.playhead.end_state()
+        eta_base = self.playhead.time_to_node()
+        for e in prefix:
+            pose = planar.compose(pose, a["edge_delta"][e])
+            node = int(a["edge_dst"][e])
+            eta_base += float(a["edge_duration"][e])
+        clock = SliceClock(self.clock)
+        p = self.params
+        goal = np.array(target)
+        if kind == "click":
+            steps = self._click_steps(node, pose, goal, clock)
+        else:
+            steps = self._astar(node, pose, goal, p.refine_budget_s,
+                                p.plan_expansions // p.refine_expansions_div,
+                                self.idle is not None, clock)
+        self.job = PlanJob(kind, steps, clock, list(prefix), self.playhead.segment, eta_base)
+
+    def refine(self, target: tuple[float, float]) -> None:
+        """A short A* from where the plan will be after its next few edges (:meth:`lead`),
+        a slice a tick; adopted only if it arrives sooner (or, while the plan walks through
+        the target, if it stands there and is not much later). The target is nearer than
+        at the click, so a small budget often finds a quicker way."""
+        self.last_astar_t = self.playhead.tick.now
+        if self.playhead.queue:
+            self.start("refine", self.lead(self.playhead.queue, self.params.refine_budget_s),
+                       target)
+            self.run(self.params.plan_slice_s)
+
+    def run(self, slice_s: float) -> None:
+        """Advance the plan in progress by ``slice_s`` seconds of planning time (inf: to its
+        end); adopt its result when it ends."""
+        job = self.job
+        if job is None:
+            return
+        t0 = time.perf_counter()
+        job.clock.resume()
+        end = job.clock() + slice_s
+        result = None
+        with search.gc_paused():
+            try:
+                while job.clock() < end:
+                    next(job.steps)
+            except StopIteration as stop:
+                result = stop.value
+        job.clock.pause()
+        spent_ms = (time.perf_counter() - t0) * 1e3
+        self.telemetry.search_ms += spent_ms
+        job.ms += spent_ms
+        if result is None:
+            return
+        self.job = None
+        remaining = self.prefix_left(job)
+        if remaining is None:
+            return  # the walk went elsewhere meanwhile: the plan starts nowhere now
+        if job.kind == "click":
+            self.telemetry.last_plan_ms = job.ms
+            self._adopt_click(*result, job, remaining)
+        else:
+            self._adopt_refinement(result, job, remaining)
+
+    def run_tick(self) -> None:
+        """This tick's slice of the plan in progress."""
+        if self.job is not None:
+            self.run(self.click_slice() if self.job.kind == "click"
+                     else self.params.plan_slice_s)
+
+    # -- timing ----------------------------------------------------------------------------
+    def click_slice(self) -> float:
+        """This tick's share of a click's planning budget, seconds: what is left of it over
+        the ticks left on the edge playing, where the plan starts (at least a slice)."""
+        job = self.job
+        left = self.params.plan_budget_s - (job.clock() if job is not None else 0.0)
+        tick = self.playhead.tick
+        ticks = max(1, int((self.playhead.time_to_node() - tick.now) / tick.dt + 1e-9))
+        return max(self.params.plan_slice_s, left / ticks)
+
+    def lead(self, edges: list[int], budget_s: float) -> list[int]:
+        """The first of ``edges`` to walk while a plan of ``budget_s`` runs a slice a tick
+        (with a tick to spare), so that it is ready when they end."""
+        tick = self.playhead.tick
+        ticks = math.ceil(budget_s / max(self.params.plan_slice_s, 1e-6)) + 1
+        # the edge playing counts
+        need = ticks * tick.dt - (self.playhead.time_to_node() - tick.now)
+        out, t = [], 0.0
+        for e in edges:
+            if t >= need:
+                break
+            out.append(int(e))
+            t += float(self.graph.arrays["edge_duration"][e])
+        return out
+
+    def prefix_left(self, job: PlanJob) -> list[int] | None:
+        """The job's prefix edges not yet started, or None if the walk left the prefix."""
+        seg, p, queue = self.playhead.segment, job.prefix, self.playhead.queue
+        if seg is job.segment:
+            return list(p) if queue[: len(p)] == p else None
+        for k in range(1, len(p) + 1):  # k prefix edges started, the k-th playing now
+            if seg.edge == p[k - 1] and queue[: len(p) - k] == p[k:]:
+                return list(p[k:])
+        return None
+
+    # -- the searches ----------------------------------------------------------------------
+    def _click_steps(self, node: int, pose: np.ndarray, goal: np.ndarray, clock: SliceClock
+                     ) -> Generator[None, None, tuple]:
+        """A plan that ends standing at the target, then the quickest walk through it."""
+        p = self.params
+        budget, expansions = p.plan_budget_s, p.plan_expansions
+        share = p.stand_plan_share
+        stand = None
+        left_n = expansions
+        if self.idle is not None:
+            stand = yield from self._astar(node, pose, goal,
+                                           budget * share.numerator / share.denominator,
+                                           expansions * share.numerator // share.denominator,
+                                           True, clock)
+            left_n = expansions - stand.expanded
+        left = max(budget - clock(), p.quick_min_share * budget)
+        quick = yield from self._astar(node, pose, goal, left, left_n, False, clock)
+        return stand, quick
+
+    def _astar(self, node: int, pose: np.ndarray, goal: np.ndarray, budget_s: float,
+               expansions: int, stand: bool, clock: SliceClock
+               ) -> Generator[None, None, Any]:
+        """:func:`motiongraph.runtime.planner.plan_iter` from ``node`` at ``pose`` to
+        ``goal``, ending on the standing loop when ``stand``."""
+        return planner.plan_iter(
+            self.graph, node, pose, goal,
+            radius=self.params.arrive_radius_m * self.params.plan_radius_share,
+            weights=self._weights, budget_s=budget_s, max_expansions=max(1, expansions),
+            clock=clock, finish=self.idle if stand else None,
+        )
+
+    # -- adoption --------------------------------------------------------------------------
+    def _adopt_click(self, stand: Any, quick: Any, job: PlanJob, remaining: list[int]) -> None:
+        """Take the plan that ends standing, unless the quickest walk through the target
+        arrives more than ``stand_delay_s`` sooner (or only one of them arrives)."""
+        result = quick
+        if stand is not None and stand.reached and not (
+            quick.reached
+            and stand.arrive_time_s > quick.arrive_time_s + self.params.stand_delay_s
+        ):
+            result = stand
+        self.complete = bool(result.reached)
+        if not result.reached:
+            return  # seek meanwhile; A* again after plan_interval_s
+        self.playhead.queue = remaining + list(result.edges)
+        self.eta = job.eta_base + float(result.arrive_time_s)
+        self.ends_standing = result is stand
+        # a quick plan is refined until a standing one is found (or it arrives)
+        self.optimal = bool(result.optimal) and (self.ends_standing or self.idle is None)
+
+    def _adopt_refinement(self, result: Any, job: PlanJob, remaining: list[int]) -> None:
+        if not result.reached:
+            return
+        eta = job.eta_base + float(result.arrive_time_s)
+        if self.idle is not None and not self.ends_standing:
+            # walking through the target so far: stand there instead if that is not
+            # much later
+            if eta <= self.eta + self.params.stand_delay_s:
+                self.playhead.queue = remaining + list(result.edges)
+                self.eta = eta
+                self.ends_standing = True
+                self.optimal = bool(result.optimal)
+            return
+        if eta < self.eta - self.params.refine_gain_s:
+            self.playhead.queue = remaining + list(result.edges)
+            self.eta = eta
+        self.optimal = self.optimal or bool(result.optimal)
