@@ -17,11 +17,21 @@ import numpy as np
 
 from motiongraph.core import planar, quat
 from motiongraph.core.errors import ScriptError
-from motiongraph.core.graphschema import CLIP
 from motiongraph.core.motion import Motion
-from motiongraph.runtime.assist import AssistParams, apply_to_pose, assist_step, pivot, rotate_about
+from motiongraph.runtime.assist import (
+    AssistParams,
+    apply_to_pose,
+    assist_on_edge,
+    turn_about_planted,
+)
+from motiongraph.runtime.footlock import fk_pose
 from motiongraph.runtime.graph import MotionGraph
-from motiongraph.runtime.playback import edge_segment, edge_transfer, frame_transform
+from motiongraph.runtime.playback import (
+    default_start_edge,
+    edge_segment,
+    place_edge,
+    start_transform,
+)
 
 #: Longest path accepted, metres.
 MAX_PATH_M = 10_000.0
@@ -98,7 +108,6 @@ def follow_path(
         :func:`motiongraph.runtime.playback.play_walk` of ``walk`` plays the same motion; with it
         on, the motion is that walk turned frame by frame.
     """
-    from motiongraph.runtime.footlock import fk_pose
     from motiongraph.runtime.search import SearchWeights, path_search
     from motiongraph.sim.quality import path_error
 
@@ -109,9 +118,7 @@ def follow_path(
     arc = np.concatenate([[0.0], np.cumsum(seg)])
     length = float(arc[-1])
     heading = math.atan2(points[1, 0] - points[0, 0], points[1, 1] - points[0, 1])
-    walk = graph.label_index("walk")
-    cand = np.flatnonzero((a["edge_kind"] == CLIP) & (a["edge_label"] == (walk or 0)))
-    start_edge = int(cand[0]) if len(cand) else 0
+    start_edge = default_start_edge(graph, first=True)
     node = int(a["edge_src"][start_edge])
     pose = np.array([heading, points[0, 0], points[0, 1]])
     labels = graph.labels
@@ -136,22 +143,16 @@ def follow_path(
         chosen = result.edges or [int(graph.out_edges(node)[0])]
         spent = 0.0
         for e in chosen:
-            # the edge placed where the walk is (clip-to-world), plus the assist's turn
-            f0 = int(a["edge_frame"][e])
-            world = planar.compose(pose, planar.inverse(frame_transform(graph, f0)))
-            local = edge_segment(graph, e)
-            after = planar.compose(world, edge_transfer(graph, e))
-            h_next = float(a["frame_heading"][local.node_frame] + after[0])
+            # the edge placed where the walk is, as the controller places it, plus the
+            # assist's turn
+            world = start_transform(graph, e, pose[1:], pose[0])
+            placed = place_edge(graph, e, world, edge_segment(graph, e))
             adjust = np.zeros(3)
-            n = len(local.root)
-            for i in range(n):
-                root = planar.apply(world, local.root[i])
-                rot = local.rot[i].copy()
-                rot[0] = quat.mul(quat.from_yaw(world[0]), rot[0])
-                h = float(local.heading[i] + world[0])
+            for i in range(len(placed.roots) - 1):
+                root = placed.roots[i]
+                rot = placed.rots[i].copy()
                 if adjust.any():
                     root, rot[0] = apply_to_pose(adjust, root, rot[0])
-                    h += float(adjust[0])
                 roots.append(root)
                 rots.append(rot)
                 q = root[[0, 2]]
@@ -162,21 +163,14 @@ def follow_path(
                     break
                 if assist.rate_deg_s <= 0:
                     continue
-                if i + 1 < n:
-                    own = float(local.heading[i + 1] - local.heading[i]) * fps
-                    step_m = local.root[i + 1] - local.root[i]
-                else:
-                    own = float(planar.wrap(h_next - (local.heading[i] + world[0]))) * fps
-                    step_m = planar.apply(after, a["frame_root"][local.node_frame][None])[0] \
-                        - planar.apply(world, local.root[i])
-                speed = math.hypot(float(step_m[0]), float(step_m[2])) * fps
                 ahead = _point_at(points, arc, travelled + lookahead_m)
                 wanted = math.atan2(ahead[0] - q[0], ahead[1] - q[1])
-                step = assist_step(wanted, h, own, speed, 1.0 / fps, assist)
+                step = assist_on_edge(wanted, placed.headings, placed.roots, i, 0.0,
+                                      float(adjust[0]), fps, 1.0 / fps, assist)
                 if step != 0.0:
                     positions = fk_pose(graph.skeleton, root, rot)[0]
-                    px, pz = pivot(positions, toes, local.contacts[i], root)
-                    adjust = rotate_about(adjust, step, px, pz)
+                    adjust = turn_about_planted(adjust, step, positions, toes,
+                                                placed.contacts[i], root)
             edges.append(int(e))
             pose = planar.compose(adjust, planar.compose(pose, a["edge_delta"][e]))
             node = int(a["edge_dst"][e])

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from motiongraph.core.atomic import atomic_write_text
 from motiongraph.core.errors import ScriptError
-from motiongraph.runtime.controller import KEYS
+from motiongraph.runtime.control.intent import KEYS
 
 log = logging.getLogger(__name__)
 
