@@ -74,10 +74,10 @@ def test_the_assist_pivots_on_the_planted_foot(default_graph):
         if contacts.sum() != 1:
             continue
         toe = toes[contacts][0]
-        ctl._hold_heading = ctl.pose.heading + math.pi / 2  # a hard left, as a key would
-        before = ctl._pose_at(ctl._edge_time)
-        ctl._assist_heading(DT)
-        after = ctl._pose_at(ctl._edge_time)
+        wanted = ctl.pose.heading + math.pi / 2  # a hard left, as a key would
+        before = ctl.posing.pose(ctl.playhead, DT)
+        ctl.posing.assist(ctl.playhead, wanted, ctl.pose, DT)
+        after = ctl.posing.pose(ctl.playhead, DT)
         assert after.heading - before.heading > math.radians(0.5)  # it did turn
         assert np.linalg.norm(after.positions[toe] - before.positions[toe]) < 1e-3
         assert np.linalg.norm(after.root - before.root) > 1e-4  # about the foot, not the root
@@ -91,7 +91,7 @@ def test_turn_assist_zero_never_moves_off_the_graph_motion(default_graph):
     for i in range(round(6.0 / DT)):
         keys = {"up"} if i < 120 else {"left"}
         ctl.step(DT, Command(frozenset(keys), None, 0.0))
-        assert not ctl._adjust.any()
+        assert not ctl.playhead.adjust.any()
 
 
 def test_mgplay_rejects_a_negative_turn_assist_in_one_line(tmp_path, default_graph_path):

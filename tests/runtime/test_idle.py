@@ -117,7 +117,7 @@ def test_a_plan_on_the_bundled_graph_ends_standing_within_the_radius(default_gra
     idle = idle_routes(default_graph, default_graph.labels)
     a = default_graph.arrays
     ctl = Controller(default_graph, FAST, clock=lambda: 0.0)
-    node, pose = ctl._end_state()
+    node, pose = ctl.playhead.end_state()
     rng = np.random.default_rng(4)
     for _ in range(5):
         r, th = rng.uniform(2, 8), rng.uniform(-math.pi, math.pi)
@@ -205,11 +205,11 @@ def test_refinements_run_a_slice_a_tick_and_the_click_still_ends_standing(defaul
     click = [clock.t - before]  # the click's own plan: spread over the edge playing
     refine, spanning = [], 0
     for _ in range(round(20.0 / DT)):
-        kind = ctl._job.kind if ctl._job is not None else None
+        kind = ctl.scheduler.job.kind if ctl.scheduler.job is not None else None
         before = clock.t
         ctl.step(DT, Command())
         (click if kind == "click" else refine).append(clock.t - before)
-        spanning += ctl._job is not None and ctl._job.kind == "refine"
+        spanning += ctl.scheduler.job is not None and ctl.scheduler.job.kind == "refine"
         if ctl.standing:
             break
     assert ctl.standing
