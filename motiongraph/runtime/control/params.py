@@ -7,6 +7,7 @@ of :mod:`motiongraph.runtime.search` (m²) and :mod:`motiongraph.runtime.planner
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields
 from fractions import Fraction
 
@@ -42,8 +43,8 @@ class ControllerParams:
         A* runs at most this often while it finds only partial plans, and a plan is
         refined at most this often, seconds.
     horizon_s : float
-        Steering looks this far ahead, seconds (Kovar: 1 to 2 s). On the bundled graph
-        1 s turns faster than 1.5 s: a longer ray rewards gradual veers.
+        Steering looks this far ahead, seconds (Kovar: 1 to 2 s). A longer horizon
+        rewards gradual veers over quick turns.
     transition_weight : float
         Steering's weight of a transition's cost (metres RMS) against path error.
     steer_label_cost : float
@@ -170,7 +171,7 @@ class ControllerParams:
                         f"blend must be 'crossfade' or 'inertialize', not {value!r}"
                     )
             elif f.name in _COUNTS:
-                if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
                     raise ValueError(f"{f.name} must be a whole number of at least 1, "
                                      f"not {value!r}")
             else:
@@ -198,7 +199,7 @@ _MAY_BE_ZERO = frozenset({"transition_weight", "steer_label_cost", "plan_transit
 def _check_number(name: str, value: object) -> None:
     """Raise ValueError unless ``value`` is a finite real number, positive or (for the
     fields of :data:`_MAY_BE_ZERO`) non-negative."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, Fraction)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ValueError(f"{name} must be a number, not {value!r}")
     if not math.isfinite(value):
         raise ValueError(f"{name} must be finite, not {value!r}")
