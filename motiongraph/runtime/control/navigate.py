@@ -19,7 +19,7 @@ from motiongraph.core.graphschema import CLIP
 from motiongraph.runtime import search
 from motiongraph.runtime.control.actions import ActionRoutes, follow
 from motiongraph.runtime.control.intent import Intent
-from motiongraph.runtime.control.mode import Idle, Mode, ModeStage
+from motiongraph.runtime.control.mode import Mode, ModeStage
 from motiongraph.runtime.control.params import ControllerParams
 from motiongraph.runtime.control.planning import PlanScheduler
 from motiongraph.runtime.control.playhead import Playhead
@@ -76,7 +76,8 @@ class Navigator:
         if goal is None:
             sched.drop()
         planning = sched.job is not None
-        if goal is not None:
+        mode = self.mode.mode
+        if mode is Mode.GOING:
             if planning:
                 sched.run_tick()
             elif not queue and sched.ends_standing and sched.complete:
@@ -85,10 +86,10 @@ class Navigator:
                 self.plan()
             elif not sched.optimal and now - sched.last_astar_t >= p.plan_interval_s:
                 sched.refine(goal.point)
-        elif self.mode.jump is not None:
+        elif mode is Mode.JUMPING:
             if not queue:
                 self._route_to_jump()
-        elif self.mode.idle is not Idle.OFF:
+        elif mode in (Mode.STOPPING, Mode.STANDING):
             pass  # the queue holds the way into the standing loop; next_edge loops in it
         elif self._wants_run_route():
             node, _ = self.playhead.end_state()
@@ -115,11 +116,12 @@ class Navigator:
             if e is not None:
                 return e
         if not ph.queue:
-            if mode.goal is not None:
+            now_mode = mode.mode
+            if now_mode is Mode.GOING:
                 self.plan(urgent=True)
-            elif mode.jump is not None:
+            elif now_mode is Mode.JUMPING:
                 self._route_to_jump()
-            elif mode.idle is not Idle.OFF:
+            elif now_mode in (Mode.STOPPING, Mode.STANDING):
                 e = self._idle_edge(node)
                 if e is not None:
                     return e
