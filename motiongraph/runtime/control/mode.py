@@ -128,18 +128,17 @@ class ModeStage:
     def on_input(self, reading: Reading, now: float) -> None:
         """The changes a tick's input makes: Space asks for a jump, arrows steer (letting
         them go stops, with ``stop_on_release``), a click sets a goal."""
-        queue = self.playhead.queue
         if reading.space_pressed:
             self.jump = JumpRequest(self.idle_routes is not None and (
                 self.idle is not Idle.OFF
                 or (self.stop_on_release and not reading.arrows_held)))
             self.idle = Idle.OFF
-            queue.clear()
+            self.playhead.queue.clear()
         if reading.steering:
             self.goal = None
             if self.idle is not Idle.OFF:
                 self.idle = Idle.OFF
-                queue.clear()
+                self.playhead.queue.clear()
         elif reading.released and self.stop_on_release and self.idle_routes is not None:
             self.stand()
         if reading.click is not None:
