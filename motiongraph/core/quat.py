@@ -110,11 +110,36 @@ def to_matrix(q: np.ndarray) -> np.ndarray:
 
 
 def from_matrix(m: np.ndarray) -> np.ndarray:
-    """Unit quaternions ``(..., 4)`` (w ≥ 0) of rotation matrices ``(..., 3, 3)``."""
+    """Unit quaternions ``(..., 4)`` (w ≥ 0) of rotation matrices ``(..., 3, 3)``.
+
+    Shepperd's method: the largest of w², x², y², z² is taken from the diagonal and
+    computed first, so no division is ill-conditioned.
+    """
     m = np.asarray(m, dtype=float)
-    flat = m.reshape(-1, 3, 3)
-    q = _from_scipy(Rotation.from_matrix(flat).as_quat())
-    return positive_w(q.reshape(*m.shape[:-2], 4))
+    m00, m11, m22 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
+    tr = m00 + m11 + m22
+    # 4·(w², x², y², z²)
+    cand = np.stack([1.0 + tr, 1.0 + m00 - m11 - m22, 1.0 - m00 + m11 - m22,
+                     1.0 - m00 - m11 + m22], axis=-1)
+    k = np.argmax(cand, axis=-1)
+    s = np.sqrt(np.maximum(np.take_along_axis(cand, k[..., None], axis=-1)[..., 0], 1e-300))
+    zy = m[..., 2, 1] - m[..., 1, 2]
+    xz = m[..., 0, 2] - m[..., 2, 0]
+    yx = m[..., 1, 0] - m[..., 0, 1]
+    xy = m[..., 0, 1] + m[..., 1, 0]
+    xz2 = m[..., 0, 2] + m[..., 2, 0]
+    yz = m[..., 1, 2] + m[..., 2, 1]
+    rows = np.stack(
+        [
+            np.stack([s * s, zy, xz, yx], axis=-1),  # from w
+            np.stack([zy, s * s, xy, xz2], axis=-1),  # from x
+            np.stack([xz, xy, s * s, yz], axis=-1),  # from y
+            np.stack([yx, xz2, yz, s * s], axis=-1),  # from z
+        ],
+        axis=-2,
+    )
+    q = np.take_along_axis(rows, k[..., None, None], axis=-2)[..., 0, :]
+    return positive_w(normalize(q))
 
 
 def from_axis_angle(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:

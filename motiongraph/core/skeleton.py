@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -85,6 +86,35 @@ class Skeleton:
     def num_joints(self) -> int:
         """J, the number of joints including end sites."""
         return len(self.names)
+
+    @cached_property
+    def ancestor_tables(self) -> tuple[np.ndarray, ...]:
+        """Ancestor tables for forward kinematics by pointer jumping.
+
+        Table ``s`` maps each joint to its ancestor ``2**s`` levels up, as a ``(J + 1,)``
+        int64 array whose index ``J`` is a sentinel meaning "no ancestor" (it maps to
+        itself). Multiplying every joint's transform by that of its table-``s`` entry, for
+        ``s = 0, 1, …`` in turn, leaves each joint holding its full chain to the root after
+        ``⌈log2(depth + 1)⌉`` steps. Computed once per skeleton (``parents`` is read-only).
+        """
+        parents = self.parents
+        j = len(parents)
+        depth = np.zeros(j, dtype=np.int64)
+        for k in range(1, j):
+            depth[k] = depth[parents[k]] + 1
+        anc = np.append(np.where(parents < 0, j, parents), j)
+        tables = []
+        reach = 1
+        while True:
+            tables.append(anc)
+            # the tables so far cover the 2·reach − 1 nearest ancestors
+            if 2 * reach - 1 >= int(depth.max()):
+                break
+            anc = anc[anc]
+            reach *= 2
+        for table in tables:
+            table.setflags(write=False)
+        return tuple(tables)
 
     def index(self, name: str) -> int:
         """Index of the joint called ``name`` (KeyError if there is none)."""

@@ -13,9 +13,10 @@ leg's pivot (the toe by default, or the ankle) before IK:
   ``decay_spring_implicit``), starting from its current velocity, so the foot leaves with
   no jump in position or velocity.
 
-With c = 0 a leg is left as it is (no IK at all). The per-tick cost is one single-pose
-FK (:func:`fk_pose`, pointer jumping) plus two plain-float IK solves, about 0.1–0.15 ms
-for 38 joints.
+With c = 0 a leg is left as it is (no IK at all). A tick costs one single-pose FK
+(:func:`fk_pose`, pointer jumping) plus, per corrected leg, one plain-float IK solve
+(:func:`motiongraph.runtime.ik.two_bone_ik_scalar`) and 3×3 products on 9-tuples
+(:mod:`motiongraph.core.mat3`).
 
 Example: at 30 Hz, a figure whose whole pose slides forward 3 cm a frame while both
 feet are flagged as planted keeps its feet still through frame 6 (18 cm behind the
@@ -29,13 +30,14 @@ from __future__ import annotations
 
 import itertools
 import math
-from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
 
+from motiongraph.core import quat
+from motiongraph.core.mat3 import Mat3, flat, mul, mul_vec, tmul, to_quat
 from motiongraph.core.skeleton import Skeleton
-from motiongraph.runtime.ik import REACH_MARGIN_M, Mat3, two_bone_ik_scalar
+from motiongraph.runtime.ik import REACH_MARGIN_M, two_bone_ik_scalar
 
 #: The quadratic form of a unit quaternion's rotation matrix: ``R.ravel() = (q ⊗ q) @ M``.
 _QUAD = np.zeros((16, 9))
@@ -56,30 +58,6 @@ for _r, _terms in enumerate(
         _QUAD[_i * 4 + _j, _r] = _s
 
 
-@lru_cache(maxsize=16)
-def _jump_tables(skeleton: Skeleton) -> tuple[np.ndarray, ...]:
-    """Ancestor tables for FK by pointer jumping: ancestor 1, 2, 4, … of each joint.
-
-    Index J is an identity sentinel ("no ancestor"). After step s every joint holds the
-    product of its own transform and those of its 2^(s+1) − 1 nearest ancestors.
-    """
-    parents = skeleton.parents
-    j = len(parents)
-    depth = np.zeros(j, dtype=np.int64)
-    for k in range(1, j):
-        depth[k] = depth[parents[k]] + 1
-    anc = np.append(np.where(parents < 0, j, parents), j)
-    tables = []
-    reach = 1
-    while True:
-        tables.append(anc)
-        if reach > int(depth.max()):
-            break
-        anc = anc[anc]
-        reach *= 2
-    return tuple(tables)
-
-
 def fk_pose(
     skeleton: Skeleton, root: np.ndarray, rotations: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -87,8 +65,8 @@ def fk_pose(
 
     One vectorised quaternion → matrix conversion, then pointer jumping: each joint's
     4×4 transform is multiplied by its ancestor's 1, 2, 4, … levels up, so a skeleton of
-    depth D takes ⌈log2(D + 1)⌉ batched matrix products rather than J small ones (38
-    CMU joints: 4 products, about 50 µs, against 0.2 ms for the per-joint loop).
+    depth D takes ⌈log2(D + 1)⌉ batched matrix products rather than J small ones (the
+    tables are :attr:`motiongraph.core.skeleton.Skeleton.ancestor_tables`).
 
     Parameters
     ----------
@@ -112,7 +90,7 @@ def fk_pose(
     t[0, :3, 3] = root
     t[:, 3, 3] = 1.0
     t[j, :3, :3] = np.eye(3)
-    for anc in _jump_tables(skeleton):
+    for anc in skeleton.ancestor_tables:
         t = t[anc] @ t
     return t[:j, :3, 3], t[:j, :3, :3]
 
@@ -315,25 +293,25 @@ class FootLocker:
         swing, hinge = two_bone_ik_scalar(
             a, b, c, target, pole, reach_margin=self.reach_margin
         )
-        wp = _flat(world[par])
-        wh = _flat(world[hip])
-        wk = _flat(world[knee])
-        wa = _flat(world[ankle])
-        wh1 = _mul(swing, wh)
-        wk1 = _mul(_mul(swing, hinge), wk)
+        wp = flat(world[par])
+        wh = flat(world[hip])
+        wk = flat(world[knee])
+        wa = flat(world[ankle])
+        wh1 = mul(swing, wh)
+        wk1 = mul(mul(swing, hinge), wk)
         for joint, mat in (
-            (hip, _tmul(wp, wh1)),
-            (knee, _tmul(wh1, wk1)),
-            (ankle, _tmul(wk1, wa)),
+            (hip, tmul(wp, wh1)),
+            (knee, tmul(wh1, wk1)),
+            (ankle, tmul(wk1, wa)),
         ):
-            q = _quat(mat)
+            q = to_quat(mat)
             old = out_rot[joint]
             if q[0] * old[0] + q[1] * old[1] + q[2] * old[2] + q[3] * old[3] < 0.0:
                 q = (-q[0], -q[1], -q[2], -q[3])
             out_rot[joint] = q
-        knee1 = _apply(swing, (ux, uy, uz))
+        knee1 = mul_vec(swing, (ux, uy, uz))
         vx, vy, vz = c[0] - b[0], c[1] - b[1], c[2] - b[2]
-        lower = _apply(_mul(swing, hinge), (vx, vy, vz))
+        lower = mul_vec(mul(swing, hinge), (vx, vy, vz))
         positions[knee] = (a[0] + knee1[0], a[1] + knee1[1], a[2] + knee1[2])
         shift = (a[0] + knee1[0] + lower[0] - c[0], a[1] + knee1[1] + lower[1] - c[1],
                  a[2] + knee1[2] + lower[2] - c[2])
@@ -344,8 +322,6 @@ class FootLocker:
     def _refresh(self, joints: list[int], positions: np.ndarray, world: np.ndarray,
                  out_rot: np.ndarray, changed: dict[int, Mat3]) -> None:
         """FK for joints under the hip or knee that are not in the ankle's subtree."""
-        from motiongraph.core import quat
-
         parents = self.skeleton.parents
         offsets = self.skeleton.offsets
         mats = {k: np.array(m).reshape(3, 3) for k, m in changed.items()}
@@ -354,51 +330,3 @@ class FootLocker:
             wp = mats[p] if p in mats else world[p]
             positions[k] = positions[p] + wp @ offsets[k]
             mats[k] = wp @ quat.to_matrix(out_rot[k])
-
-
-# -- plain-float 3×3 helpers (row-major 9-tuples) ------------------------------------------
-def _flat(m: np.ndarray) -> Mat3:
-    return tuple(m.ravel().tolist())  # type: ignore[return-value]
-
-
-def _mul(a: Mat3, b: Mat3) -> Mat3:
-    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
-    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
-    return (a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
-            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
-            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8)
-
-
-def _tmul(a: Mat3, b: Mat3) -> Mat3:
-    """``aᵀ @ b``."""
-    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
-    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
-    return (a0 * b0 + a3 * b3 + a6 * b6, a0 * b1 + a3 * b4 + a6 * b7, a0 * b2 + a3 * b5 + a6 * b8,
-            a1 * b0 + a4 * b3 + a7 * b6, a1 * b1 + a4 * b4 + a7 * b7, a1 * b2 + a4 * b5 + a7 * b8,
-            a2 * b0 + a5 * b3 + a8 * b6, a2 * b1 + a5 * b4 + a8 * b7, a2 * b2 + a5 * b5 + a8 * b8)
-
-
-def _apply(m: Mat3, v: tuple[float, float, float]) -> tuple[float, float, float]:
-    x, y, z = v
-    return (m[0] * x + m[1] * y + m[2] * z, m[3] * x + m[4] * y + m[5] * z,
-            m[6] * x + m[7] * y + m[8] * z)
-
-
-def _quat(m: Mat3) -> tuple[float, float, float, float]:
-    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd: largest term first)."""
-    m00, m01, m02, m10, m11, m12, m20, m21, m22 = m
-    tr = m00 + m11 + m22
-    if tr >= m00 and tr >= m11 and tr >= m22:
-        s = 2.0 * math.sqrt(max(1.0 + tr, 1e-300))
-        q = (0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s)
-    elif m00 >= m11 and m00 >= m22:
-        s = 2.0 * math.sqrt(max(1.0 + m00 - m11 - m22, 1e-300))
-        q = ((m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s)
-    elif m11 >= m22:
-        s = 2.0 * math.sqrt(max(1.0 - m00 + m11 - m22, 1e-300))
-        q = ((m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s)
-    else:
-        s = 2.0 * math.sqrt(max(1.0 - m00 - m11 + m22, 1e-300))
-        q = ((m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s)
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)

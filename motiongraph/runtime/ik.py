@@ -29,14 +29,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from motiongraph.core import quat
+from motiongraph.core.mat3 import EYE, Mat3, axis_angle, mul
 
 #: Default slack (metres) kept between the reach and full extension (or full folding).
 REACH_MARGIN_M = 1e-3
-
-#: A 3×3 matrix as 9 floats, row-major (the plain-float kernels' form).
-Mat3 = tuple[float, float, float, float, float, float, float, float, float]
-
-_EYE9: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
 def two_bone_ik(
@@ -104,8 +100,8 @@ def two_bone_ik(
     hip_m = swing @ quat.to_matrix(hip_world_rot)
     knee_m = swing @ hinge @ quat.to_matrix(knee_world_rot)
     return (
-        _same_hemisphere(matrix_to_quat(hip_m), hip_world_rot),
-        _same_hemisphere(matrix_to_quat(knee_m), knee_world_rot),
+        _same_hemisphere(quat.from_matrix(hip_m), hip_world_rot),
+        _same_hemisphere(quat.from_matrix(knee_m), knee_world_rot),
     )
 
 
@@ -213,9 +209,9 @@ def two_bone_ik_scalar(
 ) -> tuple[Mat3, Mat3]:
     """:func:`two_bone_ik_deltas` for one leg in plain Python floats, for per-tick use.
 
-    NumPy costs about a microsecond an operation on tiny arrays, which makes the batched
-    solver some 0.3 ms for two legs; this one takes some 20 µs a leg. Same branches and
-    results (to rounding).
+    Per-operation NumPy overhead dominates on one leg's tiny arrays, so this solver works
+    on floats and :mod:`motiongraph.core.mat3` 9-tuples. Same branches and results (to
+    rounding) as the batched solver.
 
     Parameters
     ----------
@@ -241,7 +237,7 @@ def two_bone_ik_scalar(
     l2 = math.sqrt(vx * vx + vy * vy + vz * vz)
     lt = math.sqrt(ex * ex + ey * ey + ez * ez)
     if l1 <= eps or l2 <= eps:
-        return _EYE9, _EYE9
+        return EYE, EYE
     lo = abs(l1 - l2) + reach_margin
     hi = max(l1 + l2 - reach_margin, lo)
     lt_c = min(max(lt, lo), hi)
@@ -267,7 +263,7 @@ def two_bone_ik_scalar(
     bend0 = math.atan2(nax * nx + nay * ny + naz * nz, ux * vx + uy * vy + uz * vz)
     cos_inner = (l1 * l1 + l2 * l2 - lt_c * lt_c) / (2.0 * l1 * l2)
     bend1 = math.pi - math.acos(min(max(cos_inner, -1.0), 1.0))
-    hinge = _rodrigues(nx, ny, nz, bend1 - bend0)
+    hinge = axis_angle(nx, ny, nz, bend1 - bend0)
 
     h = hinge
     d1x = ux + h[0] * vx + h[1] * vy + h[2] * vz
@@ -306,7 +302,7 @@ def two_bone_ik_scalar(
                 and ppx * ppx + ppy * ppy + ppz * ppz > eps * eps):
             cx_, cy_, cz_ = kpy * ppz - kpz * ppy, kpz * ppx - kpx * ppz, kpx * ppy - kpy * ppx
             ang = math.atan2(cx_ * qx + cy_ * qy + cz_ * qz, kpx * ppx + kpy * ppy + kpz * ppz)
-            swing = _mul9(_rodrigues(qx, qy, qz, ang), swing)
+            swing = mul(axis_angle(qx, qy, qz, ang), swing)
     return swing, hinge
 
 
@@ -321,40 +317,6 @@ def axis_angle_matrix(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     cos = np.cos(ang)[..., None, None]
     sin = np.sin(ang)[..., None, None]
     return cos * np.eye(3) + sin * _skew(n) + (1.0 - cos) * (n[..., :, None] * n[..., None, :])
-
-
-def matrix_to_quat(m: np.ndarray) -> np.ndarray:
-    """Unit quaternions ``(..., 4)`` (w, x, y, z) of rotation matrices ``(..., 3, 3)``.
-
-    Shepperd's method: the largest of w², x², y², z² is taken from the diagonal, so no
-    division is ill-conditioned. A faster stand-in for :func:`motiongraph.core.quat.from_matrix`
-    on a few matrices; the sign is arbitrary (compare up to sign).
-    """
-    m = np.asarray(m, dtype=float)
-    m00, m11, m22 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
-    tr = m00 + m11 + m22
-    # 4·(w², x², y², z²)
-    cand = np.stack([1.0 + tr, 1.0 + m00 - m11 - m22, 1.0 - m00 + m11 - m22,
-                     1.0 - m00 - m11 + m22], axis=-1)
-    k = np.argmax(cand, axis=-1)
-    s = np.sqrt(np.maximum(np.take_along_axis(cand, k[..., None], axis=-1)[..., 0], 1e-300))
-    zy = m[..., 2, 1] - m[..., 1, 2]
-    xz = m[..., 0, 2] - m[..., 2, 0]
-    yx = m[..., 1, 0] - m[..., 0, 1]
-    xy = m[..., 0, 1] + m[..., 1, 0]
-    xz2 = m[..., 0, 2] + m[..., 2, 0]
-    yz = m[..., 1, 2] + m[..., 2, 1]
-    rows = np.stack(
-        [
-            np.stack([s * s, zy, xz, yx], axis=-1),  # from w
-            np.stack([zy, s * s, xy, xz2], axis=-1),  # from x
-            np.stack([xz, xy, s * s, yz], axis=-1),  # from y
-            np.stack([yx, xz2, yz, s * s], axis=-1),  # from z
-        ],
-        axis=-2,
-    )
-    q = np.take_along_axis(rows, k[..., None, None], axis=-2)[..., 0, :]
-    return q / (2.0 * s)[..., None]
 
 
 # -- helpers ---------------------------------------------------------------------------------
@@ -420,22 +382,3 @@ def _perpendicular(x: float, y: float, z: float) -> tuple[float, float, float]:
         px, py, pz = y, -x, 0.0
     n = math.sqrt(px * px + py * py + pz * pz)
     return px / n, py / n, pz / n
-
-
-def _rodrigues(x: float, y: float, z: float, angle: float) -> Mat3:
-    """:func:`axis_angle_matrix` of one unit axis, row-major floats."""
-    c = math.cos(angle)
-    s = math.sin(angle)
-    t = 1.0 - c
-    return (c + t * x * x, t * x * y - s * z, t * x * z + s * y,
-            t * y * x + s * z, c + t * y * y, t * y * z - s * x,
-            t * z * x - s * y, t * z * y + s * x, c + t * z * z)
-
-
-def _mul9(a: Mat3, b: Mat3) -> Mat3:
-    """Row-major 3×3 product ``a @ b``."""
-    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
-    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
-    return (a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
-            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
-            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8)

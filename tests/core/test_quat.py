@@ -181,3 +181,13 @@ def test_unroll_puts_neighbours_on_one_hemisphere_like_the_frame_by_frame_rule()
     np.testing.assert_array_equal(quat.unroll(np.moveaxis(q, 0, 1), axis=1),
                                   np.moveaxis(ref, 0, 1))
     np.testing.assert_array_equal(quat.unroll(q[:1]), q[:1])
+
+
+def test_from_matrix_round_trips_every_shepperd_branch():
+    rng = np.random.default_rng(7)
+    q = quat.normalize(rng.normal(size=(1000, 4)))
+    q[:4] = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]  # every branch
+    back = quat.from_matrix(quat.to_matrix(q))
+    np.testing.assert_allclose(np.abs(np.sum(back * q, axis=1)), 1.0, atol=1e-12)
+    assert np.all(back[:, 0] >= 0.0)
+    np.testing.assert_allclose(np.linalg.norm(back, axis=1), 1.0, atol=1e-15)

@@ -205,14 +205,6 @@ def test_batched_equals_single_plain_float_solver():
             np.testing.assert_allclose(np.reshape(h, (3, 3)), hinge[i], atol=1e-12)
 
 
-def test_matrix_to_quat_round_trips_up_to_sign():
-    rng = np.random.default_rng(7)
-    q = quat.normalize(rng.normal(size=(1000, 4)))
-    q[:4] = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]  # every branch
-    back = ik.matrix_to_quat(quat.to_matrix(q))
-    np.testing.assert_allclose(np.abs(np.sum(back * q, axis=1)), 1.0, atol=1e-12)
-
-
 def test_axis_angle_matrix_turns_counter_clockwise():
     m = ik.axis_angle_matrix(np.array([0.0, 1.0, 0.0]), np.pi / 2)
     np.testing.assert_allclose(m @ [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], atol=1e-15)  # +Z → +X
