@@ -120,6 +120,11 @@ class Skeleton:
         """Index of the joint called ``name`` (KeyError if there is none)."""
         return self._index[name]
 
+    def is_leaf_end_site(self, j: int) -> bool:
+        """Whether joint ``j`` is an end site without children (an end site that has
+        children is a joint like any other to the writers)."""
+        return bool(self.end_sites[j]) and not self.children(j)
+
     def children(self, j: int) -> list[int]:
         """Indices of the direct children of joint ``j``."""
         return [int(c) for c in np.flatnonzero(self.parents == j)]

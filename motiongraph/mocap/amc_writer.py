@@ -11,7 +11,7 @@ the bone's dof order. Where the clip still holds the numbers it was read with (a
 BVH joint whose channels the file keeps) and they reproduce the joint's rotations exactly,
 those numbers are written, so AMC → AMC gives the same numbers to the printed precision
 (the file's unwrapped root angles and its gimbal flips included). Otherwise the angles are
-decomposed with continuity (:func:`motiongraph.mocap.asf_writer.euler_continuous`), so curves do
+decomposed with continuity (:func:`motiongraph.mocap.channel_values.euler_continuous`), so curves do
 not jump by 360° or flip between the two Euler solutions.
 
 Translation dofs ``tx ty tz`` of the root are its world position; of another bone, the
@@ -30,14 +30,11 @@ from motiongraph.core import quat
 from motiongraph.core.atomic import atomic_open
 from motiongraph.core.motion import Motion
 from motiongraph.mocap.asf import AsfFile
-from motiongraph.mocap.asf_writer import (
-    AsfPlan,
-    asf_text,
+from motiongraph.mocap.asf_writer import AsfPlan, asf_text, length_unit_for, plan_asf
+from motiongraph.mocap.channel_values import (
     check_finite,
     euler_continuous,
     format_rows,
-    length_unit_for,
-    plan_asf,
     raw_rotation_values,
 )
 

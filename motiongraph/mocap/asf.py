@@ -29,7 +29,6 @@ from pathlib import Path
 import numpy as np
 
 from motiongraph.core import conventions, quat
-from motiongraph.core.atomic import atomic_write_text
 from motiongraph.core.errors import FormatError
 from motiongraph.core.skeleton import Skeleton
 from motiongraph.mocap.textio import parse_float, read_text
@@ -517,8 +516,3 @@ def asf_path_for(amc_path: str | os.PathLike[str]) -> Path | None:
     prefix = amc.stem.split("_")[0]
     named = [c for c in candidates if c.stem == prefix]
     return named[0] if len(named) == 1 else None
-
-
-def write_asf(path: str | os.PathLike[str], asf_text: str) -> None:
-    """Write ASF text atomically (see :func:`motiongraph.mocap.asf_writer.skeleton_to_asf_text`)."""
-    atomic_write_text(path, asf_text)

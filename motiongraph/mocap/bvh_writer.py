@@ -20,7 +20,7 @@ written ``Zrotation Yrotation Xrotation``, so where its axis is zero the numbers
 AMC's), and any other joint is written ``Zrotation Yrotation Xrotation``. Where the clip
 still holds the numbers it was read with and they reproduce the rotations, those are
 written (BVH → BVH keeps the file's numbers); otherwise the angles are decomposed with
-continuity (:func:`motiongraph.mocap.asf_writer.euler_continuous`).
+continuity (:func:`motiongraph.mocap.channel_values.euler_continuous`).
 
 Units: lengths are written in ``unit_m`` metres per unit, centimetres by default.
 """
@@ -36,17 +36,18 @@ from motiongraph.core import conventions
 from motiongraph.core.atomic import atomic_open
 from motiongraph.core.motion import Motion
 from motiongraph.core.skeleton import Skeleton
-from motiongraph.mocap.asf_writer import check_finite, euler_continuous, format_number, format_rows
-from motiongraph.mocap.asf_writer import raw_rotation_values as _raw_rotation_values
+from motiongraph.mocap.channel_values import (
+    check_finite,
+    euler_continuous,
+    format_number,
+    format_rows,
+    raw_rotation_values,
+)
 
 #: Rotation channel listing for joints without three rotation channels of their own.
 DEFAULT_CHANNEL_ORDER = "zyx"
 _BAD_NAME = re.compile(r"[\s{}]")
 _AXIS_NAME = {"x": "X", "y": "Y", "z": "Z"}
-
-
-def _is_end(skeleton: Skeleton, j: int) -> bool:
-    return bool(skeleton.end_sites[j]) and not skeleton.children(j)
 
 
 def _listing(skeleton: Skeleton, j: int, channel_order: str | None) -> str:
@@ -92,7 +93,9 @@ def bvh_text(
     f = motion.num_frames
     names = _bvh_names(sk)
     fmt = lambda v: format_number(float(v), precision)  # noqa: E731
-    written = [j for j in range(sk.num_joints) if not _is_end(sk, j) or _moving_offset(motion, j)]
+    written = [
+        j for j in range(sk.num_joints) if not sk.is_leaf_end_site(j) or _moving_offset(motion, j)
+    ]
     listing = {j: _listing(sk, j, channel_order) for j in written}
     angles = _rotation_channels(motion, listing)
     head: list[str] = ["HIERARCHY"]
@@ -127,7 +130,7 @@ def bvh_text(
         head.append(f"{pad}  CHANNELS {len(labels)} " + " ".join(labels))
         for c in sk.children(j):
             visit(c, depth + 1)
-        if _is_end(sk, j):
+        if sk.is_leaf_end_site(j):
             # a tip that moves (an ASF 'l' stretch) needs channels: a joint ending here
             end_site(np.zeros(3), pad + "  ")
         head.append(f"{pad}}}")
@@ -146,7 +149,7 @@ def _rotation_channels(motion: Motion, listing: dict[int, str]) -> dict[int, np.
     out: dict[int, np.ndarray] = {}
     todo: dict[str, list[int]] = {}
     for j, lst in listing.items():
-        vals = _raw_rotation_values(motion, j, ["r" + a for a in lst], lst[::-1])
+        vals = raw_rotation_values(motion, j, ["r" + a for a in lst], lst[::-1])
         if vals is None:
             todo.setdefault(lst, []).append(j)
         else:

@@ -15,13 +15,7 @@ from motiongraph.core.skeleton import make_skeleton
 from motiongraph.mocap.amc import read_amc
 from motiongraph.mocap.amc_writer import write_amc
 from motiongraph.mocap.asf import read_asf
-from motiongraph.mocap.asf_writer import (
-    euler_continuous,
-    format_number,
-    plan_asf,
-    skeleton_to_asf_text,
-    write_skeleton_asf,
-)
+from motiongraph.mocap.asf_writer import plan_asf, skeleton_to_asf_text, write_skeleton_asf
 from motiongraph.mocap.bvh import read_bvh
 from motiongraph.mocap.bvh_writer import bvh_text, write_bvh
 from tests.paths import DATA, ROOT
@@ -260,50 +254,6 @@ def test_bvh_skeleton_gets_rx_ry_rz_dofs():
     plan = plan_asf(m.skeleton, 0.0254, motion=m)
     assert plan.root_dof == ("tx", "ty", "tz", "rx", "ry", "rz")
     assert plan.root_rot_order == "xyz"
-
-
-# -- continuity -----------------------------------------------------------------------------
-def test_euler_decomposition_unwraps_a_long_spin():
-    angle = np.deg2rad(np.arange(0.0, 720.0, 3.0))
-    q = quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), angle)
-    out = np.rad2deg(euler_continuous(q, "xyz"))
-    np.testing.assert_allclose(out[:, 2], np.rad2deg(angle), atol=1e-9)
-    np.testing.assert_allclose(out[:, :2], 0.0, atol=1e-9)
-
-
-def test_euler_decomposition_stays_on_one_branch_through_the_middle_axis_limit():
-    # pitch about Y from 60° to 120° passes the xyz singularity at 90°
-    angle = np.deg2rad(np.linspace(60.0, 120.0, 61))
-    q = quat.from_axis_angle(np.array([0.0, 1.0, 0.0]), angle)
-    out = euler_continuous(q, "xyz")
-    assert np.max(np.abs(np.diff(out, axis=0))) < np.deg2rad(2.0)
-    assert np.max(rot_dist(quat.from_euler(out, "xyz"), q)) < 1e-12
-
-
-@pytest.mark.parametrize("clip", ["16_17", "16_19", "16_43"])
-def test_continuous_decomposition_gives_back_cmu_root_angles(cmu_asf, clip):
-    # 16_43's root RX runs -277…-329 and 16_17's RX/RZ jump near RY = ±90°: the file's
-    # own (unwrapped, continuous) numbers are what the decomposition chooses
-    m = read_amc(CMU / f"{clip}.amc", cmu_asf)
-    out = np.rad2deg(euler_continuous(m.rotations[:, 0], "xyz"))
-    np.testing.assert_allclose(out, m.raw.values[:, 3:6], atol=1e-6)
-
-
-def test_one_and_two_axis_families_decompose_exactly():
-    rng = np.random.default_rng(11)
-    a = np.cumsum(rng.uniform(-20, 20, size=(40, 2)), axis=0)  # a smooth path past ±180°
-    q = quat.from_euler(a, "zx", degrees=True)
-    np.testing.assert_allclose(np.rad2deg(euler_continuous(q, "zx")), a, atol=1e-9)
-    q1 = quat.from_euler(a[:, :1], "y", degrees=True)
-    np.testing.assert_allclose(np.rad2deg(euler_continuous(q1, "y")), a[:, :1], atol=1e-9)
-
-
-def test_format_number_keeps_digits_and_drops_noise():
-    assert format_number(1.22935) == "1.22935"
-    assert format_number(-0.0628092) == "-0.0628092"
-    assert format_number(20.0) == "20"
-    assert format_number(-4.49798e-15) == "0"
-    assert format_number(-151.953, 3) == "-151.953"
 
 
 # -- failures -------------------------------------------------------------------------------
