@@ -25,11 +25,6 @@ CMU = ROOT / "assets" / "mocap" / "cmu16"
 CM = 100.0
 
 
-def rot_dist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Sign-invariant distance of quaternions (about half the angle, exact near zero)."""
-    return np.minimum(np.linalg.norm(a - b, axis=-1), np.linalg.norm(a + b, axis=-1))
-
-
 def by_name(m: Motion, names: list[str]) -> np.ndarray:
     """World positions (F, len(names), 3) of the named joints, metres."""
     return m.positions()[:, [m.skeleton.index(n) for n in names]]
