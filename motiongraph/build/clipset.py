@@ -13,14 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
-from motiongraph.mocap.asf import AsfFile, read_asf
+from motiongraph.build.manifest import ClipSpec
 from motiongraph.core.errors import BuildError, FormatError
 from motiongraph.core.fk import forward_kinematics
 from motiongraph.core.graphfile import file_sha256
-from motiongraph.build.manifest import ClipSpec
-from motiongraph.mocap.load import load_motion
 from motiongraph.core.resample import resample
 from motiongraph.core.skeleton import Skeleton
+from motiongraph.mocap.asf import AsfFile, read_asf
+from motiongraph.mocap.load import load_motion
 
 log = logging.getLogger(__name__)
 

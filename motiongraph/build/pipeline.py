@@ -19,12 +19,12 @@ import numpy as np
 from motiongraph import __version__
 from motiongraph.build.bake import bake
 from motiongraph.build.clipset import ClipSet, load_clipset
-from motiongraph.core.errors import BuildError
-from motiongraph.core.graphschema import CLIP
-from motiongraph.build.structure import GraphStructure, build_structure, prune, strongly_connected
-from motiongraph.core.graphfile import write_graph_file
 from motiongraph.build.manifest import ClipSpec
+from motiongraph.build.structure import GraphStructure, build_structure, prune, strongly_connected
 from motiongraph.build.transitions import TransitionParams, TransitionSearch, find_transitions
+from motiongraph.core.errors import BuildError
+from motiongraph.core.graphfile import write_graph_file
+from motiongraph.core.graphschema import CLIP
 
 log = logging.getLogger(__name__)
 
@@ -165,9 +165,9 @@ def specs_from_paths(
     paths: Sequence[str | os.PathLike[str]], asf: str | os.PathLike[str] | None, fps: float | None
 ) -> list[ClipSpec]:
     """Clip specs from files, folders (their .amc and .bvh files) and manifests (.toml)."""
-    from motiongraph.mocap.asf import asf_path_for
-    from motiongraph.core.errors import FormatError
     from motiongraph.build.manifest import read_manifest
+    from motiongraph.core.errors import FormatError
+    from motiongraph.mocap.asf import asf_path_for
 
     out: list[ClipSpec] = []
     for raw in paths:

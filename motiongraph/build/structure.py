@@ -26,9 +26,8 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from motiongraph.core import planar
-from motiongraph.core import quat
 from motiongraph.build.clipset import ClipSet
+from motiongraph.core import planar, quat
 from motiongraph.core.blend import blend_weights
 from motiongraph.core.graphschema import CLIP, TRANSITION
 

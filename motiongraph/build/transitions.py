@@ -15,8 +15,8 @@ import numpy as np
 
 from motiongraph.build import distance
 from motiongraph.build.clipset import ClipSet
-from motiongraph.core.errors import BuildError
 from motiongraph.build.structure import Transitions
+from motiongraph.core.errors import BuildError
 
 log = logging.getLogger(__name__)
 

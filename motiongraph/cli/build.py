@@ -90,40 +90,11 @@ def _params(args: argparse.Namespace):
     )
 
 
-class _Bars:
-    """tqdm bars per stage (imported only here, not by the library)."""
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled and sys.stderr.isatty()
-        self.bar = None
-
-    def __call__(self, stage: str, total: int):
-        if not self.enabled:
-            return None
-        from tqdm import tqdm
-
-        def step(done: int, total_now: int) -> None:
-            if self.bar is None or self.bar.desc != stage:
-                self.close()
-                self.bar = tqdm(total=total_now, desc=stage, unit="step", leave=False)
-            self.bar.total = total_now
-            self.bar.n = done
-            self.bar.refresh()
-            if done >= total_now:
-                self.close()
-
-        return step
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
-
-
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
     from motiongraph.build.assets import default_manifest
     from motiongraph.build.pipeline import build, specs_from_paths
+    from motiongraph.build.progress import ProgressBars
 
     params = _params(args)
     clips = args.clips or [str(default_manifest())]
@@ -139,7 +110,7 @@ def _main(argv: Sequence[str] | None) -> int:
         raise BuildError(f"{out}: is a folder; give a file name with -o, e.g. -o {out}/graph.bin")
     if not out.parent.exists():
         raise BuildError(f"{out}: the folder {out.parent} does not exist")
-    bars = _Bars(not args.quiet)
+    bars = ProgressBars(not args.quiet)
     t0 = time.perf_counter()
     try:
         result = build(specs, params, out, progress=bars)

@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motiongraph.runtime.graph import MotionGraph
-from motiongraph.core.fk import forward_kinematics
 from motiongraph.build.structure import strongly_connected
+from motiongraph.core.fk import forward_kinematics
 from motiongraph.core.graphschema import CLIP
 from motiongraph.core.motion import Motion
+from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.playback import play_walk, random_walk
 from tests.paths import ROOT
 
@@ -250,8 +250,8 @@ def test_mgsynth_turn_assist_zero_plays_the_pure_graph_walk(tmp_path, default_gr
     """With the assist off, the synthesised motion is exactly the graph walk it took."""
     from motiongraph.runtime.assist import AssistParams
     from motiongraph.runtime.graph import MotionGraph
-    from motiongraph.sim.pathfollow import follow_path
     from motiongraph.runtime.playback import play_walk
+    from motiongraph.sim.pathfollow import follow_path
 
     graph = MotionGraph.load(default_graph_path)
     pts = np.array([[0.0, 0.0], [0.0, 3.0], [2.0, 5.0]])
