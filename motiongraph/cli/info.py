@@ -6,8 +6,10 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from motiongraph.cli.common import run_cli
+from motiongraph.core.errors import MotionGraphError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -15,14 +17,36 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="mginfo", description="Summarise a motion graph file.")
     p.add_argument("graph", help="graph file written by mgbuild")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
+    p.add_argument("--graphml", metavar="OUT",
+                   help="also write the graph as GraphML (for Gephi or networkx)")
     return p
 
 
-def graph_summary(path: str) -> dict:
-    """The summary of a graph file as a JSON-serialisable dict."""
+def graph_summary(path: str, graphml: str | None = None) -> dict:
+    """The summary of a graph file as a JSON-serialisable dict.
+
+    Parameters
+    ----------
+    path : str
+        Graph file.
+    graphml : str, optional
+        Also write the graph as GraphML here (see :mod:`motiongraph.cli.nx_graph`).
+
+    Returns
+    -------
+    dict
+        The counts and build metadata of the file, and ``label_reachability`` (see
+        :func:`motiongraph.cli.nx_graph.label_reachability`).
+    """
+    from motiongraph.cli.nx_graph import label_reachability, to_networkx, write_graphml
     from motiongraph.runtime.graph import MotionGraph
 
+    if graphml is not None:
+        _check_output(Path(graphml))
     g = MotionGraph.load(path)
+    nxg = to_networkx(g)
+    if graphml is not None:
+        write_graphml(nxg, graphml)
     s = g.meta["stats"]
     return {
         "path": path,
@@ -43,12 +67,21 @@ def graph_summary(path: str) -> dict:
         "joints": g.skeleton.num_joints,
         "build_params": g.meta["build_params"],
         "sources": [{"file": c["source"], "sha256": c["sha256"]} for c in g.meta["clips"]],
+        "label_reachability": label_reachability(nxg, g.labels),
     }
+
+
+def _check_output(out: Path) -> None:
+    """Refuse an output path that cannot be written, before any work is done."""
+    if out.is_dir():
+        raise MotionGraphError(f"--graphml {out}: is a folder; give a file name")
+    if not out.parent.is_dir():
+        raise MotionGraphError(f"--graphml {out}: the folder {out.parent} does not exist")
 
 
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
-    info = graph_summary(args.graph)
+    info = graph_summary(args.graph, args.graphml)
     if args.json:
         print(json.dumps(info, indent=2, sort_keys=True))
         return 0
@@ -59,6 +92,12 @@ def _main(argv: Sequence[str] | None) -> int:
     for lab, d in info["labels"].items():
         print(f"  {lab:>6}: {d['clips_kept']}/{d['clips']} clips, {d['frames_kept']} frames, "
               f"{'reachable' if d['reachable'] else 'not reachable'}")
+    n_nodes = info["nodes"]
+    for lab, r in info["label_reachability"].items():
+        every = ", ".join(r["reached_from_labels"]) or "none"
+        far = r["max_edges_to_reach"]
+        print(f"  reach {lab:>6}: from {r['nodes_reaching']}/{n_nodes} nodes, "
+              f"at most {'-' if far is None else far} edges away; from every node of: {every}")
     return 0
 
 
