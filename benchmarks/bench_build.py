@@ -26,12 +26,14 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_distance import best_time, gemm_gflops, per_row_baseline
 
-from motiongraph.build import distance
 from motiongraph.build.assets import default_manifest
 from motiongraph.build.clipset import load_clipset
+from motiongraph.build.distance import sample_pair_distances
 from motiongraph.build.manifest import read_manifest
+from motiongraph.build.minima import find_local_minima
 from motiongraph.build.pipeline import BuildParams, build
 from motiongraph.build.transitions import TransitionParams, joint_weights
+from motiongraph.build.windows import window_features
 from motiongraph.runtime.graph import MotionGraph
 
 
@@ -45,12 +47,12 @@ def main(argv=None) -> int:
     clips = load_clipset(specs, 30.0)
     tp = TransitionParams()
     k = tp.window_frames(30.0)
-    feats = distance.window_features(clips.positions, clips.starts, clips.stops, k,
+    feats = window_features(clips.positions, clips.starts, clips.stops, k,
                                      joint_weights(clips, tp))
     n = feats.n_windows
     band = round(tp.diag_band_s * 30)
-    thr = float(np.percentile(distance.sample_pair_distances(feats, 20000, 0, band), 2))
-    scan_s = best_time(lambda: distance.find_local_minima(feats, thr, band), 3)
+    thr = float(np.percentile(sample_pair_distances(feats, 20000, 0, band), 2))
+    scan_s = best_time(lambda: find_local_minima(feats, thr, band), 3)
     pairs = n * n
     scan_rate = pairs / scan_s
     row_rate = per_row_baseline(feats, 300, np.random.default_rng(0))

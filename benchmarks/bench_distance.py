@@ -1,8 +1,8 @@
-"""Benchmark of the tiled window-distance scan (motiongraph.build.distance).
+"""Benchmark of the tiled window-distance scan (motiongraph.build.minima).
 
 Measures, in one run on the same synthetic data:
 
-1. the tiled local-minimum scan (:func:`motiongraph.build.distance.find_local_minima`), in window
+1. the tiled local-minimum scan (:func:`motiongraph.build.minima.find_local_minima`), in window
    pairs per second over the whole N×N image (both triangles count, since the result holds
    both directions);
 2. a plain per-row numpy baseline: for each row a, the closed form vectorised over all b
@@ -30,7 +30,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from motiongraph.build import distance as dm
+from motiongraph.build.distance import sample_pair_distances
+from motiongraph.build.minima import find_local_minima
+from motiongraph.build.windows import WindowFeatures, window_features
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -111,12 +113,12 @@ def best_time(fn: Callable[[], object], repeat: int) -> float:
     return min(times)
 
 
-def time_scan(f: dm.WindowFeatures, repeat: int, **kw: object) -> tuple[float, np.ndarray]:
+def time_scan(f: WindowFeatures, repeat: int, **kw: object) -> tuple[float, np.ndarray]:
     """Best wall time of find_local_minima over ``repeat`` runs, and its result."""
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        result = dm.find_local_minima(f, **kw)
+        result = find_local_minima(f, **kw)
         times.append(time.perf_counter() - t0)
     return min(times), result
 
@@ -129,7 +131,7 @@ def gemm_gflops(n: int = 2048, repeat: int = 5) -> float:
     return 2.0 * n**3 / best_time(lambda: a @ b, repeat) / 1e9
 
 
-def per_row_baseline(f: dm.WindowFeatures, rows: int, rng: np.random.Generator) -> float:
+def per_row_baseline(f: WindowFeatures, rows: int, rng: np.random.Generator) -> float:
     """Pairs/s of the closed form, one row a at a time vectorised over all b."""
     n_pts = f.n_points
     xz, y = f.xz, f.y
@@ -169,12 +171,12 @@ def threadpool_info() -> str:
     )
 
 
-def scan_peak_memory(f: dm.WindowFeatures, **kw: object) -> float:
+def scan_peak_memory(f: WindowFeatures, **kw: object) -> float:
     """Peak memory (MB) that one scan allocates on top of the features (numpy's allocations
     are visible to tracemalloc)."""
     tracemalloc.start()
     try:
-        dm.find_local_minima(f, **kw)
+        find_local_minima(f, **kw)
         return tracemalloc.get_traced_memory()[1] / 2**20
     finally:
         tracemalloc.stop()
@@ -204,10 +206,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     for n_win in args.windows:
         pos, starts, stops = synthetic_motion(rng, n_win, k, n_joints)
         t0 = time.perf_counter()
-        f = dm.window_features(pos, starts, stops, k)
+        f = window_features(pos, starts, stops, k)
         t_feat = time.perf_counter() - t0
         threshold = float(
-            np.percentile(dm.sample_pair_distances(f, 20000, rng, args.band), args.percentile)
+            np.percentile(sample_pair_distances(f, 20000, rng, args.band), args.percentile)
         )
         kw = {"threshold": threshold, "diag_band": args.band, **tile_kw}
         t_scan, full = time_scan(f, repeat=args.repeat, **kw)
@@ -261,7 +263,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-def feature_mb(f: dm.WindowFeatures) -> float:
+def feature_mb(f: WindowFeatures) -> float:
     return (f.xz.nbytes + f.y.nbytes) / 2**20
 
 

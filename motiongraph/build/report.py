@@ -10,7 +10,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from motiongraph.build import distance
+from motiongraph.build.distance import distance_matrix
 from motiongraph.core.atomic import atomic_open
 from motiongraph.core.errors import BuildError
 
@@ -56,7 +56,7 @@ def write_report(
         step = max(1, int(np.ceil(feats.n_windows / MAX_IMAGE)))
         rows = cols = np.arange(0, feats.n_windows, step)
         title = f"distance, all clips (every {step} windows)"
-    d = distance.distance_matrix(feats, rows, cols)
+    d = distance_matrix(feats, rows, cols)
     img = np.sqrt(np.maximum(d, 0) / wt) * 100  # cm RMS
     fig, axes = plt.subplots(1, 3, figsize=(18, 6), gridspec_kw={"width_ratios": [1.3, 1, 1]})
     ax = axes[0]

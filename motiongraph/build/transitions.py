@@ -13,9 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from motiongraph.build import distance
 from motiongraph.build.clipset import ClipSet
+from motiongraph.build.distance import sample_pair_distances
+from motiongraph.build.minima import find_local_minima
 from motiongraph.build.structure import Transitions
+from motiongraph.build.windows import WindowFeatures, window_features
 from motiongraph.core.errors import BuildError
 
 log = logging.getLogger(__name__)
@@ -101,7 +103,7 @@ class TransitionSearch:
     threshold_m: float
     label_threshold_m: dict[str, float]
     window: int
-    features: distance.WindowFeatures
+    features: WindowFeatures
     pairs: int
     seconds: float
     sample_costs: np.ndarray
@@ -124,7 +126,7 @@ def find_transitions(
 
     k = params.window_frames(clips.fps)
     w = joint_weights(clips, params)
-    feats = distance.window_features(
+    feats = window_features(
         clips.positions, clips.starts, clips.stops, k, w, dtype=np.float32
     )
     if feats.n_windows < 2:
@@ -134,7 +136,7 @@ def find_transitions(
         )
     wt = feats.total_weight
     band = max(1, round(params.diag_band_s * clips.fps))
-    d, sa, sb = distance.sample_pair_distances(
+    d, sa, sb = sample_pair_distances(
         feats, 40000, rng=0, diag_band=band, return_pairs=True
     )
     sample = np.sqrt(np.maximum(d, 0) / wt)
@@ -157,7 +159,7 @@ def find_transitions(
     scan_m = max(
         max(label_thr.values()), params.bridge_max_m if params.bridges_per_pair > 0 else 0.0
     )
-    minima = distance.find_local_minima(
+    minima = find_local_minima(
         feats, scan_m**2 * wt, band, stride=params.stride, progress=progress
     )
     seconds = time.perf_counter() - t0
@@ -203,7 +205,7 @@ def find_transitions(
 
 def _bridges(
     clips: ClipSet,
-    feats: distance.WindowFeatures,
+    feats: WindowFeatures,
     minima: np.ndarray,
     cost: np.ndarray,
     per_pair: int,

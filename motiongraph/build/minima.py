@@ -1,0 +1,463 @@
+"""Local minima of the window distance image below a threshold, scanned in tiles.
+
+The candidate transitions of a motion graph are the local minima of the N×N image of
+window distances (:mod:`motiongraph.build.distance`). :func:`find_local_minima` computes
+it tile by tile with the GEMM form (:mod:`motiongraph.build.gemm`), tests each tile's
+cells against their neighbours, and keeps only the minima, so the image is never held
+whole.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from functools import partial
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from motiongraph.build.distance import check_band, in_band, pair_terms, translation
+from motiongraph.build.gemm import Operands, combine, gemms
+from motiongraph.build.windows import PAIR_CHUNK, WindowFeatures
+
+log = logging.getLogger(__name__)
+
+#: Record type of :func:`find_local_minima`: window indices ``a``, ``b`` (``T`` maps ``b``
+#: onto ``a``), distance ``d`` (m² · weight), and the alignment ``theta`` (rad), ``x0``,
+#: ``z0`` (m).
+MINIMA_DTYPE = np.dtype(
+    [
+        ("a", np.int64),
+        ("b", np.int64),
+        ("d", np.float64),
+        ("theta", np.float64),
+        ("x0", np.float64),
+        ("z0", np.float64),
+    ]
+)
+
+# Below this share of below-threshold pairs in a tile, the minimum test gathers the 8
+# neighbours of each candidate; above it, separable 3×3 minimum filters over the whole tile
+# are cheaper (the two cost the same near 5 % on the default 512 × 4096 float32 tile).
+_SPARSE_FRACTION = 0.05
+# Tiles with fewer cells than this run their element-wise passes inline: a thread pool
+# round trip costs more than it saves on small tiles.
+_PARALLEL_MIN_CELLS = 1 << 18
+# Rows per element-wise block: 64 rows of a 4096-column float32 tile are 1 MB, about one L2.
+_ROW_BLOCK = 64
+_MAX_THREADS = 8
+_NEIGHBOUR_OFFSETS = tuple((dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc)
+
+
+def find_local_minima(
+    features: WindowFeatures,
+    threshold: float,
+    diag_band: int,
+    tile: int | tuple[int, int] = (512, 4096),
+    stride: int = 1,
+    exclude_clip_pairs: ArrayLike | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> np.ndarray:
+    """Local minima of the window distance image below a threshold, scanned in tiles.
+
+    ``(a, b)`` is a local minimum if ``D(a, b)`` is ≤ each of its 8 neighbours
+    ``(a ± 1, b ± 1)`` that exist. A neighbour exists along an axis only if it is a window of
+    the same clip as the centre along that axis: windows of different clips are never
+    neighbours, even with adjacent indices, so a clip block's edge is a minimum when it is
+    lower than the neighbours it has. Pairs of one clip with ``|a − b| ≤ diag_band`` are not
+    reported (``a == b`` never is) but still count as neighbours, so the valley along the
+    diagonal does not leave spurious minima on the band's edge.
+
+    The image is never held whole. Tiles are row strips of ``tile[0]`` windows against column
+    blocks of ``tile[1]`` windows, each computed with a one-window halo so minima on tile
+    borders are found exactly once. ``D`` is symmetric, so only tiles on or above the diagonal
+    are computed and each minimum ``(a, b)`` is mirrored to ``(b, a)``: both directions are in
+    the result (they are different transitions with the same ``d``). Memory is about
+    ``3·(tile[0]+2)·(tile[1]+2)`` values (25 MB at the default tile in float32) plus GEMM
+    operands of ``4·L + 4`` values per window (90 MB for N = 18,000 and k·J = 310), on top of
+    the features themselves (``3·L`` values per window).
+
+    The minimum test runs on the GEMM values in ``features.dtype``; the reported ``d``,
+    ``theta``, ``x0``, ``z0`` are recomputed per pair in float64
+    (:func:`motiongraph.build.distance.pair_distances`).
+
+    Parameters
+    ----------
+    features : WindowFeatures
+    threshold : float
+        Report minima with ``D < threshold`` (m² · weight); ``np.inf`` reports all.
+    diag_band : int
+        Same-clip half-width (windows) around the diagonal that is not reported.
+    tile : int or (int, int)
+        Tile rows × columns (windows); an int means square tiles.
+    stride : int
+        With ``stride > 1``, coarse to fine: scan only every ``stride``-th window of each
+        clip (``stride²`` fewer pairs), then move each coarse minimum below the threshold by
+        steepest descent over full-resolution neighbours until no neighbour is lower. The
+        results are local minima of the full-resolution image (a subset of those of
+        ``stride=1``); minima whose coarse samples all lie above the threshold are missed.
+    exclude_clip_pairs : array_like of bool, shape (C, C), optional
+        ``True`` at ``[ca, cb]`` drops minima with ``a`` in clip ``ca`` and ``b`` in clip
+        ``cb``; tiles whose clip pairs are all excluded in both directions are skipped. For
+        example ``np.eye(C, dtype=bool)`` keeps only transitions between different clips.
+    progress : callable(done, total), optional
+        Called after each tile with the number of tiles done and the total (to drive a
+        progress bar from the CLI).
+
+    Returns
+    -------
+    ndarray, shape (M,), dtype :data:`MINIMA_DTYPE`
+        Sorted by ``(a, b)``. ``alignment`` of each record maps window ``b`` onto ``a``.
+
+    Raises
+    ------
+    ValueError
+        On a NaN threshold, a negative band, a bad tile or stride, or a wrong
+        ``exclude_clip_pairs`` shape.
+    """
+    thr = float(threshold)
+    if math.isnan(thr):
+        raise ValueError("threshold must be a number, got NaN")
+    band = check_band(diag_band)
+    tile_rc = _check_tile(tile)
+    if isinstance(stride, bool) or not isinstance(stride, (int, np.integer)) or stride < 1:
+        raise ValueError(f"stride must be an integer >= 1, got {stride!r}")
+    n_clips = features.clip_window_starts.size
+    excl = None
+    if exclude_clip_pairs is not None:
+        excl = np.asarray(exclude_clip_pairs, dtype=bool)
+        if excl.shape != (n_clips, n_clips):
+            raise ValueError(
+                f"exclude_clip_pairs must have shape ({n_clips}, {n_clips}), got {excl.shape}"
+            )
+    n_win = features.n_windows
+    if n_win == 0 or thr <= 0.0:
+        return np.empty(0, dtype=MINIMA_DTYPE)
+
+    if stride == 1:
+        sel = None
+    else:
+        offset = np.arange(n_win) - features.clip_window_starts[features.window_clip]
+        sel = np.flatnonzero(offset % stride == 0)
+    ops = Operands.build(features, sel)
+    clip = features.window_clip if sel is None else features.window_clip[sel]
+    start = features.window_start if sel is None else features.window_start[sel]
+    a, b = _scan_upper(ops, clip, start, thr, band, tile_rc, excl, progress)
+    if sel is not None:
+        a, b = _descend(features, sel[a], sel[b])
+        swap = a > b
+        a, b = np.where(swap, b, a), np.where(swap, a, b)
+        keep = ~in_band(features.window_clip, features.window_start, a, b, band)
+        # Several coarse minima often run down into the same fine one.
+        _, first = np.unique(a[keep] * n_win + b[keep], return_index=True)
+        a, b = a[keep][first], b[keep][first]
+    d_up, th_up = pair_terms(features, a, b)
+    if sel is not None:
+        # Descent only lowers D, but the coarse test ran in features.dtype: recheck.
+        keep = d_up < thr
+        a, b, d_up, th_up = a[keep], b[keep], d_up[keep], th_up[keep]
+
+    # Mirror: D and the neighbourhood rules are symmetric, so (b, a) is a minimum too.
+    # The optimum for (b, a) is the inverse transform: θ_ba = −θ_ab exactly (atan2 of the
+    # negated sine term), which keeps both directions consistent to the last bit.
+    x0_up, z0_up = translation(features, a, b, th_up)
+    th_lo = -th_up
+    x0_lo, z0_lo = translation(features, b, a, th_lo)
+    rec = np.empty(2 * a.size, dtype=MINIMA_DTYPE)
+    rec["a"] = np.concatenate([a, b])
+    rec["b"] = np.concatenate([b, a])
+    rec["d"] = np.concatenate([d_up, d_up])  # one value for both directions, bit for bit
+    rec["theta"] = np.concatenate([th_up, th_lo])
+    rec["x0"] = np.concatenate([x0_up, x0_lo])
+    rec["z0"] = np.concatenate([z0_up, z0_lo])
+    if excl is not None:
+        wc = features.window_clip
+        rec = rec[~excl[wc[rec["a"]], wc[rec["b"]]]]
+    rec = rec[np.lexsort((rec["b"], rec["a"]))]
+    log.debug(
+        "find_local_minima: %d windows, stride %d, threshold %.4g: %d minima",
+        n_win,
+        stride,
+        thr,
+        rec.size,
+    )
+    return rec
+
+
+def _combine_rows(a: np.ndarray, b: np.ndarray, g: np.ndarray, lo: int, hi: int) -> None:
+    combine(a[lo:hi], b[lo:hi], g[lo:hi])
+
+
+def _scan_upper(
+    ops: Operands,
+    clip: np.ndarray,
+    start: np.ndarray,
+    threshold: float,
+    band: int,
+    tile: tuple[int, int],
+    excl: np.ndarray | None,
+    progress: Callable[[int, int], None] | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Local minima ``(a, b)`` with ``a < b``, below threshold, outside the band, by tiles."""
+    n = clip.size
+    dt = ops.xz.dtype
+    # The tiles hold D/2; halving is exact in binary floating point.
+    thr_half = dt.type(threshold / 2.0) if math.isfinite(threshold) else dt.type(np.inf)
+    prev_ok = np.zeros(n, dtype=bool)
+    prev_ok[1:] = clip[1:] == clip[:-1]
+    next_ok = np.zeros(n, dtype=bool)
+    next_ok[:-1] = prev_ok[1:]
+    edge = ~(prev_ok & next_ok)
+
+    t_rows, t_cols = min(tile[0], n), min(tile[1], n)
+    # Column blocks start at each strip's first row, so only the triangle inside the first
+    # block of a strip is computed twice: about N·t_rows/2 extra pairs in all.
+    tiles = []
+    for i0 in range(0, n, t_rows):
+        i1 = min(i0 + t_rows, n)
+        for j0 in range(i0, n, t_cols):
+            j1 = min(j0 + t_cols, n)
+            if not _tile_is_empty(clip, start, i0, i1, j0, j1, band, excl):
+                tiles.append((i0, i1, j0, j1))
+    ebuf = np.empty((t_rows + 2, t_cols + 2), dtype=dt)
+    abuf = np.empty_like(ebuf)
+    bbuf = np.empty_like(ebuf)
+    eflat = ebuf.reshape(-1)
+    width = ebuf.shape[1]
+    out_a: list[np.ndarray] = []
+    out_b: list[np.ndarray] = []
+    n_threads = _elementwise_threads()
+    pool = ThreadPoolExecutor(n_threads) if n_threads > 1 else None
+    try:
+        for done, (i0, i1, j0, j1) in enumerate(tiles, start=1):
+            r_lo, r_hi = max(i0 - 1, 0), min(i1 + 1, n)
+            c_lo, c_hi = max(j0 - 1, 0), min(j1 + 1, n)
+            nr, nc = i1 - i0, j1 - j0
+            e = ebuf[: nr + 2, : nc + 2]
+            ro, co = r_lo - (i0 - 1), c_lo - (j0 - 1)
+            # Halo cells outside the matrix are +inf: never lower than a centre.
+            if ro:
+                e[0] = np.inf
+            if r_hi < i1 + 1:
+                e[nr + 1] = np.inf
+            if co:
+                e[:, 0] = np.inf
+            if c_hi < j1 + 1:
+                e[:, nc + 1] = np.inf
+            hr, hc = r_hi - r_lo, c_hi - c_lo
+            a, b, g = gemms(
+                ops.xz[r_lo:r_hi],
+                ops.yr[r_lo:r_hi],
+                ops.xz[c_lo:c_hi],
+                ops.zmx[c_lo:c_hi],
+                ops.yc[c_lo:c_hi],
+                e[ro : ro + hr, co : co + hc],
+                abuf[:hr, :hc],
+                bbuf[:hr, :hc],
+            )
+            row_info = (prev_ok[i0:i1], next_ok[i0:i1], edge[i0:i1])
+            col_info = (prev_ok[j0:j1], next_ok[j0:j1], edge[j0:j1])
+            combine = partial(_combine_rows, a, b, g)
+            minima = partial(_tile_minima, e, eflat, width, thr_half, row_info, col_info)
+            if pool is None or nr * nc < _PARALLEL_MIN_CELLS:
+                combine(0, hr)
+                r, c = minima(0, nr)
+            else:
+                # numpy releases the GIL in these loops; row blocks of ~1 MB also stay in
+                # cache between the passes. The GEMMs are already threaded by BLAS.
+                list(pool.map(combine, *_row_blocks(hr)))
+                found = list(pool.map(minima, *_row_blocks(nr)))
+                r = np.concatenate([x[0] for x in found])
+                c = np.concatenate([x[1] for x in found])
+            a_idx = r + i0
+            b_idx = c + j0
+            keep = (a_idx < b_idx) & ~in_band(clip, start, a_idx, b_idx, band)
+            if excl is not None:
+                ca, cb = clip[a_idx], clip[b_idx]
+                keep &= ~(excl[ca, cb] & excl[cb, ca])
+            out_a.append(a_idx[keep])
+            out_b.append(b_idx[keep])
+            if progress is not None:
+                progress(done, len(tiles))
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    if not out_a:
+        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+    return np.concatenate(out_a), np.concatenate(out_b)
+
+
+def _elementwise_threads() -> int:
+    try:
+        return max(1, min(len(os.sched_getaffinity(0)), _MAX_THREADS))
+    except AttributeError:  # not on Linux
+        return max(1, min(os.cpu_count() or 1, _MAX_THREADS))
+
+
+def _row_blocks(n_rows: int) -> tuple[list[int], list[int]]:
+    los = list(range(0, n_rows, _ROW_BLOCK))
+    return los, [min(lo + _ROW_BLOCK, n_rows) for lo in los]
+
+
+def _tile_minima(
+    e: np.ndarray,
+    eflat: np.ndarray,
+    width: int,
+    thr: np.floating,
+    row_info: tuple[np.ndarray, np.ndarray, np.ndarray],
+    col_info: tuple[np.ndarray, np.ndarray, np.ndarray],
+    r0: int,
+    r1: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Interior cells in rows ``r0 … r1 − 1`` of a halo-padded tile that are local minima
+    below ``thr``, as (row, column) interior indices.
+
+    ``e`` is (nr+2, nc+2) and is a view at offset 0 of the contiguous buffer ``eflat`` whose
+    rows are ``width`` long. ``row_info`` / ``col_info`` are (prev exists, next exists, is a
+    clip edge) per interior row / column of the tile.
+    """
+    es = e[r0 : r1 + 2]
+    nr, nc = r1 - r0, e.shape[1] - 2
+    centre = es[1:-1, 1:-1]
+    cand = centre < thr
+    n_cand = np.count_nonzero(cand)
+    if n_cand == 0:
+        empty = np.empty(0, dtype=np.int64)
+        return empty, empty
+    if n_cand <= _SPARSE_FRACTION * nr * nc:
+        r, c = np.divmod(np.flatnonzero(cand), nc)
+        r += r0
+        ok = _exact_minimum_test(eflat, width, r, c, row_info, col_info)
+        return r[ok], c[ok]
+
+    # Dense: 3×3 minimum filter as two separable passes (4 np.minimum instead of 8
+    # comparisons). It ignores clip edges, so rows and columns on an edge are redone exactly.
+    rmin = np.minimum(es[:-2], es[1:-1])
+    np.minimum(rmin, es[2:], out=rmin)
+    m3 = np.minimum(rmin[:, :-2], rmin[:, 1:-1])
+    np.minimum(m3, rmin[:, 2:], out=m3)
+    ok = np.equal(centre, m3)
+    ok &= cand
+    row_edge = row_info[2][r0:r1]
+    edge_r = np.flatnonzero(row_edge)
+    edge_c = np.flatnonzero(col_info[2])
+    ok[edge_r, :] = False
+    ok[:, edge_c] = False
+    r, c = np.divmod(np.flatnonzero(ok), nc)
+    # Candidates on edge rows, then on edge columns (minus those already on an edge row).
+    er, ec = np.nonzero(cand[edge_r, :])
+    er = edge_r[er]
+    cr, cc = np.nonzero(cand[:, edge_c])
+    cc = edge_c[cc]
+    not_edge_row = ~row_edge[cr]
+    r2 = np.concatenate([er, cr[not_edge_row]]) + r0
+    c2 = np.concatenate([ec, cc[not_edge_row]])
+    ok2 = _exact_minimum_test(eflat, width, r2, c2, row_info, col_info)
+    return np.concatenate([r + r0, r2[ok2]]), np.concatenate([c, c2[ok2]])
+
+
+def _exact_minimum_test(
+    eflat: np.ndarray,
+    width: int,
+    r: np.ndarray,
+    c: np.ndarray,
+    row_info: tuple[np.ndarray, np.ndarray, np.ndarray],
+    col_info: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> np.ndarray:
+    """Minimum test of interior cells (r, c) against the neighbours that exist."""
+    base = (r + 1) * width + (c + 1)
+    centre = eflat[base]
+    ok = np.ones(r.size, dtype=bool)
+    row_exists = {-1: row_info[0][r], 0: True, 1: row_info[1][r]}
+    col_exists = {-1: col_info[0][c], 0: True, 1: col_info[1][c]}
+    for dr, dc in _NEIGHBOUR_OFFSETS:
+        exists = row_exists[dr] & col_exists[dc]
+        ok &= (centre <= eflat[base + dr * width + dc]) | ~exists
+    return ok
+
+
+def _tile_is_empty(
+    clip: np.ndarray,
+    start: np.ndarray,
+    i0: int,
+    i1: int,
+    j0: int,
+    j1: int,
+    band: int,
+    excl: np.ndarray | None,
+) -> bool:
+    """Whether no pair of the tile can be reported, so it need not be computed."""
+    if i0 + 1 >= j1:  # no pair with a < b
+        return True
+    ca0, ca1, cb0, cb1 = clip[i0], clip[i1 - 1], clip[j0], clip[j1 - 1]
+    if ca0 == ca1 == cb0 == cb1:
+        reach = max(
+            abs(int(start[j1 - 1]) - int(start[i0])), abs(int(start[i1 - 1]) - int(start[j0]))
+        )
+        if reach <= band:
+            return True
+    if excl is not None:
+        ra = np.unique(clip[i0:i1])
+        rb = np.unique(clip[j0:j1])
+        if np.all(excl[np.ix_(ra, rb)] & excl[np.ix_(rb, ra)].T):
+            return True
+    return False
+
+
+def _descend(f: WindowFeatures, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Steepest descent over full-resolution neighbours to a local minimum, vectorised.
+
+    Each step evaluates the 3×3 neighbourhood of every active pair as batched 3×3 matrix
+    products in ``f.dtype`` (the same closed form as the scan), and moves to the lowest
+    neighbour if it is strictly lower than the centre. Returns the end points.
+    """
+    a = a.astype(np.int64, copy=True)
+    b = b.astype(np.int64, copy=True)
+    active = np.arange(a.size)
+    # Each step strictly lowers the centre value, so this ends; the bound guards against a bug.
+    for _ in range(f.n_windows + 1):
+        if active.size == 0:
+            break
+        for lo in range(0, active.size, PAIR_CHUNK):
+            chunk = active[lo : lo + PAIR_CHUNK]
+            flat = _neighbourhood(f, a[chunk], b[chunk]).reshape(chunk.size, 9)
+            best = np.argmin(flat, axis=1)
+            moved = flat[np.arange(chunk.size), best] < flat[:, 4]
+            a[chunk[moved]] += best[moved] // 3 - 1
+            b[chunk[moved]] += best[moved] % 3 - 1
+            active[lo : lo + chunk.size] = np.where(moved, chunk, -1)
+        active = active[active >= 0]
+    return a, b
+
+
+def _neighbourhood(f: WindowFeatures, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``D/2`` on the 3×3 neighbourhoods of pairs (a, b), shape (P, 3, 3); +inf where a
+    neighbour does not exist (outside the clip of the centre along that axis)."""
+    n_pts = f.n_points
+    offsets = np.arange(-1, 2)
+    rows = np.clip(a[:, None] + offsets, 0, f.n_windows - 1)
+    cols = np.clip(b[:, None] + offsets, 0, f.n_windows - 1)
+    row_ok = (rows == a[:, None] + offsets) & (f.window_clip[rows] == f.window_clip[a, None])
+    col_ok = (cols == b[:, None] + offsets) & (f.window_clip[cols] == f.window_clip[b, None])
+    xr, xc = f.xz[rows], f.xz[cols]  # (P, 3, 2L)
+    xc_t = xc.transpose(0, 2, 1)
+    cos_term = xr @ xc_t
+    sin_term = xr[..., :n_pts] @ xc_t[:, n_pts:] - xr[..., n_pts:] @ xc_t[:, :n_pts]
+    half = (f.xz_sq + f.y_sq) * 0.5
+    e = half[rows][:, :, None] + half[cols][:, None, :] - f.y[rows] @ f.y[cols].transpose(0, 2, 1)
+    e -= np.sqrt(cos_term * cos_term + sin_term * sin_term)
+    np.maximum(e, 0.0, out=e)
+    e[~(row_ok[:, :, None] & col_ok[:, None, :])] = np.inf
+    return e
+
+
+def _check_tile(tile: int | tuple[int, int]) -> tuple[int, int]:
+    rc = (tile, tile) if isinstance(tile, (int, np.integer)) else tuple(tile)
+    if len(rc) != 2 or not all(
+        isinstance(t, (int, np.integer)) and not isinstance(t, bool) and t >= 1 for t in rc
+    ):
+        raise ValueError(f"tile must be an integer >= 1 or a pair of them, got {tile!r}")
+    return int(rc[0]), int(rc[1])
