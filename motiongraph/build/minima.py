@@ -41,7 +41,7 @@ MINIMA_DTYPE = np.dtype(
 
 # Below this share of below-threshold pairs in a tile, the minimum test gathers the 8
 # neighbours of each candidate; above it, separable 3×3 minimum filters over the whole tile
-# are cheaper (the two cost the same near 5 % on the default 512 × 4096 float32 tile).
+# are cheaper.
 _SPARSE_FRACTION = 0.05
 # Tiles with fewer cells than this run their element-wise passes inline: a thread pool
 # round trip costs more than it saves on small tiles.

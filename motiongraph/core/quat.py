@@ -73,7 +73,7 @@ def mul_vec(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     w = q[..., 0]
     ux, uy, uz = q[..., 1], q[..., 2], q[..., 3]
     vx, vy, vz = v[..., 0], v[..., 1], v[..., 2]
-    # t = 2 u × v and v' = v + w t + u × t, written out: np.cross is several times slower
+    # t = 2 u × v and v' = v + w t + u × t, written out: np.cross has a large fixed cost per call
     tx = 2.0 * (uy * vz - uz * vy)
     ty = 2.0 * (uz * vx - ux * vz)
     tz = 2.0 * (ux * vy - uy * vx)

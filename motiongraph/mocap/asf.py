@@ -185,7 +185,7 @@ class _Parser:
         if self.hierarchy is None:
             raise self.err(None, "a ':hierarchy' section", "none")
         try:
-            return self.build()
+            return _assemble(self)
         except RecursionError:  # a hostile file; real skeletons are tens of bones deep
             raise self.err(getattr(self, "hierarchy_line", None),
                            "a bone hierarchy under 500 levels deep", "deeper nesting") from None
@@ -396,83 +396,85 @@ class _Parser:
             raise self.err(line, f"bone '{missing[0]}' in :hierarchy", "no parent for it")
         self.hierarchy = hierarchy
 
-    # -- skeleton ------------------------------------------------------------------------
-    def build(self) -> AsfFile:
-        assert self.hierarchy is not None and self.root_order is not None
-        unit = self.length_unit_m if self.length_unit_m else conventions.INCH_M / self.length
-        deg = self.angle == "deg"
-        names: list[str] = ["root"]
-        parents: list[int] = [-1]
-        offsets: list[np.ndarray] = [self.root_position * unit]
-        channels: list[tuple[str, ...]] = [self.root_order]
-        rot_orders: list[str] = ["".join(c[1] for c in self.root_order if c.startswith("r"))]
-        axes: list[np.ndarray] = [quat.from_euler(self.root_orientation, self.root_axis, deg)]
-        ends: list[bool] = [False]
-        joint_bones: list[str | None] = ["root"]
-        taken = set(self.bones) | {"root"}
 
-        def visit(bone_name: str, parent_index: int) -> None:
-            bone = self.bones[bone_name]
-            if parent_index == 0:
-                offset = np.zeros(3)
-            else:
-                pb = self.bones[names[parent_index]]
-                offset = pb.direction * pb.length * unit
-            index = len(names)
-            names.append(bone_name)
-            parents.append(parent_index)
-            offsets.append(offset)
-            channels.append(bone.dof)
-            rot_orders.append("".join(d[1] for d in bone.dof if d.startswith("r")))
-            axes.append(quat.from_euler(bone.axis, bone.axis_order, deg))
-            ends.append(False)
-            joint_bones.append(bone_name)
-            kids = self.hierarchy.get(bone_name, [])
-            for kid in kids:
-                visit(kid, index)
-            if not kids:
-                end_name = f"{bone_name}_end"
-                while end_name in taken:
-                    end_name += "_"
-                taken.add(end_name)
-                names.append(end_name)
-                parents.append(index)
-                offsets.append(bone.direction * bone.length * unit)
-                channels.append(())
-                rot_orders.append("")
-                axes.append(quat.identity())
-                ends.append(True)
-                joint_bones.append(None)
+def _assemble(p: _Parser) -> AsfFile:
+    """The AsfFile of a parsed file: its skeleton, with one joint per bone (at the bone's
+    start) plus an end site at the tip of every leaf bone, in metres."""
+    assert p.hierarchy is not None and p.root_order is not None
+    unit = p.length_unit_m if p.length_unit_m else conventions.INCH_M / p.length
+    deg = p.angle == "deg"
+    names: list[str] = ["root"]
+    parents: list[int] = [-1]
+    offsets: list[np.ndarray] = [p.root_position * unit]
+    channels: list[tuple[str, ...]] = [p.root_order]
+    rot_orders: list[str] = ["".join(c[1] for c in p.root_order if c.startswith("r"))]
+    axes: list[np.ndarray] = [quat.from_euler(p.root_orientation, p.root_axis, deg)]
+    ends: list[bool] = [False]
+    joint_bones: list[str | None] = ["root"]
+    taken = set(p.bones) | {"root"}
 
-        for kid in self.hierarchy.get("root", []):
-            visit(kid, 0)
-        skeleton = Skeleton(
-            tuple(names),
-            np.array(parents),
-            np.array(offsets),
-            tuple(channels),
-            tuple(rot_orders),
-            np.array(axes),
-            np.array(ends),
-        )
-        return AsfFile(
-            path=self.path,
-            version=self.version,
-            name=self.name,
-            mass_scale=self.mass,
-            length_scale=self.length,
-            angle_unit=self.angle,
-            documentation="\n".join(self.doc),
-            root_order=self.root_order,
-            root_axis_order=self.root_axis,
-            root_position=self.root_position,
-            root_orientation=self.root_orientation,
-            bones=self.bones,
-            children=self.hierarchy,
-            skeleton=skeleton,
-            joint_bones=tuple(joint_bones),
-            length_unit_m=unit,
-        )
+    def visit(bone_name: str, parent_index: int) -> None:
+        bone = p.bones[bone_name]
+        if parent_index == 0:
+            offset = np.zeros(3)
+        else:
+            pb = p.bones[names[parent_index]]
+            offset = pb.direction * pb.length * unit
+        index = len(names)
+        names.append(bone_name)
+        parents.append(parent_index)
+        offsets.append(offset)
+        channels.append(bone.dof)
+        rot_orders.append("".join(d[1] for d in bone.dof if d.startswith("r")))
+        axes.append(quat.from_euler(bone.axis, bone.axis_order, deg))
+        ends.append(False)
+        joint_bones.append(bone_name)
+        kids = p.hierarchy.get(bone_name, [])
+        for kid in kids:
+            visit(kid, index)
+        if not kids:
+            end_name = f"{bone_name}_end"
+            while end_name in taken:
+                end_name += "_"
+            taken.add(end_name)
+            names.append(end_name)
+            parents.append(index)
+            offsets.append(bone.direction * bone.length * unit)
+            channels.append(())
+            rot_orders.append("")
+            axes.append(quat.identity())
+            ends.append(True)
+            joint_bones.append(None)
+
+    for kid in p.hierarchy.get("root", []):
+        visit(kid, 0)
+    skeleton = Skeleton(
+        tuple(names),
+        np.array(parents),
+        np.array(offsets),
+        tuple(channels),
+        tuple(rot_orders),
+        np.array(axes),
+        np.array(ends),
+    )
+    return AsfFile(
+        path=p.path,
+        version=p.version,
+        name=p.name,
+        mass_scale=p.mass,
+        length_scale=p.length,
+        angle_unit=p.angle,
+        documentation="\n".join(p.doc),
+        root_order=p.root_order,
+        root_axis_order=p.root_axis,
+        root_position=p.root_position,
+        root_orientation=p.root_orientation,
+        bones=p.bones,
+        children=p.hierarchy,
+        skeleton=skeleton,
+        joint_bones=tuple(joint_bones),
+        length_unit_m=unit,
+    )
 
 
 def _axis_order(token: str, path: str, line: int) -> str:
