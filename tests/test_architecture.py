@@ -14,10 +14,9 @@ LIB = ROOT / "motiongraph"
 
 
 def _imports(path) -> list[tuple[int, str, bool]]:
-    """(line, imported module, at module level) for every import in a source file."""
+    """(line, imported module, run at import) for every import in a source file."""
     tree = ast.parse(path.read_text(), str(path))
-    top = {id(n) for n in tree.body}
-    top |= {id(n) for s in tree.body if isinstance(s, ast.If) for n in s.body}  # TYPE_CHECKING
+    top = {id(n) for n in tree.body}  # run on import (a TYPE_CHECKING block never runs)
     out = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
