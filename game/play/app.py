@@ -22,7 +22,8 @@ from game.render.camera import camera_record
 from game.render.figure import bone_radii
 from motiongraph.runtime.controller import Command, Controller
 from motiongraph.runtime.graph import MotionGraph
-from motiongraph.sim.headless import TICK_HZ, ScriptPlayer
+from motiongraph.sim.commands import ScriptPlayer
+from motiongraph.sim.loop import TICK_HZ
 from motiongraph.sim.script import Event, Script
 
 log = logging.getLogger(__name__)
@@ -135,7 +136,7 @@ class GameApp:
         self.tick_clock = None
         if self.save_script_path or self.script is not None:
             # replayable runs: search bounded by expansions, not wall time
-            from motiongraph.sim.headless import deterministic_setup
+            from motiongraph.sim.loop import deterministic_setup
 
             params, self.tick_clock = deterministic_setup(self.params)
             self.controller = Controller(self.graph, params, clock=self.tick_clock)

@@ -1,0 +1,79 @@
+"""The per-tick JSON-lines log of a run (``mgplay --log``): one compact JSON object a line.
+
+A scripted run writes its log to a temporary file beside the target and renames it at the end,
+so a reader never sees half a log and a failed run leaves none. A live run in the window writes
+in place and flushes every line instead, so that the log can be followed while the game plays
+(``tail -f``, or a test reading the camera matrices of the frame on screen).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from types import TracebackType
+from typing import IO
+
+from motiongraph.core.atomic import atomic_open
+
+
+class TickLog:
+    """A JSON-lines file written one record at a time.
+
+    Parameters
+    ----------
+    path : path-like
+        Where the log goes; its folder must exist.
+    follow : bool
+        False: write to a temporary file and rename it over ``path`` on :meth:`close`
+        (atomic). True: write to ``path`` itself and flush every line, so that the file can be
+        read while the run goes on.
+
+    Examples
+    --------
+    >>> with TickLog("run.jsonl") as log:  # doctest: +SKIP
+    ...     log.write({"t": 0.0})
+    """
+
+    def __init__(self, path: str | os.PathLike[str], follow: bool = False) -> None:
+        self.follow = follow
+        self._atomic = None if follow else atomic_open(path, "w", newline="\n")
+        self._file: IO[str] = (
+            open(path, "w", encoding="utf-8", newline="\n")  # closed in close()
+            if follow
+            else self._atomic.__enter__()
+        )
+        self._closed = False
+
+    def write(self, record: dict) -> None:
+        """Append one record as a line of compact JSON."""
+        self._file.write(json.dumps(record, separators=(",", ":")) + "\n")
+        if self.follow:
+            self._file.flush()
+
+    def close(self, error: BaseException | None = None) -> None:
+        """Finish the file; idempotent.
+
+        Parameters
+        ----------
+        error : BaseException, optional
+            The exception that ended the run, if any: an atomic log is then discarded (no file
+            is left at ``path``); a followed log keeps the lines written so far.
+        """
+        if self._closed:
+            return
+        self._closed = True
+        if self._atomic is None:
+            self._file.close()
+        elif error is None:
+            self._atomic.__exit__(None, None, None)
+        else:
+            self._atomic.__exit__(type(error), error, error.__traceback__)
+
+    def __enter__(self) -> TickLog:
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, error: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close(error)
