@@ -1,8 +1,11 @@
-"""The game loop of mgplay: input → fixed-step controller → interpolated rendering.
+"""The game loop of mgplay: input → fixed-step simulation → interpolated rendering.
 
-The simulation runs at a fixed rate with an accumulator and a catch-up cap (STYLE §12); the
-renderer draws the pose interpolated between the last two ticks. Only
-:mod:`game.window` touches pygame's display and events.
+Each frame handles the window's events, moves the camera, runs the simulation ticks the
+elapsed time calls for (:class:`~motiongraph.sim.loop.FixedStep`: an accumulator with a
+catch-up cap), draws the pose interpolated between the last two ticks, and saves screenshots.
+The ticks themselves (command, controller step, log record, recording) are
+:class:`~motiongraph.sim.loop.Simulation`'s, as in a headless run; the window adds the camera
+and the joints to each log record. Only :mod:`game.window` touches pygame's display and events.
 """
 
 from __future__ import annotations
@@ -13,23 +16,37 @@ import math
 import time
 from collections import deque
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from game.input import InputState
-from game.render.camera import camera_record
+from game.play.frames import FrameTimer
+from game.play.live import LiveInput, ScriptRecorder
+from game.render.camera import FollowCamera, camera_record
 from game.render.figure import bone_radii
-from motiongraph.runtime.controller import Command, Controller
+from game.render.hud import Hud
+from game.render.renderer import Renderer, Scene
+from game.window import FileDropEvent, Window
+from motiongraph.core.atomic import atomic_write_text
+from motiongraph.mocap.save import save_motion
+from motiongraph.runtime.controller import Command, ControllerParams
 from motiongraph.runtime.graph import MotionGraph
-from motiongraph.sim.commands import ScriptPlayer
-from motiongraph.sim.loop import TICK_HZ
-from motiongraph.sim.script import Event, Script
+from motiongraph.sim.commands import CommandSource, ScriptPlayer
+from motiongraph.sim.loop import DT, FixedStep, Simulation
+from motiongraph.sim.script import Script
+
+if TYPE_CHECKING:
+    from motiongraph.runtime.controller import Pose
 
 log = logging.getLogger(__name__)
 
-#: At most this many simulation ticks per rendered frame (the catch-up cap).
-MAX_CATCH_UP = 5
+#: Root positions drawn as the trail on the floor (4 s at 60 Hz).
+TRAIL_TICKS = 240
+#: Time-scale limits of the [ and ] keys.
+MIN_TIME_SCALE, MAX_TIME_SCALE = 0.125, 4.0
 
 HELP = [
     ("Arrow keys", "steer (relative to the camera)"),
@@ -62,11 +79,22 @@ class GameApp:
         Replay this input instead of reading the keyboard and mouse.
     duration : float, optional
         Quit after this many simulated seconds (default: the script's duration).
-    log_path, record_path, save_script : str, optional
+    log_path : str, optional
+        Per-tick JSON-lines log, written as the game plays (it can be followed live).
+    record_path : str, optional
+        Save the motion played (.bvh, or .amc with .asf) on exit.
+    save_script : str, optional
+        Save the run's input as a replayable script on exit (the script itself when
+        replaying one).
     screenshot_every : int
-        Save every N-th frame into ``out_dir`` (0: never).
+        Save every N-th frame into ``out_dir`` (0: never), with a JSON sidecar of the camera
+        and the joints drawn.
+    out_dir : str
     clock : callable
-        Wall clock, seconds (injectable for tests).
+        Wall clock, seconds (injectable, so that tests can step frames deterministically).
+    stats_path : str, optional
+        Write frame-time statistics (JSON) on exit.
+    params : ControllerParams, optional
     """
 
     def __init__(
@@ -84,7 +112,7 @@ class GameApp:
         out_dir: str = "frames",
         clock: Callable[[], float] = time.perf_counter,
         stats_path: str | None = None,
-        params=None,
+        params: ControllerParams | None = None,
     ) -> None:
         self.graph = graph
         self.size = size
@@ -99,217 +127,194 @@ class GameApp:
         self.out_dir = Path(out_dir)
         self.clock = clock
         self.stats_path = stats_path
-        from motiongraph.runtime.controller import ControllerParams
-
         self.params = params if params is not None else ControllerParams()
-        self.initial_camera: float | None = None
-        self.recorded_held: set[str] = set()
-        self.last_camera = 0.0
-        self.all_frame_times: list[float] = []
-        self.frame_sim_times: list[float] = []
         self.parents = graph.skeleton.parents
         self.radii = bone_radii(graph.skeleton)
 
     def run(self) -> int:
         """Open the window and play until Esc, the window closes or the duration ends."""
-        from game.render.camera import FollowCamera
-        from game.render.hud import Hud
-        from game.render.renderer import Renderer, Scene
-        from game.window import FileDropEvent, Window
-
-        self._Scene = Scene
-        window = Window(size=self.size, fullscreen=self.fullscreen, offscreen=self.offscreen,
-                        title="motiongraph — arrows steer, click to go, H for help")
+        self.window = Window(size=self.size, fullscreen=self.fullscreen, offscreen=self.offscreen,
+                             title="motiongraph — arrows steer, click to go, H for help")
         try:
-            renderer = Renderer()
-            renderer.init_gl()
-            renderer.resize(*window.size)
-            hud = Hud()
-            hud.init_gl()
-            hud.set_help(HELP)
-            return self._loop(window, renderer, hud, FollowCamera(), FileDropEvent)
+            self.renderer = Renderer()
+            self.renderer.init_gl()
+            self.renderer.resize(*self.window.size)
+            self.hud = Hud()
+            self.hud.init_gl()
+            self.hud.set_help(HELP)
+            self.camera = FollowCamera()
+            return self._loop()
         finally:
-            window.close()
+            self.window.close()
 
     # -- the loop --------------------------------------------------------------------------
-    def _reset(self, camera) -> None:
-        self.tick_clock = None
-        if self.save_script_path or self.script is not None:
-            # replayable runs: search bounded by expansions, not wall time
-            from motiongraph.sim.loop import deterministic_setup
-
-            params, self.tick_clock = deterministic_setup(self.params)
-            self.controller = Controller(self.graph, params, clock=self.tick_clock)
-        else:
-            self.controller = Controller(self.graph, self.params)
-        self.ticks = 0
-        pose = self.controller.pose
-        camera.snap(pose.root, pose.heading)
-        self.prev_positions = pose.positions.copy()
-        self.trail: deque[np.ndarray] = deque(maxlen=240)
-        self.sim_time = 0.0
-
-    def _loop(self, window, renderer, hud, camera, drop_event) -> int:
-        self._reset(camera)
-        inputs = InputState()
-        player = ScriptPlayer(self.script) if self.script else None
-        recorded: list[Event] = []
-        log_file = open(self.log_path, "w", newline="\n") if self.log_path else None
-        roots, rots = [], []
-        dt = 1.0 / TICK_HZ
-        acc = 0.0
-        last = self.clock()
-        frame_times: deque[float] = deque(maxlen=120)
-        frames = 0
-        self._frame_start = last
-        paused = False
-        step_once = False
-        time_scale = 1.0
-        cam_fixed = None
-        if self.script is not None and self.script.camera_heading is not None:
-            cam_fixed = math.radians(self.script.camera_heading)
-        if self.screenshot_every:
-            self.out_dir.mkdir(parents=True, exist_ok=True)
+    def _loop(self) -> int:
+        self._start()
         try:
             while True:
-                now = self.clock()
-                frame_dt = min(now - last, 0.25)
-                last = now
-                frame_times.append(frame_dt)
-                if self.stats_path and frames > 0:
-                    self.all_frame_times.append(now - self._frame_start)
-                    self.frame_sim_times.append(self.sim_time)
-                self._frame_start = now
-                for ev in window.poll_events():
-                    action = inputs.handle(ev, window.size)
-                    if action == "quit":
-                        return 0
-                    if isinstance(ev, drop_event):
-                        log.info("dropped file ignored by mgplay: %s", ev.path)
-                    if action == "pause":
-                        paused = not paused
-                    elif action == "step":
-                        step_once = True
-                    elif action == "slower":
-                        time_scale = max(0.125, time_scale / 2)
-                    elif action == "faster":
-                        time_scale = min(4.0, time_scale * 2)
-                    elif action == "reset":
-                        self._reset(camera)
-                    elif action == "help":
-                        hud.toggle_help()
-                    elif action == "hud":
-                        hud.toggle()
-                    elif action == "follow":
-                        camera.toggle_follow()
-                    elif action == "screenshot":
-                        self._screenshot(window)
-                for kind, value in inputs.camera_moves():
-                    getattr(camera, kind)(*value)
-                if not paused or step_once:
-                    acc += dt if (paused and step_once) else frame_dt * time_scale
-                step_once = False
-                ticks = 0
-                while acc >= dt and ticks < MAX_CATCH_UP:
-                    cam_h = cam_fixed if cam_fixed is not None else camera.yaw
-                    if player is not None:
-                        command = player.command(self.sim_time, cam_h)
-                    else:
-                        click = None
-                        if inputs.pending_click is not None:
-                            w, h = window.size
-                            click = camera.pick_floor(*inputs.pending_click, w, h)
-                            inputs.pending_click = None
-                        if self.save_script_path:
-                            # the controller gets exactly what the script file will say
-                            # (6 decimals), so that the replay is exact: the turn assist
-                            # responds to the camera heading continuously
-                            cam_deg = round(math.degrees(cam_h), 6)
-                            cam_h = math.radians(cam_deg)
-                            if click is not None:
-                                click = (round(float(click[0]), 6), round(float(click[1]), 6))
-                        command = Command(inputs.game_keys(), click, cam_h)
-                        if self.save_script_path:
-                            if self.initial_camera is None:
-                                self.initial_camera = cam_deg
-                                self.last_camera = cam_deg
-                            _record_input(recorded, self.recorded_held, self.sim_time, command)
-                            steering = command.keys & {"up", "down", "left", "right"}
-                            if steering and cam_deg != self.last_camera:
-                                recorded.append(Event(round(self.sim_time, 6), camera=cam_deg))
-                                self.last_camera = cam_deg
-                    if self.tick_clock is not None:
-                        self.tick_clock.tick()
-                    self.prev_positions = self.controller.pose.positions.copy()
-                    pose = self.controller.step(dt, command)
-                    for m in self.controller.messages:
-                        log.warning("%s", m)
-                    self.controller.messages.clear()
-                    self.trail.append(pose.root.copy())
-                    if log_file is not None:
-                        rec = self.controller.log_record()
-                        rec["camera_heading"] = round(math.degrees(cam_h), 4)
-                        rec.update(camera_record(camera, window.size))
-                        rec["joints"] = np.round(pose.positions, 5).tolist()
-                        if command.click is not None:
-                            rec["click"] = [round(float(v), 6) for v in command.click]
-                        log_file.write(json.dumps(rec, separators=(",", ":")) + "\n")
-                        log_file.flush()
-                    if self.record_path:
-                        roots.append(pose.root.copy())
-                        rots.append(pose.rotations.copy())
-                    self.ticks += 1
-                    self.sim_time = self.ticks * dt  # as a replay counts it, no drift
-                    acc -= dt
-                    ticks += 1
-                if ticks == MAX_CATCH_UP:
-                    acc = 0.0  # too slow to catch up: drop time rather than spiral
-                # paused: draw exactly the last tick's pose (what the log's last line holds)
-                alpha = 1.0 if paused else min(acc / dt, 1.0)
-                pose = self.controller.pose
-                positions = self.prev_positions * (1 - alpha) + pose.positions * alpha
-                if not paused:
-                    camera.update(frame_dt, positions[0], pose.heading)
-                self._render(window, renderer, hud, camera, positions, frame_times)
-                frames += 1
-                if self.screenshot_every and frames % self.screenshot_every == 0:
-                    shot = self.out_dir / f"frame_{frames:06d}.png"
-                    window.save_screenshot(shot)
-                    side = camera_record(camera, window.size)
-                    side["joints"] = np.round(positions, 5).tolist()
-                    side["t"] = round(self.sim_time, 6)
-                    _write_json(shot.with_suffix(".json"), side)
-                window.swap()
-                if self.duration is not None and self.sim_time >= self.duration:
+                frame_dt = self.frames.start_frame(self.sim.time)
+                if not self._handle_events():
+                    return 0
+                self._move_camera_by_input()
+                self._simulate(frame_dt)
+                positions = self._follow(frame_dt)
+                self._render(positions)
+                self.frames.end_frame()
+                self._save_frame(positions)
+                self.window.swap()
+                if self.duration is not None and self.sim.time >= self.duration:
                     return 0
         finally:
-            if log_file is not None:
-                log_file.close()
-            self._finish(roots, rots, recorded)
+            self.sim.close()
+            self._finish()
 
-    def _render(self, window, renderer, hud, camera, positions, frame_times) -> None:
-        w, h = window.size
-        renderer.resize(w, h)
-        ctl = self.controller
+    def _start(self) -> None:
+        """Set up the session: input, simulation, frame timer and the view of the character."""
+        self.inputs = InputState()
+        # live runs saved for replay record their input and make it exact
+        self.recorder = ScriptRecorder() if self.save_script_path and not self.script else None
+        source: CommandSource
+        if self.script is not None:
+            source = ScriptPlayer(self.script)
+        else:
+            source = LiveInput(self.inputs, self._pick_floor, self.recorder)
+        # replayable runs (scripted, or saved for replay) bound search by expansions, not time
+        self.sim = Simulation(
+            self.graph, source, self.params,
+            deterministic=bool(self.save_script_path or self.script is not None),
+            log_path=self.log_path, follow_log=True, record=bool(self.record_path))
+        self.fixed_camera = (math.radians(self.script.camera_heading)
+                             if self.script is not None and self.script.camera_heading is not None
+                             else None)
+        self.steps = FixedStep()
+        self.paused = False
+        self.step_once = False
+        self.time_scale = 1.0
+        self.frames = FrameTimer(self.clock, keep_all=bool(self.stats_path))
+        if self.screenshot_every:
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.actions: dict[str, Callable[[], object]] = {
+            "pause": self._toggle_pause,
+            "step": self._step_once,
+            "slower": partial(self._scale_time, 0.5),
+            "faster": partial(self._scale_time, 2.0),
+            "reset": self._reset,
+            "help": self.hud.toggle_help,
+            "hud": self.hud.toggle,
+            "follow": self.camera.toggle_follow,
+            "screenshot": self._screenshot,
+        }
+        self._look_at_new_character()
+
+    def _look_at_new_character(self) -> None:
+        """Put the camera behind the character and clear its trail (at start and on reset)."""
+        pose = self.sim.controller.pose
+        self.camera.snap(pose.root, pose.heading)
+        self.trail: deque[np.ndarray] = deque(maxlen=TRAIL_TICKS)
+
+    # -- events ----------------------------------------------------------------------------
+    def _handle_events(self) -> bool:
+        """Apply this frame's window events; False when the player quits."""
+        for ev in self.window.poll_events():
+            action = self.inputs.handle(ev, self.window.size)
+            if action == "quit":
+                return False
+            if isinstance(ev, FileDropEvent):
+                log.info("dropped file ignored by mgplay: %s", ev.path)
+            if action in self.actions:
+                self.actions[action]()
+        return True
+
+    def _toggle_pause(self) -> None:
+        self.paused = not self.paused
+
+    def _step_once(self) -> None:
+        self.step_once = True
+
+    def _scale_time(self, factor: float) -> None:
+        self.time_scale = min(MAX_TIME_SCALE, max(MIN_TIME_SCALE, self.time_scale * factor))
+
+    def _reset(self) -> None:
+        self.sim.reset()
+        self._look_at_new_character()
+
+    def _screenshot(self) -> None:
+        name = Path(f"mgplay-{time.strftime('%Y%m%d-%H%M%S')}.png")
+        self.window.save_screenshot(name)
+        log.warning("saved screenshot %s", name)
+
+    # -- camera ----------------------------------------------------------------------------
+    def _move_camera_by_input(self) -> None:
+        """Orbit, pan and zoom as the mouse asked since the last frame."""
+        for kind, value in self.inputs.camera_moves():
+            getattr(self.camera, kind)(*value)
+
+    def _pick_floor(self, px: int, py: int) -> tuple[float, float] | None:
+        w, h = self.window.size
+        return self.camera.pick_floor(px, py, w, h)
+
+    def _camera_heading(self) -> float:
+        """The camera yaw offered to the command source this tick, radians: the script's
+        fixed heading, or the camera's (exact to the saved script's precision when saving)."""
+        heading = self.fixed_camera if self.fixed_camera is not None else self.camera.yaw
+        if self.recorder is not None:
+            heading = self.recorder.exact_heading(heading)
+        return heading
+
+    def _follow(self, frame_dt: float) -> np.ndarray:
+        """The joint positions to draw, (J, 3) metres, and the camera moved after them."""
+        # paused: draw exactly the last tick's pose (what the log's last line holds)
+        alpha = 1.0 if self.paused else self.steps.alpha
+        positions = self.sim.interpolated_positions(alpha)
+        if not self.paused:
+            self.camera.update(frame_dt, positions[0], self.sim.controller.pose.heading)
+        return positions
+
+    # -- simulation ------------------------------------------------------------------------
+    def _simulate(self, frame_dt: float) -> None:
+        """Run the ticks due after ``frame_dt`` seconds of wall time (scaled, or one tick
+        when stepping while paused)."""
+        if not self.paused or self.step_once:
+            self.steps.add(DT if (self.paused and self.step_once) else frame_dt * self.time_scale)
+        self.step_once = False
+        for _ in self.steps.due():
+            heading = self._camera_heading()
+            pose = self.sim.tick(heading, partial(self._log_extras, heading))
+            messages = self.sim.controller.messages
+            for m in messages:
+                log.warning("%s", m)
+            messages.clear()
+            self.trail.append(pose.root.copy())
+
+    def _log_extras(self, heading: float, record: dict, command: Command, pose: Pose) -> None:
+        """Add the camera offered this tick, its matrices, the joints and the click to a log
+        record, so that a test can check what the window showed against what happened."""
+        record["camera_heading"] = round(math.degrees(heading), 4)
+        record.update(camera_record(self.camera, self.window.size))
+        record["joints"] = np.round(pose.positions, 5).tolist()
+        if command.click is not None:
+            record["click"] = [round(float(v), 6) for v in command.click]
+
+    # -- rendering -------------------------------------------------------------------------
+    def _render(self, positions: np.ndarray) -> None:
+        w, h = self.window.size
+        self.renderer.resize(w, h)
+        ctl = self.sim.controller
         rec = ctl.log_record()
         target = ctl.target
-        path = ctl.planned_path()
-        scene = self._Scene(
+        scene = Scene(
             positions=positions,
             parents=self.parents,
             bone_radii=self.radii,
             trail=np.array(self.trail) if len(self.trail) > 1 else None,
             target=target,
-            path=path,
+            path=ctl.planned_path(),
             in_transition=rec["in_transition"],
-            time=self.sim_time,
+            time=self.sim.time,
         )
-        renderer.render(camera, scene)
-        ft = np.array(frame_times) if frame_times else np.array([1 / 60])
-        fps = 1.0 / max(float(np.mean(ft)), 1e-6)
+        self.renderer.render(self.camera, scene)
         lines = [
-            f"{fps:5.1f} fps  {np.mean(ft) * 1e3:5.1f} ms/frame  "
-            f"(p99 {np.percentile(ft, 99) * 1e3:.1f} ms)",
+            self.frames.hud_line(),
             f"gait {rec['gait']}   speed {rec['speed']:.2f} m/s",
             f"clip {rec['clip']} frame {rec['frame']:.0f}"
             + ("   [transition]" if rec["in_transition"] else ""),
@@ -319,61 +324,34 @@ class GameApp:
             d = math.hypot(target[0] - positions[0][0], target[1] - positions[0][2])
             lines.append(f"target {d:.2f} m away")
         lines.append(f"actions: {', '.join(ctl.actions)}   H: help")
-        hud.set_lines(lines)
-        hud.draw(w, h)
+        self.hud.set_lines(lines)
+        self.hud.draw(w, h)
 
-    def _screenshot(self, window) -> None:
-        name = Path(f"mgplay-{time.strftime('%Y%m%d-%H%M%S')}.png")
-        window.save_screenshot(name)
-        log.warning("saved screenshot %s", name)
+    # -- screenshots and the end -----------------------------------------------------------
+    def _save_frame(self, positions: np.ndarray) -> None:
+        """Every ``screenshot_every`` frames: a PNG and a sidecar with the camera and joints."""
+        n = self.frames.frames
+        if not (self.screenshot_every and n % self.screenshot_every == 0):
+            return
+        shot = self.out_dir / f"frame_{n:06d}.png"
+        self.window.save_screenshot(shot)
+        side = camera_record(self.camera, self.window.size)
+        side["joints"] = np.round(positions, 5).tolist()
+        side["t"] = round(self.sim.time, 6)
+        _write_json(shot.with_suffix(".json"), side)
 
-    def _finish(self, roots, rots, recorded) -> None:
+    def _finish(self) -> None:
+        """Write what the session asked for: --stats, --record and --save-script."""
         if self.stats_path:
-            ft = np.array(self.all_frame_times) if self.all_frame_times else np.zeros(1)
-            _write_json(Path(self.stats_path), {
-                "frames": len(self.all_frame_times),
-                "seconds": float(ft.sum()),
-                "fps_mean": float(len(ft) / max(ft.sum(), 1e-9)),
-                "frame_ms_p50": float(np.percentile(ft, 50) * 1e3),
-                "frame_ms_p99": float(np.percentile(ft, 99) * 1e3),
-                "frame_ms_max": float(ft.max() * 1e3),
-                # when the longest frame ended, in simulation seconds (what the run did then)
-                "frame_max_at_s": (round(float(self.frame_sim_times[int(ft.argmax())]), 3)
-                                   if self.frame_sim_times else 0.0),
-                "sim_seconds": round(self.sim_time, 6),
-            })
-        if self.record_path and roots:
-            from motiongraph.core.motion import Motion
-            from motiongraph.mocap.save import save_motion
-
-            motion = Motion(self.graph.skeleton, np.array(roots), np.array(rots), TICK_HZ,
-                            name="mgplay")
-            save_motion(self.record_path, motion)
+            _write_json(Path(self.stats_path), self.frames.summary(self.sim.time))
+        if self.record_path and self.sim.recorded_ticks:
+            save_motion(self.record_path, self.sim.motion("mgplay"))
         if self.save_script_path:
-            script = Script(max(self.sim_time, 1.0 / TICK_HZ), self.initial_camera,
-                            tuple(recorded))
-            if self.script is not None:
-                script = self.script
+            script = self.script
+            if script is None:
+                script = self.recorder.script(max(self.sim.time, DT))
             script.save(self.save_script_path)
 
 
 def _write_json(path: Path, data: dict) -> None:
-    from motiongraph.core.atomic import atomic_write_text
-
     atomic_write_text(path, json.dumps(data, separators=(",", ":")) + "\n")
-
-
-def _record_input(recorded: list[Event], held: set[str], t: float, command: Command) -> None:
-    """Append the changes in ``command`` since the last tick, for --save-script.
-
-    ``held`` is the set of keys the recorded events leave held; it is updated in place.
-    """
-    for k in sorted(command.keys - held):
-        recorded.append(Event(round(t, 6), key=k, down=True))
-    for k in sorted(held - command.keys):
-        recorded.append(Event(round(t, 6), key=k, down=False))
-    held.clear()
-    held.update(command.keys)
-    if command.click is not None:
-        x, z = float(command.click[0]), float(command.click[1])
-        recorded.append(Event(round(t, 6), click=(x, z)))

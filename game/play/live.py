@@ -1,0 +1,106 @@
+"""Live input as a command source, and its recording as a replayable script (--save-script)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from game.input import InputState
+from motiongraph.runtime.controller import Command
+from motiongraph.sim.script import Event, Script
+
+
+class ScriptRecorder:
+    """Writes down a live run's commands as script events, so that the replay is exact.
+
+    The controller must be given exactly what the script file will say (6 decimals), so the
+    window passes camera headings through :meth:`exact_heading` and clicks through
+    :meth:`exact_click` before they reach the controller: the turn assist responds to the
+    camera heading continuously, so even the rounding would show in a replay.
+    """
+
+    def __init__(self) -> None:
+        self.events: list[Event] = []
+        #: Keys the recorded events leave held.
+        self.held: set[str] = set()
+        #: Camera heading at the first tick, degrees (the script's ``camera_heading``).
+        self.initial_camera: float | None = None
+        self._last_camera = 0.0
+
+    @staticmethod
+    def exact_heading(heading: float) -> float:
+        """``heading`` (radians) as the script file stores it (degrees to 6 decimals)."""
+        return math.radians(round(math.degrees(heading), 6))
+
+    @staticmethod
+    def exact_click(click: tuple[float, float] | None) -> tuple[float, float] | None:
+        """A floor click (x, z) metres as the script file stores it (6 decimals)."""
+        if click is None:
+            return None
+        return round(float(click[0]), 6), round(float(click[1]), 6)
+
+    def record(self, t: float, command: Command) -> None:
+        """Append the changes ``command`` makes at simulation time ``t`` seconds.
+
+        Key presses and releases since the last tick, a click, and the camera heading when it
+        has changed while an arrow key is held (only then does it steer).
+        """
+        at = round(t, 6)
+        cam_deg = round(math.degrees(command.camera_heading), 6)
+        if self.initial_camera is None:
+            self.initial_camera = cam_deg
+            self._last_camera = cam_deg
+        for k in sorted(command.keys - self.held):
+            self.events.append(Event(at, key=k, down=True))
+        for k in sorted(self.held - command.keys):
+            self.events.append(Event(at, key=k, down=False))
+        self.held = set(command.keys)
+        if command.click is not None:
+            x, z = float(command.click[0]), float(command.click[1])
+            self.events.append(Event(at, click=(x, z)))
+        steering = command.keys & {"up", "down", "left", "right"}
+        if steering and cam_deg != self._last_camera:
+            self.events.append(Event(at, camera=cam_deg))
+            self._last_camera = cam_deg
+
+    def script(self, duration: float) -> Script:
+        """The recording as a script lasting ``duration`` seconds."""
+        return Script(duration, self.initial_camera, tuple(self.events))
+
+
+class LiveInput:
+    """Commands from the keyboard and mouse (a :class:`~motiongraph.sim.commands.CommandSource`).
+
+    Parameters
+    ----------
+    inputs : InputState
+        What the player holds and has clicked.
+    pick_floor : callable
+        ``pick_floor(px, py)`` -> floor point (x, z) metres under window pixel (px, py), or
+        None off the floor.
+    recorder : ScriptRecorder, optional
+        Records every command, and makes clicks exact as the script will hold them.
+    """
+
+    def __init__(
+        self,
+        inputs: InputState,
+        pick_floor: Callable[[int, int], tuple[float, float] | None],
+        recorder: ScriptRecorder | None = None,
+    ) -> None:
+        self.inputs = inputs
+        self.pick_floor = pick_floor
+        self.recorder = recorder
+
+    def command(self, t: float, camera_heading: float) -> Command:
+        """The held game keys, the click since the last tick, and ``camera_heading``."""
+        click = None
+        if self.inputs.pending_click is not None:
+            click = self.pick_floor(*self.inputs.pending_click)
+            self.inputs.pending_click = None
+        if self.recorder is not None:
+            click = self.recorder.exact_click(click)
+        command = Command(self.inputs.game_keys(), click, camera_heading)
+        if self.recorder is not None:
+            self.recorder.record(t, command)
+        return command
