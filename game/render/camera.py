@@ -40,12 +40,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+from motiongraph.core.spring import critical_spring
+
 log = logging.getLogger(__name__)
 
 _UP = np.array([0.0, 1.0, 0.0])
-# Holden's halflife -> damping factor: a critically damped spring with this "halflife" closes
-# half of the remaining gap in roughly `halflife` seconds.
-_LN2_X4 = 4.0 * math.log(2.0)
 
 
 @dataclass(frozen=True)
@@ -70,7 +69,7 @@ class CameraParams:
     min_pitch_deg, max_pitch_deg : float
         Orbit limits on the pitch, degrees (keep the eye above the floor).
     follow_halflife : float
-        Halflife of the focus spring, seconds.
+        Halflife of the focus spring, seconds (>= 0; 0 follows rigidly).
     yaw_halflife : float
         Halflife of the automatic swing behind the character, seconds.
     zoom_halflife : float
@@ -113,6 +112,9 @@ class CameraParams:
         if not 0.0 < self.min_distance <= self.distance <= self.max_distance:
             raise ValueError("need 0 < min_distance <= distance <= max_distance, got "
                              f"{self.min_distance}, {self.distance}, {self.max_distance}")
+        for name in ("follow_halflife", "yaw_halflife", "zoom_halflife"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"{name} must be >= 0 seconds, got {getattr(self, name)}")
         if self.zoom_step <= 1.0:
             raise ValueError(f"zoom_step must be > 1, got {self.zoom_step}")
 
@@ -134,44 +136,6 @@ class Projection(NamedTuple):
     pixels: np.ndarray
     depth: np.ndarray
     visible: np.ndarray
-
-
-def spring_damper(
-    x: np.ndarray | float, v: np.ndarray | float, goal: np.ndarray | float,
-    halflife: float, dt: float, eps: float = 1e-5,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Advance a critically damped spring exactly by ``dt`` (Holden's ``spring.h``).
-
-    The closed form means the result does not depend on how ``dt`` is sliced for a constant
-    goal, and a spring starting at rest never overshoots its goal.
-
-    Parameters
-    ----------
-    x, v : float or (..., D) array
-        Position and velocity (units and units per second).
-    goal : float or (..., D) array
-        Where the spring pulls to.
-    halflife : float
-        Seconds to close about half of the gap; <= ``eps`` snaps to the goal.
-    dt : float
-        Time step, seconds (>= 0).
-    eps : float
-        Guards the division for a zero halflife.
-
-    Returns
-    -------
-    x, v : arrays like the inputs
-    """
-    x = np.asarray(x, dtype=np.float64)
-    v = np.asarray(v, dtype=np.float64)
-    goal = np.asarray(goal, dtype=np.float64)
-    if halflife <= eps:
-        return goal.copy(), np.zeros_like(v)
-    y = 0.5 * _LN2_X4 / halflife
-    j0 = x - goal
-    j1 = v + j0 * y
-    eydt = math.exp(-y * dt)
-    return eydt * (j0 + j1 * dt) + goal, eydt * (v - j1 * y * dt)
 
 
 def _wrap_angle(a: float) -> float:
@@ -381,17 +345,17 @@ class FollowCamera:
         if self._follow:
             t = np.asarray(target_position, dtype=np.float64)
             goal = np.array([t[0], p.focus_height, t[2]])
-            self._focus, self._focus_vel = spring_damper(
+            self._focus, self._focus_vel = critical_spring(
                 self._focus, self._focus_vel, goal, p.follow_halflife, dt)
             if target_heading is not None and self._manual_hold <= 0.0:
                 # Unwrap the goal next to the current yaw so the camera takes the short way.
                 goal_yaw = self._yaw + _wrap_angle(float(target_heading) - self._yaw)
-                y, v = spring_damper(self._yaw, self._yaw_vel, goal_yaw, p.yaw_halflife, dt)
+                y, v = critical_spring(self._yaw, self._yaw_vel, goal_yaw, p.yaw_halflife, dt)
                 self._yaw, self._yaw_vel = float(y), float(v)
         else:
             self._focus_vel = np.zeros(3)
-        d, dv = spring_damper(self._distance, self._distance_vel, self._distance_goal,
-                              p.zoom_halflife, dt)
+        d, dv = critical_spring(self._distance, self._distance_vel, self._distance_goal,
+                                p.zoom_halflife, dt)
         self._distance, self._distance_vel = float(d), float(dv)
 
     # ----------------------------------------------------------------- matrices

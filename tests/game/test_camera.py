@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from game.render.camera import CameraParams, FollowCamera, spring_damper
+from game.render.camera import CameraParams, FollowCamera
 
 W, H = 1280, 720
 
@@ -122,9 +122,16 @@ def test_follow_is_independent_of_dt_slicing():
     np.testing.assert_allclose(a.focus, b.focus, atol=1e-12)
 
 
-def test_spring_damper_zero_halflife_snaps():
-    x, v = spring_damper(1.0, 2.0, 5.0, halflife=0.0, dt=0.01)
-    assert float(x) == 5.0 and float(v) == 0.0
+def test_zero_halflives_snap_focus_and_zoom_in_one_tick():
+    cam = FollowCamera(CameraParams(follow_halflife=0.0, zoom_halflife=0.0))
+    cam.snap(np.array([1.0, 0.9, 2.0]), heading=0.0)
+    cam.zoom(1)
+    cam.update(0.01, np.array([5.0, 0.9, -3.0]))
+    np.testing.assert_array_equal(cam.focus, [5.0, cam.params.focus_height, -3.0])
+    assert cam.distance == cam.distance_goal
+    cam.update(0.01, np.array([5.0, 0.9, -3.0]))  # no velocity left over: nothing moves
+    np.testing.assert_array_equal(cam.focus, [5.0, cam.params.focus_height, -3.0])
+    assert cam.distance == cam.distance_goal
 
 
 def test_free_mode_ignores_target_and_toggle_returns():
@@ -217,3 +224,8 @@ def test_invalid_inputs_raise():
         FollowCamera().projection_matrix(0.0)
     with pytest.raises(ValueError, match="fov_y_deg"):
         CameraParams(fov_y_deg=0.0)
+
+
+def test_negative_halflife_is_rejected():
+    with pytest.raises(ValueError, match="yaw_halflife must be >= 0 seconds"):
+        CameraParams(yaw_halflife=-0.1)
