@@ -1,11 +1,21 @@
-"""Input handling for mgplay in one place: window events to game keys, clicks and camera moves."""
+"""Input handling for mgplay in one place: window events to game keys, clicks and camera moves.
+
+The keys the character obeys are the controller's :data:`~motiongraph.runtime.controller.KEYS`
+(the same names a script uses); other keys are one-shot :data:`ACTIONS` of the game.
+"""
 
 from __future__ import annotations
 
-from game.window import KeyEvent, MouseButtonEvent, MouseMotionEvent, QuitEvent, WheelEvent
+from game.window import (
+    InputEvent,
+    KeyEvent,
+    MouseButtonEvent,
+    MouseMotionEvent,
+    QuitEvent,
+    WheelEvent,
+)
+from motiongraph.runtime.controller import KEYS
 
-#: Keys the controller reads while held.
-GAME_KEYS = frozenset({"up", "down", "left", "right", "shift", "space"})
 #: One-shot actions by key.
 ACTIONS = {
     "escape": "quit",
@@ -32,12 +42,12 @@ class InputState:
         self._press: tuple[int, int] | None = None
         self._moves: list[tuple[str, tuple[float, ...]]] = []
 
-    def handle(self, ev, window_size: tuple[int, int]) -> str | None:
+    def handle(self, ev: InputEvent, window_size: tuple[int, int]) -> str | None:
         """Update from one window event; return a one-shot action name, if any."""
         if isinstance(ev, QuitEvent):
             return "quit"
         if isinstance(ev, KeyEvent):
-            if ev.key in GAME_KEYS:
+            if ev.key in KEYS:
                 (self.held.add if ev.down else self.held.discard)(ev.key)
                 return None
             if ev.down:
@@ -69,5 +79,5 @@ class InputState:
         return moves
 
     def game_keys(self) -> frozenset[str]:
-        """The held keys the controller understands."""
-        return frozenset(self.held & GAME_KEYS)
+        """The held keys the controller reads (:data:`motiongraph.runtime.controller.KEYS`)."""
+        return frozenset(self.held.intersection(KEYS))
