@@ -12,9 +12,15 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from motiongraph.cli.common import check_turn_assist, run_cli, window_size
 from motiongraph.core.errors import MotionGraphError
+
+if TYPE_CHECKING:
+    from motiongraph.runtime.controller import ControllerParams
+    from motiongraph.runtime.graph import MotionGraph
+    from motiongraph.sim.script import Script
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -51,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def resolve_graph(arg: str | None, rebuild: bool = False):
+def resolve_graph(arg: str | None, rebuild: bool = False) -> MotionGraph:
     """Load the graph named on the command line, or the cached default graph."""
     from motiongraph.build.cache import default_graph
     from motiongraph.runtime.graph import MotionGraph
@@ -91,7 +97,8 @@ def _main(argv: Sequence[str] | None) -> int:
     return app.run()
 
 
-def _headless(graph, script, args, params) -> int:
+def _headless(graph: MotionGraph, script: Script, args: argparse.Namespace,
+              params: ControllerParams) -> int:
     from motiongraph.mocap.save import save_motion
     from motiongraph.sim.headless import run_script
 
