@@ -34,9 +34,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from motiongraph.runtime.edgetables import edge_tables
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.planner import plan_to_target
-from motiongraph.runtime.search import SearchWeights, edge_tables, steer_search
+from motiongraph.runtime.search import SearchWeights, steer_search
 
 
 def build_parser() -> argparse.ArgumentParser:

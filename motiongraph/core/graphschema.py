@@ -1,10 +1,313 @@
-"""What a baked graph holds: its kind tag and the meaning of its edge kinds.
+"""What a baked graph holds: its arrays, metadata and edge kinds, and the checks that a graph
+read back from a file is one.
 
 Shared by the build side, which writes graph files, and the runtime, which reads them.
+:data:`ARRAYS` names every array once, with its dtype and its shape in terms of the graph's
+sizes (:class:`GraphDims`); :func:`check_graph` checks a set of arrays and metadata against it
+and then checks what they say (indices in range, edges sorted by source, positive lengths and
+durations, sane rate and window, finite numbers, metadata that agrees with the arrays). Every
+failure is one :class:`~motiongraph.core.errors.GraphFileError` line naming the file, what was
+expected and what was found.
 """
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from motiongraph.core.errors import GraphFileError
 
 #: What the "kind" metadata of a graph file says, so other files are told apart from graphs.
 KIND = "motiongraph.graph"
 
 #: Edge kinds: an edge plays a run of one clip, or a blended transition between two.
 CLIP, TRANSITION = 0, 1
+
+#: Frame rates a graph may have, Hz. Playback advances by frames, so a rate far above any
+#: capture rate would make every edge last next to nothing.
+FPS_RANGE = (1.0, 1000.0)
+
+#: Every array of a graph file: name -> (dtype, shape). A shape entry is an int or the name
+#: of a size of :class:`GraphDims`; "N+1" is one more than the node count.
+ARRAYS: dict[str, tuple[str, tuple[str | int, ...]]] = {
+    # skeleton, J joints
+    "skel_parents": ("<i4", ("J",)),
+    "skel_offsets": ("<f8", ("J", 3)),
+    "skel_axes": ("<f8", ("J", 4)),
+    "skel_end_sites": ("|b1", ("J",)),
+    # (left, right) x (hip, knee, ankle, toe, toe end) joint indices
+    "leg_chains": ("<i4", (2, 5)),
+    # F stored frames
+    "frame_root": ("<f8", ("F", 3)),
+    "frame_rot": ("<f4", ("F", "J", 4)),
+    "frame_heading": ("<f8", ("F",)),
+    "frame_clip": ("<i4", ("F",)),
+    "frame_source": ("<f8", ("F",)),
+    "frame_contact": ("|b1", ("F", 2)),
+    # C clips
+    "clip_label": ("<i2", ("C",)),
+    # N nodes
+    "node_frame": ("<i8", ("N",)),
+    "node_edge_ptr": ("<i8", ("N+1",)),
+    # E edges, S root samples each
+    "edge_src": ("<i8", ("E",)),
+    "edge_dst": ("<i8", ("E",)),
+    "edge_kind": ("|i1", ("E",)),
+    "edge_frame": ("<i8", ("E",)),
+    "edge_length": ("<i8", ("E",)),
+    "edge_transition": ("<i8", ("E",)),
+    "edge_cost": ("<f8", ("E",)),
+    "edge_label": ("<i2", ("E",)),
+    "edge_delta": ("<f8", ("E", 3)),
+    "edge_samples": ("<f4", ("E", "S", 2)),
+    "edge_duration": ("<f8", ("E",)),
+    # T transitions
+    "trans_src": ("<i8", ("T",)),
+    "trans_dst": ("<i8", ("T",)),
+    "trans_cost": ("<f8", ("T",)),
+    "trans_align": ("<f8", ("T", 3)),
+}
+
+#: Which array's first axes fix each size (checked in this order; the rest must agree).
+_SIZE_FROM = {"J": "skel_parents", "F": "frame_root", "C": "clip_label", "N": "node_frame",
+              "E": "edge_src", "S": "edge_samples", "T": "trans_src"}
+
+#: Metadata every graph file holds, with the JSON type of each value.
+META: dict[str, type | tuple[type, ...]] = {
+    "kind": str, "fps": (int, float), "window": int, "labels": list, "skeleton": dict,
+    "clips": list, "build_params": dict, "stats": dict,
+}
+#: Keys of ``meta["skeleton"]``: one list entry per joint each.
+META_SKELETON = ("names", "channels", "rot_orders")
+#: Keys of each ``meta["clips"]`` entry (``mginfo`` lists the sources).
+META_CLIP = ("name", "label", "source", "sha256")
+#: Keys of ``meta["stats"]`` that ``mginfo`` reports.
+META_STATS = ("frames", "frames_kept", "clips", "transitions", "labels", "strongly_connected",
+              "every_node_has_exit", "threshold_m")
+
+
+@dataclass(frozen=True)
+class GraphDims:
+    """The sizes of a graph, as its arrays give them.
+
+    Attributes
+    ----------
+    F : int
+        Stored frames.
+    N : int
+        Nodes.
+    E : int
+        Edges.
+    T : int
+        Transitions (blends that transition edges play).
+    J : int
+        Skeleton joints.
+    S : int
+        Root samples per edge.
+    C : int
+        Clips.
+    """
+
+    F: int
+    N: int
+    E: int
+    T: int
+    J: int
+    S: int
+    C: int
+
+
+def check_graph(
+    arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], path: str = ""
+) -> GraphDims:
+    """Check a graph's arrays and metadata against the schema and each other.
+
+    Parameters
+    ----------
+    arrays : mapping of str to ndarray
+        The arrays of :data:`ARRAYS` (others are ignored).
+    meta : mapping
+        The metadata of :data:`META`.
+    path : str
+        The file, for messages.
+
+    Returns
+    -------
+    GraphDims
+
+    Raises
+    ------
+    GraphFileError
+        The first defect found, in one line.
+    """
+    _check_meta_types(meta, path)
+    dims = _check_shapes(arrays, path)
+    _check_content(arrays, meta, dims, path)
+    return dims
+
+
+def _fail(path: str, detail: str) -> GraphFileError:
+    return GraphFileError(f"{path}: invalid graph file: {detail}; rebuild it with mgbuild")
+
+
+def _check_meta_types(meta: Mapping[str, Any], path: str) -> None:
+    if meta.get("kind") != KIND:
+        raise GraphFileError(f"{path}: not a motion graph (kind {meta.get('kind')!r})")
+    for key, kind in META.items():
+        if key not in meta:
+            raise _fail(path, f"no metadata {key!r}")
+        value = meta[key]
+        if not isinstance(value, kind) or isinstance(value, bool):
+            want = kind.__name__ if isinstance(kind, type) else "number"
+            raise _fail(path, f"metadata {key!r} should be a {want}, found {value!r:.60}")
+    for key in META_STATS:
+        if key not in meta["stats"]:
+            raise _fail(path, f"no metadata stats[{key!r}]")
+
+
+def _check_shapes(arrays: Mapping[str, np.ndarray], path: str) -> GraphDims:
+    for name, (dtype, _) in ARRAYS.items():
+        if name not in arrays:
+            raise GraphFileError(f"{path}: incomplete graph file: no array '{name}'")
+        found = np.asarray(arrays[name]).dtype
+        if found != np.dtype(dtype):
+            raise _fail(path, f"array {name!r} should have dtype {dtype}, found {found.str}")
+    sizes: dict[str, int] = {}
+    for size, name in _SIZE_FROM.items():
+        axis = ARRAYS[name][1].index(size)
+        shape = np.shape(arrays[name])
+        if len(shape) > axis:
+            sizes[size] = int(shape[axis])
+    for name, (_, spec) in ARRAYS.items():
+        want = tuple(
+            d if isinstance(d, int) else sizes.get("N", -1) + 1 if d == "N+1" else sizes.get(d, -1)
+            for d in spec
+        )
+        found = tuple(np.shape(arrays[name]))
+        if found != want:
+            letters = "(" + ", ".join(str(d) for d in spec) + ("," if len(spec) == 1 else "") + ")"
+            raise _fail(path, f"array {name!r} should have shape {letters} = {want}, found {found}")
+    dims = GraphDims(**sizes)
+    for size in ("F", "N", "E", "J", "S", "C"):
+        if getattr(dims, size) < 1:
+            raise _fail(path, f"the graph has no {_SIZE_NAMES[size]}")
+    return dims
+
+
+_SIZE_NAMES = {"F": "frames", "N": "nodes", "E": "edges", "J": "joints", "S": "edge samples",
+               "C": "clips"}
+
+
+def _in_range(path: str, name: str, values: np.ndarray, lo: int, hi: int, what: str) -> None:
+    """Every value in [lo, hi)."""
+    if len(values) and (values.min() < lo or values.max() >= hi):
+        bad = int(np.flatnonzero((values < lo) | (values >= hi))[0])
+        raise _fail(path, f"{name}[{bad}] = {int(values[bad])} is not a valid {what} "
+                          f"(expected {lo} to {hi - 1})")
+
+
+def _check_content(
+    a: Mapping[str, np.ndarray], meta: Mapping[str, Any], d: GraphDims, path: str
+) -> None:
+    labels = meta["labels"]
+    if not labels or not all(isinstance(x, str) and x for x in labels):
+        raise _fail(path, f"metadata 'labels' should be a list of names, found {labels!r:.60}")
+    if len(set(labels)) != len(labels):
+        raise _fail(path, f"metadata 'labels' repeats a name: {labels!r:.60}")
+    fps, window = meta["fps"], meta["window"]
+    if not (math.isfinite(fps) and FPS_RANGE[0] <= fps <= FPS_RANGE[1]):
+        raise _fail(path, f"fps should be {FPS_RANGE[0]:g} to {FPS_RANGE[1]:g} Hz, found {fps!r}")
+    if not 1 <= window < d.F:
+        raise _fail(path, f"window should be 1 to {d.F - 1} frames, found {window!r}")
+
+    for name, (dtype, _) in ARRAYS.items():
+        if dtype[1] == "f" and not np.isfinite(a[name]).all():
+            bad = int(np.flatnonzero(~np.isfinite(np.asarray(a[name]).reshape(len(a[name]), -1))
+                                     .all(axis=1))[0])
+            raise _fail(path, f"{name}[{bad}] is not finite")
+
+    # the node-to-edge index: edges sorted by source, node_edge_ptr their CSR pointers
+    ptr, src = a["node_edge_ptr"], a["edge_src"]
+    if ptr[0] != 0 or ptr[-1] != d.E or (np.diff(ptr) < 0).any():
+        raise _fail(path, f"node_edge_ptr should rise from 0 to {d.E}, found "
+                          f"{int(ptr[0])} … {int(ptr[-1])}" + (
+                              " falling" if (np.diff(ptr) < 0).any() else ""))
+    _in_range(path, "edge_src", src, 0, d.N, "node")
+    if not np.array_equal(src, np.repeat(np.arange(d.N), np.diff(ptr))):
+        raise _fail(path, "edges should be sorted by source node as node_edge_ptr says")
+    if (np.diff(ptr) == 0).any():
+        bad = int(np.flatnonzero(np.diff(ptr) == 0)[0])
+        raise _fail(path, f"node {bad} has no edge leaving it")
+    _in_range(path, "edge_dst", a["edge_dst"], 0, d.N, "node")
+    _in_range(path, "node_frame", a["node_frame"], 0, d.F, "frame")
+
+    # edges: what they play, for how long
+    length, kind = a["edge_length"], a["edge_kind"]
+    if (length < 1).any():
+        bad = int(np.flatnonzero(length < 1)[0])
+        raise _fail(path, f"edge_length[{bad}] should be at least 1 frame, found {length[bad]}")
+    dur = a["edge_duration"]
+    if (dur <= 0).any():
+        bad = int(np.flatnonzero(dur <= 0)[0])
+        raise _fail(path, f"edge_duration[{bad}] should be > 0 s, found {dur[bad]!r}")
+    _in_range(path, "edge_kind", kind.astype(np.int64), CLIP, TRANSITION + 1, "edge kind")
+    _in_range(path, "edge_label", a["edge_label"].astype(np.int64), 0, len(labels), "label")
+    trans = a["edge_transition"]
+    is_t = kind == TRANSITION
+    if (trans[~is_t] != -1).any():
+        bad = int(np.flatnonzero(~is_t & (trans != -1))[0])
+        raise _fail(path, f"edge_transition[{bad}] of a clip edge should be -1, found "
+                          f"{int(trans[bad])}")
+    _in_range(path, "edge_transition", np.where(is_t, trans, 0), 0, max(d.T, 1), "transition")
+    if is_t.any() and d.T == 0:
+        raise _fail(path, "transition edges but no transitions")
+    _in_range(path, "trans_src", a["trans_src"], 0, d.F - window + 1, "blend start frame")
+    _in_range(path, "trans_dst", a["trans_dst"], 0, d.F - window, "blend start frame")
+    if (length[is_t] != window).any():
+        bad = int(np.flatnonzero(is_t & (length != window))[0])
+        raise _fail(path, f"edge_length[{bad}] of a transition should be the window {window}, "
+                          f"found {int(length[bad])}")
+    f0 = a["edge_frame"]
+    _in_range(path, "edge_frame", f0, 0, d.F, "frame")
+    t_safe = np.maximum(trans, 0)
+    if (f0[is_t] != a["trans_src"][t_safe[is_t]]).any():
+        bad = int(np.flatnonzero(is_t & (f0 != a["trans_src"][t_safe]))[0])
+        raise _fail(path, f"edge_frame[{bad}] should be where its transition starts")
+    # a clip edge plays frames f0 … f0 + n; a transition blends f0 … f0 + n - 1 into the
+    # destination's b0 … b0 + n
+    arrive = np.where(is_t, a["trans_dst"][t_safe] + length, f0 + length)
+    _in_range(path, "arrival frame of edge", arrive, 0, d.F, "frame")
+    if not np.array_equal(a["node_frame"][src], f0):
+        bad = int(np.flatnonzero(a["node_frame"][src] != f0)[0])
+        raise _fail(path, f"edge {bad} should start at the frame of its source node")
+    if not np.array_equal(a["node_frame"][a["edge_dst"]], arrive):
+        bad = int(np.flatnonzero(a["node_frame"][a["edge_dst"]] != arrive)[0])
+        raise _fail(path, f"edge {bad} should arrive at the frame of its destination node")
+    for name in ("edge_cost", "trans_cost"):
+        if (a[name] < 0).any():
+            bad = int(np.flatnonzero(a[name] < 0)[0])
+            raise _fail(path, f"{name}[{bad}] should be >= 0, found {a[name][bad]!r}")
+
+    # clips
+    clips = meta["clips"]
+    if len(clips) != d.C:
+        raise _fail(path, f"metadata 'clips' should list the {d.C} clips, found {len(clips)}")
+    _in_range(path, "frame_clip", a["frame_clip"], 0, d.C, "clip")
+    _in_range(path, "clip_label", a["clip_label"].astype(np.int64), 0, len(labels), "label")
+    for c, clip in enumerate(clips):
+        if not isinstance(clip, dict) or any(k not in clip for k in META_CLIP):
+            raise _fail(path, f"metadata clips[{c}] should have {', '.join(META_CLIP)}")
+        if clip["label"] != labels[int(a["clip_label"][c])]:
+            raise _fail(path, f"metadata clips[{c}] label {clip['label']!r} disagrees with "
+                              f"clip_label ({labels[int(a['clip_label'][c])]!r})")
+
+    # skeleton
+    sk = meta["skeleton"]
+    for key in META_SKELETON:
+        if not isinstance(sk.get(key), list) or len(sk[key]) != d.J:
+            raise _fail(path, f"metadata skeleton[{key!r}] should list the {d.J} joints")
+    _in_range(path, "leg_chains", a["leg_chains"].reshape(-1), 0, d.J, "joint")

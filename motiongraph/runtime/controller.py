@@ -37,9 +37,6 @@ from motiongraph.runtime.routes import quickest_routes
 
 log = logging.getLogger(__name__)
 
-# jump edges and routes to jump and run edges, per graph (see search.cached_per_graph)
-_ROUTES: dict[tuple, Any] = {}
-
 KEYS = ("up", "down", "left", "right", "shift", "space")
 
 
@@ -305,8 +302,8 @@ class Controller:
         self._stop_plan = False
         self._arrived = False
         # per graph, computed once (a harness or a game may make many controllers)
-        self._jump_edges, self._jump_hops, self._run_hops = self._search.cached_per_graph(
-            _ROUTES, graph, (self._jump, self._run), self._action_routes
+        self._jump_edges, self._jump_hops, self._run_hops = graph.derived(
+            ("action_routes", self._jump, self._run), lambda g: self._action_routes(g.arrays)
         )
         from motiongraph.runtime.footlock import FootLocker, fk_pose
 

@@ -1,7 +1,9 @@
 """The loaded motion graph: a graph file's arrays, as the runtime reads them.
 
-:class:`MotionGraph` reads a file written by :mod:`motiongraph.build.bake` (memory-mapped)
-and offers the small accessors that playback and search use.
+:class:`MotionGraph` reads a file written by :mod:`motiongraph.build.bake`, checks it against
+:mod:`motiongraph.core.graphschema`, offers the small accessors that playback and search use,
+and keeps the tables that search, planning and standing derive from it
+(:meth:`MotionGraph.derived`).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numpy as np
 
 from motiongraph.core.errors import GraphFileError
 from motiongraph.core.graphfile import read_graph_file
-from motiongraph.core.graphschema import KIND
+from motiongraph.core.graphschema import GraphDims, check_graph
 from motiongraph.core.skeleton import Skeleton
 
 T = TypeVar("T")
@@ -23,20 +25,28 @@ T = TypeVar("T")
 
 @dataclass(frozen=True, eq=False)
 class MotionGraph:
-    """A baked graph, as the runtime uses it (arrays are read-only, often memory-mapped).
+    """A baked graph, as the runtime uses it: checked against the schema when made, its
+    arrays read-only.
 
     Attributes
     ----------
     arrays : dict of str to ndarray
-        See :func:`bake` for the names. Shapes: F frames, N nodes, E edges, T transitions.
+        The arrays of :data:`motiongraph.core.graphschema.ARRAYS`, with those dtypes and
+        shapes (F frames, N nodes, E edges, T transitions, J joints, S samples, C clips).
     meta : dict
+        The metadata of :data:`motiongraph.core.graphschema.META`, plus ``format_version``
+        when loaded from a file.
     skeleton : Skeleton
+    dims : GraphDims
+        The sizes F, N, E, T, J, S, C.
     path : str
+        The file it was loaded from ("" if made from arrays).
     """
 
     arrays: dict[str, np.ndarray]
     meta: dict[str, Any]
     skeleton: Skeleton
+    dims: GraphDims
     path: str = ""
     _derived: dict[Hashable, Any] = field(default_factory=dict, init=False, repr=False)
 
@@ -59,12 +69,13 @@ class MotionGraph:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> MotionGraph:
-        """Read a graph file (see :mod:`motiongraph.core.graphfile`).
+        """Read and check a graph file (see :mod:`motiongraph.core.graphfile`).
 
         Raises
         ------
         GraphFileError
-            Not a graph file, newer version, truncated or corrupt, or missing arrays.
+            Not a graph file, newer version, truncated or corrupt, or content that is not a
+            valid graph (see :func:`motiongraph.core.graphschema.check_graph`).
         """
         gf = read_graph_file(path)
         meta = dict(gf.meta)
@@ -75,13 +86,16 @@ class MotionGraph:
     def from_arrays(
         cls, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], path: str = ""
     ) -> MotionGraph:
-        """Wrap arrays and metadata (as :func:`bake` returns them)."""
-        if meta.get("kind") != KIND:
-            raise GraphFileError(f"{path}: not a motion graph (kind {meta.get('kind')!r})")
-        needed = ("frame_root", "frame_rot", "node_edge_ptr", "edge_delta", "trans_align")
-        missing = [n for n in needed if n not in arrays]
-        if missing:
-            raise GraphFileError(f"{path}: incomplete graph file: no array '{missing[0]}'")
+        """Check arrays and metadata (as :func:`motiongraph.build.bake.bake` returns them)
+        and wrap them; the arrays are made read-only.
+
+        Raises
+        ------
+        GraphFileError
+            The first defect :func:`motiongraph.core.graphschema.check_graph` finds, or a
+            skeleton the arrays and metadata do not make.
+        """
+        dims = check_graph(arrays, meta, path)
         sk_meta = meta["skeleton"]
         try:
             skeleton = Skeleton(
@@ -95,7 +109,13 @@ class MotionGraph:
             )
         except (ValueError, KeyError, TypeError) as exc:
             raise GraphFileError(f"{path}: inconsistent skeleton in graph file: {exc}") from None
-        return cls(dict(arrays), dict(meta), skeleton, path)
+        frozen = {}
+        for name, arr in arrays.items():
+            # views, so that the caller's arrays stay writeable and a graph's cannot change
+            view = np.asarray(arr).view()
+            view.flags.writeable = False
+            frozen[name] = view
+        return cls(frozen, dict(meta), skeleton, dims, path)
 
     # -- sizes and metadata ----------------------------------------------------------------
     @property
@@ -115,18 +135,18 @@ class MotionGraph:
 
     @property
     def num_nodes(self) -> int:
-        """N."""
-        return int(self.arrays["node_frame"].shape[0])
+        """N, nodes."""
+        return self.dims.N
 
     @property
     def num_edges(self) -> int:
-        """E."""
-        return int(self.arrays["edge_src"].shape[0])
+        """E, edges."""
+        return self.dims.E
 
     @property
     def num_frames(self) -> int:
-        """Frames stored."""
-        return int(self.arrays["frame_root"].shape[0])
+        """F, frames stored."""
+        return self.dims.F
 
     def out_edges(self, node: int) -> np.ndarray:
         """Indices of the edges leaving ``node`` (edges are sorted by source node)."""

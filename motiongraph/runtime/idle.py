@@ -3,7 +3,7 @@
 A motion graph has no pause: every node needs a next edge. A character can still stand when
 the graph holds a *loop of standing edges*, edges where the root barely moves, so that
 playing them one after another is an idle. On the bundled data such a loop exists among the
-standing frames around the jumps (37 nodes); the stop clips lead into it.
+standing frames around the jumps; the stop clips lead into it.
 
 :func:`idle_routes` finds that loop (the largest strongly connected set of standing edges)
 and, by one reverse Dijkstra, each node's quickest route into it, with where that route
@@ -13,9 +13,8 @@ click-to-go walk standing at the target, and the controller to idle once it is t
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -23,8 +22,8 @@ from scipy.sparse.csgraph import connected_components
 
 from motiongraph.core import planar
 from motiongraph.core.graphschema import CLIP
+from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.routes import quickest_routes
-from motiongraph.runtime.search import cached_per_graph
 
 #: Standing: the root moves slower than this along the whole edge, m/s ...
 STAND_SPEED_M_S = 0.2
@@ -36,8 +35,6 @@ JUMP_PENALTY = 5.0
 
 #: Time step of the route tracks (see :attr:`IdleRoutes.track`), seconds.
 TRACK_DT_S = 0.05
-
-_CACHE: dict[tuple, Any] = {}
 
 
 @dataclass(frozen=True)
@@ -105,19 +102,22 @@ def standing_edges(a: Mapping[str, np.ndarray]) -> np.ndarray:
     return (speed < STAND_SPEED_M_S) & (rise < STAND_RISE_M)
 
 
-def idle_routes(graph: Any, labels: list[str] | tuple[str, ...]) -> IdleRoutes | None:
+def idle_routes(graph: MotionGraph, labels: Sequence[str]) -> IdleRoutes | None:
     """The standing loop of ``graph`` and the quickest routes into it; None if it has none.
+    Computed on first use and kept with the graph.
 
     Parameters
     ----------
-    graph : MotionGraph or mapping of str to ndarray
+    graph : MotionGraph
     labels : sequence of str
-        The graph's label names (for the jump penalty).
+        Label names, indexed by ``edge_label`` (for the jump penalty).
     """
-    return cached_per_graph(_CACHE, graph, (tuple(labels),), lambda a: _compute(a, labels))
+    labels = tuple(labels)
+    return graph.derived(("idle_routes", labels), lambda g: _compute(g.arrays, labels))
 
 
-def _compute(a: Mapping[str, np.ndarray], labels) -> IdleRoutes | None:
+def _compute(a: Mapping[str, np.ndarray], labels: tuple[str, ...]) -> IdleRoutes | None:
+    """The routes of :func:`idle_routes`, computed from a graph's arrays."""
     src = np.asarray(a["edge_src"], dtype=np.int64)
     dst = np.asarray(a["edge_dst"], dtype=np.int64)
     n_nodes = len(np.asarray(a["node_edge_ptr"])) - 1

@@ -15,7 +15,7 @@ from motiongraph.runtime.controller import Command, Controller, ControllerParams
 from motiongraph.runtime.idle import IdleRoutes, idle_routes, standing_edges
 from motiongraph.runtime.planner import PlanWeights, plan_costs, plan_to_target
 from motiongraph.runtime.routes import flight_edges
-from tests.runtime.test_search import toy_arrays
+from tests.runtime.test_search import toy_graph
 
 DT = 1 / 60
 FAST = ControllerParams(max_expansions=400, plan_expansions=20_000)
@@ -72,9 +72,10 @@ def test_jump_edges_are_the_flights_not_the_standing_frames_of_jump_clips(defaul
 
 
 # -- planning to stand --------------------------------------------------------------------
-def _node_pose_brute_force(arrays, node, pose, target, radius, max_cost=3.0):
+def _node_pose_brute_force(graph, node, pose, target, radius, max_cost=3.0):
     """Cheapest cost of a walk whose end node's pose is within ``radius`` (exact)."""
-    timed, fixed = plan_costs(arrays, PlanWeights())
+    timed, fixed = plan_costs(graph, PlanWeights())
+    arrays = graph.arrays
     ptr, dst = arrays["node_edge_ptr"], arrays["edge_dst"]
     tick = itertools.count()
     heap = [(0.0, next(tick), node, np.asarray(pose, dtype=float))]
@@ -94,7 +95,8 @@ def _node_pose_brute_force(arrays, node, pose, target, radius, max_cost=3.0):
 def test_a_plan_that_must_end_at_a_node_finds_the_brute_force_optimum(target):
     """Every toy node stands (empty finishing routes): the plan must then *end* within the
     radius, at the least cost an exhaustive search finds."""
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     n = len(arrays["node_edge_ptr"]) - 1
     finish = IdleRoutes(
         edge=np.ones(len(arrays["edge_dst"]), bool), node=np.ones(n, bool),
@@ -102,7 +104,7 @@ def test_a_plan_that_must_end_at_a_node_finds_the_brute_force_optimum(target):
         track=np.zeros((n, 1, 2)),
     )
     pose = np.zeros(3)
-    result = plan_to_target(arrays, 0, pose, target, radius=0.3, heuristic_weights=(1.0,),
+    result = plan_to_target(graph, 0, pose, target, radius=0.3, heuristic_weights=(1.0,),
                             budget_s=math.inf, cell=0.02, heading_bins=360, finish=finish)
     assert result.reached and result.optimal
     end = pose
@@ -110,7 +112,7 @@ def test_a_plan_that_must_end_at_a_node_finds_the_brute_force_optimum(target):
         end = planar.compose(end, arrays["edge_delta"][e])
     assert math.hypot(end[1] - target[0], end[2] - target[1]) <= 0.3
     assert result.cost == pytest.approx(
-        _node_pose_brute_force(arrays, 0, pose, np.asarray(target), 0.3))
+        _node_pose_brute_force(graph, 0, pose, np.asarray(target), 0.3))
 
 
 def test_a_plan_on_the_bundled_graph_ends_standing_within_the_radius(default_graph):

@@ -1,5 +1,5 @@
-"""Tests of motiongraph.runtime.planner: A* click-to-go on the toy graph of test_search, against a
-brute-force uniform-cost search and a greedy planner."""
+"""Tests of motiongraph.runtime.planner and astar: A* click-to-go on the toy graph of
+test_search, against a brute-force uniform-cost search and a greedy planner."""
 
 from __future__ import annotations
 
@@ -11,16 +11,12 @@ import numpy as np
 import pytest
 
 from motiongraph.core import planar
-from motiongraph.runtime.planner import (
-    PlanWeights,
-    heuristic_s,
-    plan_costs,
-    plan_to_target,
-)
-from motiongraph.runtime.search import top_speed
+from motiongraph.runtime.astar import heuristic_s
+from motiongraph.runtime.edgetables import top_speed
+from motiongraph.runtime.planner import PlanWeights, plan_costs, plan_to_target
 
 # the toy graph is shared with the search tests (pytest puts tests/ on sys.path)
-from tests.runtime.test_search import DUR, LABELS, NAMES, S, is_walk, toy_arrays, toy_graph
+from tests.runtime.test_search import DUR, LABELS, NAMES, S, is_walk, toy_graph
 
 EXACT = {"heuristic_weights": (1.0,), "budget_s": math.inf, "cell": 0.02, "heading_bins": 360}
 
@@ -30,11 +26,12 @@ def sample_positions(arrays, pose, e) -> np.ndarray:
     return planar.apply_xz(np.asarray(pose, dtype=float), arrays["edge_samples"][e])
 
 
-def brute_force(arrays, node, pose, target, radius, weights=None, max_cost=3.0):
+def brute_force(graph, node, pose, target, radius, weights=None, max_cost=3.0):
     """Cheapest cost to get a sample within ``radius`` of ``target``: uniform-cost search
     over walks with no merging of states (exact, small graphs only)."""
     w = weights or PlanWeights()
-    timed, fixed = plan_costs(arrays, w)
+    timed, fixed = plan_costs(graph, w)
+    arrays = graph.arrays
     ptr, dst = arrays["node_edge_ptr"], arrays["edge_dst"]
     tick = itertools.count()
     heap = [(0.0, next(tick), node, np.asarray(pose, dtype=float), -1)]
@@ -55,10 +52,11 @@ def brute_force(arrays, node, pose, target, radius, weights=None, max_cost=3.0):
     return math.inf
 
 
-def greedy(arrays, node, pose, target, radius, weights=None, steps=60):
+def greedy(graph, node, pose, target, radius, weights=None, steps=60):
     """Cost of always taking the edge whose arrival is closest to the target."""
     w = weights or PlanWeights()
-    timed, fixed = plan_costs(arrays, w)
+    timed, fixed = plan_costs(graph, w)
+    arrays = graph.arrays
     ptr, dst = arrays["node_edge_ptr"], arrays["edge_dst"]
     p, g = np.asarray(pose, dtype=float), 0.0
     for _ in range(steps):
@@ -96,9 +94,10 @@ TARGETS = [
 
 @pytest.mark.parametrize("case", range(len(TARGETS)))
 def test_plan_reaches_the_target_within_the_radius(case):
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     node, pose, target = TARGETS[case]
-    result = plan_to_target(arrays, node, pose, target, radius=0.3, max_expansions=20_000)
+    result = plan_to_target(graph, node, pose, target, radius=0.3, max_expansions=20_000)
     assert result.reached and not result.partial
     arrival = replay(arrays, node, pose, result)
     assert np.linalg.norm(arrival - target) == pytest.approx(result.final_distance)
@@ -109,24 +108,24 @@ def test_plan_reaches_the_target_within_the_radius(case):
 
 @pytest.mark.parametrize("case", range(len(TARGETS)))
 def test_plain_astar_finds_the_brute_force_optimum_and_beats_greedy(case):
-    arrays = toy_arrays()
+    graph = toy_graph()
     node, pose, target = TARGETS[case]
     target = np.asarray(target)
-    result = plan_to_target(arrays, node, pose, target, radius=0.3, **EXACT)
+    result = plan_to_target(graph, node, pose, target, radius=0.3, **EXACT)
     assert result.reached and result.optimal
-    assert result.cost == pytest.approx(brute_force(arrays, node, pose, target, 0.3))
-    assert result.cost <= greedy(arrays, node, pose, target, 0.3) + 1e-12
+    assert result.cost == pytest.approx(brute_force(graph, node, pose, target, 0.3))
+    assert result.cost <= greedy(graph, node, pose, target, 0.3) + 1e-12
     # the anytime schedule with its quick passes ends at the same cost when it can finish
     anytime = plan_to_target(
-        arrays, node, pose, target, radius=0.3, budget_s=math.inf, cell=0.02, heading_bins=360
+        graph, node, pose, target, radius=0.3, budget_s=math.inf, cell=0.02, heading_bins=360
     )
     assert anytime.optimal and anytime.cost == pytest.approx(result.cost)
 
 
 def test_heuristic_never_exceeds_the_true_remaining_cost():
-    arrays = toy_arrays()
+    graph = toy_graph()
     rng = np.random.default_rng(3)
-    speed = top_speed(arrays)
+    speed = top_speed(graph)
     assert speed == pytest.approx(0.6 / DUR, rel=1e-5)
     checked = 0
     for _ in range(25):
@@ -136,7 +135,7 @@ def test_heuristic_never_exceeds_the_true_remaining_cost():
         # brute force (a few edges deep)
         bearing = pose[0] + rng.uniform(-np.pi / 4, np.pi / 4)
         target = pose[1:] + rng.uniform(0.3, 1.5) * np.array([np.sin(bearing), np.cos(bearing)])
-        true = brute_force(arrays, node, pose, target, 0.25, max_cost=1.5)
+        true = brute_force(graph, node, pose, target, 0.25, max_cost=1.5)
         h = heuristic_s(pose[1], pose[2], target[0], target[1], 0.25, speed)
         assert h <= true + 1e-12
         checked += math.isfinite(true)
@@ -144,14 +143,15 @@ def test_heuristic_never_exceeds_the_true_remaining_cost():
 
 
 def test_start_inside_the_radius_needs_no_edge():
-    result = plan_to_target(toy_arrays(), 0, (0.0, 0.0, 0.0), (0.1, 0.1), radius=0.5)
+    result = plan_to_target(toy_graph(), 0, (0.0, 0.0, 0.0), (0.1, 0.1), radius=0.5)
     assert result.reached and result.edges == [] and result.final_distance < 0.5
 
 
 def test_far_target_gives_a_partial_plan_without_hanging():
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     target = (1e5, -1e5)
-    result = plan_to_target(arrays, 0, (0.0, 0.0, 0.0), target, max_expansions=2000)
+    result = plan_to_target(graph, 0, (0.0, 0.0, 0.0), target, max_expansions=2000)
     assert result.partial and not result.reached
     assert result.expanded <= 2000
     assert is_walk(arrays, 0, result.edges) and len(result.edges) > 0
@@ -160,20 +160,21 @@ def test_far_target_gives_a_partial_plan_without_hanging():
 
 def test_unreachable_target_ends_partial_when_the_states_run_out():
     # a graph that only turns on the spot: nothing ever moves, the closed set fills up
-    arrays = toy_arrays()
-    arrays["edge_samples"] = np.zeros_like(arrays["edge_samples"])
-    arrays["edge_delta"][:, 1:] = 0.0
-    result = plan_to_target(arrays, 0, (0.0, 0.0, 0.0), (3.0, 0.0), budget_s=5.0)
+    turns = toy_graph().arrays["edge_delta"].copy()
+    turns[:, 1:] = 0.0
+    graph = toy_graph(edge_samples=np.zeros((len(NAMES), S, 2), np.float32), edge_delta=turns)
+    result = plan_to_target(graph, 0, (0.0, 0.0, 0.0), (3.0, 0.0), budget_s=5.0)
     assert result.partial and not result.reached
     assert result.final_distance == pytest.approx(3.0)
     assert result.elapsed_s < 5.0
 
 
 def test_tiny_budget_still_returns_a_walk():
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     ticks = itertools.count()
     result = plan_to_target(
-        arrays, 0, (0.0, 0.0, 0.0), (5.0, 5.0), budget_s=1e-6, clock=lambda: float(next(ticks))
+        graph, 0, (0.0, 0.0, 0.0), (5.0, 5.0), budget_s=1e-6, clock=lambda: float(next(ticks))
     )
     assert result.expanded >= 1
     assert is_walk(arrays, 0, result.edges)
@@ -188,23 +189,24 @@ def test_same_inputs_give_the_same_plan():
 
 
 def test_label_costs_pick_run_or_walk():
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     target = (0.0, 4.0)
     walk_dear = PlanWeights(transition_weight=0.0, label_cost=(1.0, 0.0, 0.0))
     run_dear = PlanWeights(transition_weight=0.0, label_cost=(0.0, 5.0, 0.0))
-    fast = plan_to_target(arrays, 0, (0.0, 0.0, 0.0), target, weights=walk_dear, **EXACT)
-    slow = plan_to_target(arrays, 0, (0.0, 0.0, 0.0), target, weights=run_dear, **EXACT)
+    fast = plan_to_target(graph, 0, (0.0, 0.0, 0.0), target, weights=walk_dear, **EXACT)
+    slow = plan_to_target(graph, 0, (0.0, 0.0, 0.0), target, weights=run_dear, **EXACT)
     assert sum(LABELS[arrays["edge_label"][e]] == "run" for e in fast.edges) >= 3
     assert [NAMES[e] for e in slow.edges] == ["straight"] * len(slow.edges)
 
 
 def test_bad_input_is_rejected():
-    arrays = toy_arrays()
+    graph = toy_graph()
     with pytest.raises(ValueError, match="start_node"):
-        plan_to_target(arrays, -1, (0.0, 0.0, 0.0), (1.0, 1.0))
+        plan_to_target(graph, -1, (0.0, 0.0, 0.0), (1.0, 1.0))
     with pytest.raises(ValueError, match="target_xz"):
-        plan_to_target(arrays, 0, (0.0, 0.0, 0.0), (1.0, math.nan))
+        plan_to_target(graph, 0, (0.0, 0.0, 0.0), (1.0, math.nan))
     with pytest.raises(ValueError, match="heuristic_weights"):
-        plan_to_target(arrays, 0, (0.0, 0.0, 0.0), (1.0, 1.0), heuristic_weights=(0.5,))
+        plan_to_target(graph, 0, (0.0, 0.0, 0.0), (1.0, 1.0), heuristic_weights=(0.5,))
     with pytest.raises(ValueError, match="label_cost"):
         PlanWeights(label_cost=(-1.0,))

@@ -5,24 +5,24 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Mapping
 
 import numpy as np
 import pytest
 
 from motiongraph.core import planar
-from motiongraph.core.graphschema import KIND
+from motiongraph.runtime.edgetables import edge_tables, top_speed
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.search import (
     SearchWeights,
-    edge_tables,
     label_costs,
     path_search,
     steer_ray,
     steer_search,
     steering_label_costs,
-    top_speed,
     walk_cost,
 )
+from tests.runtime.toygraph import toy_motion_graph
 
 # ----------------------------------------------------------------------------- toy graph
 
@@ -55,64 +55,26 @@ def arc_points(length: float, turn: float, u: np.ndarray) -> np.ndarray:
     return np.stack([r * (1.0 - np.cos(a)), r * np.sin(a)], axis=1)
 
 
-def toy_arrays() -> dict[str, np.ndarray]:
-    """The search arrays of the toy graph (edges already sorted by source node)."""
-    n_nodes = 3
+def toy_graph(**replace: np.ndarray) -> MotionGraph:
+    """The toy graph (edges already sorted by source node); ``replace`` swaps in arrays."""
     src = np.array([e[1] for e in TOY_EDGES])
     assert np.all(np.diff(src) >= 0)
     u = np.arange(1, S + 1) / S
-    samples = np.stack([arc_points(e[3], e[4], u) for e in TOY_EDGES]).astype(np.float32)
+    samples = np.stack([arc_points(e[3], e[4], u) for e in TOY_EDGES])
     end = np.stack([arc_points(e[3], e[4], np.array([1.0]))[0] for e in TOY_EDGES])
     delta = np.column_stack([[e[4] for e in TOY_EDGES], end])
-    kinds = np.array([1 if e[6] > 0 else 0 for e in TOY_EDGES], dtype=np.int8)
-    return {
-        "node_edge_ptr": np.searchsorted(src, np.arange(n_nodes + 1)).astype(np.int64),
-        "edge_src": src.astype(np.int64),
-        "edge_dst": np.array([e[2] for e in TOY_EDGES], dtype=np.int64),
-        "edge_duration": np.full(len(TOY_EDGES), DUR),
-        "edge_cost": np.array([e[6] for e in TOY_EDGES]),
-        "edge_kind": kinds,
-        "edge_label": np.array([LABELS.index(e[5]) for e in TOY_EDGES], dtype=np.int16),
-        "edge_delta": delta,
-        "edge_samples": samples,
-    }
-
-
-def toy_graph() -> MotionGraph:
-    """The toy graph as a MotionGraph (a 2-joint skeleton and placeholder frames)."""
-    arrays = toy_arrays()
-    n_edges = len(TOY_EDGES)
-    arrays.update(
-        {
-            "skel_parents": np.array([-1, 0], dtype=np.int32),
-            "skel_offsets": np.array([[0.0, 0.0, 0.0], [0.0, 0.5, 0.0]]),
-            "skel_axes": np.tile([1.0, 0.0, 0.0, 0.0], (2, 1)),
-            "skel_end_sites": np.array([False, True]),
-            "frame_root": np.zeros((n_edges + 1, 3)),
-            "frame_rot": np.tile(np.float32([1, 0, 0, 0]), (n_edges + 1, 2, 1)),
-            "node_frame": np.arange(3, dtype=np.int64),
-            "trans_align": np.zeros((1, 3)),
-        }
+    return toy_motion_graph(
+        src, [e[2] for e in TOY_EDGES], samples, delta, LABELS,
+        [LABELS.index(e[5]) for e in TOY_EDGES], [e[6] for e in TOY_EDGES],
+        fps=S / DUR, window=S, replace=replace,
     )
-    meta = {
-        "kind": KIND,
-        "fps": 32.0,
-        "window": 8,
-        "labels": LABELS,
-        "skeleton": {
-            "names": ["root", "head"],
-            "channels": [["Xposition", "Yposition", "Zposition"], []],
-            "rot_orders": ["xyz", "xyz"],
-        },
-    }
-    return MotionGraph.from_arrays(arrays, meta)
 
 
 def edge(name: str) -> int:
     return NAMES.index(name)
 
 
-def walks(arrays: dict[str, np.ndarray], node: int, horizon: float) -> list[list[int]]:
+def walks(arrays: Mapping[str, np.ndarray], node: int, horizon: float) -> list[list[int]]:
     """Every walk from ``node`` whose duration first reaches ``horizon``."""
     ptr, dst, dur = arrays["node_edge_ptr"], arrays["edge_dst"], arrays["edge_duration"]
     out: list[list[int]] = []
@@ -128,7 +90,7 @@ def walks(arrays: dict[str, np.ndarray], node: int, horizon: float) -> list[list
     return out
 
 
-def is_walk(arrays: dict[str, np.ndarray], start: int, edges: list[int]) -> bool:
+def is_walk(arrays: Mapping[str, np.ndarray], start: int, edges: list[int]) -> bool:
     """The edges are consecutive and leave ``start``."""
     src, dst = arrays["edge_src"], arrays["edge_dst"]
     node = start
@@ -139,7 +101,9 @@ def is_walk(arrays: dict[str, np.ndarray], start: int, edges: list[int]) -> bool
     return True
 
 
-def end_pose(arrays: dict[str, np.ndarray], start_pose: np.ndarray, edges: list[int]) -> np.ndarray:
+def end_pose(
+    arrays: Mapping[str, np.ndarray], start_pose: np.ndarray, edges: list[int]
+) -> np.ndarray:
     pose = np.asarray(start_pose, dtype=float)
     for e in edges:
         pose = planar.compose(pose, arrays["edge_delta"][e])
@@ -165,26 +129,28 @@ CASES = [
 
 @pytest.mark.parametrize("case", range(len(CASES)))
 def test_branch_and_bound_finds_the_enumerated_optimum(case):
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     node, pose, path = CASES[case]
     path = np.array(path)
     w = exact(1.0, transition_weight=0.1, label_cost=(0.0, 0.05, 0.2))
-    brute = min(walk_cost(arrays, pose, wk, path, 0.3, w) for wk in walks(arrays, node, 1.0))
-    result = path_search(arrays, node, pose, path, 0.3, w)
+    brute = min(walk_cost(graph, pose, wk, path, 0.3, w) for wk in walks(arrays, node, 1.0))
+    result = path_search(graph, node, pose, path, 0.3, w)
     assert result.optimal and result.complete
     assert result.cost == pytest.approx(brute, rel=1e-9, abs=1e-12)
     # the cost it reports is the cost of the walk it returns
-    assert walk_cost(arrays, pose, result.edges, path, 0.3, w) == pytest.approx(result.cost)
+    assert walk_cost(graph, pose, result.edges, path, 0.3, w) == pytest.approx(result.cost)
     assert is_walk(arrays, node, result.edges)
     assert result.duration_s >= 1.0 - 1e-9
 
 
 def test_exhaustive_baseline_agrees_and_pruning_expands_fewer_nodes():
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     path = np.array([[0.0, 0.0], [2.0, 2.0], [2.0, 4.0]])
     w = exact(1.25)
-    pruned = path_search(arrays, 0, (0.0, 0.0, 0.0), path, 0.0, w)
-    full = path_search(arrays, 0, (0.0, 0.0, 0.0), path, 0.0, w, prune=False)
+    pruned = path_search(graph, 0, (0.0, 0.0, 0.0), path, 0.0, w)
+    full = path_search(graph, 0, (0.0, 0.0, 0.0), path, 0.0, w, prune=False)
     assert full.optimal and pruned.optimal
     assert pruned.cost == pytest.approx(full.cost, rel=1e-12)
     # the exhaustive search expands every internal node of the walk tree: the walks of
@@ -194,7 +160,7 @@ def test_exhaustive_baseline_agrees_and_pruning_expands_fewer_nodes():
     assert pruned.expanded < full.expanded / 3
 
 
-def _prefixes(arrays: dict[str, np.ndarray], node: int, depth: int):
+def _prefixes(arrays: Mapping[str, np.ndarray], node: int, depth: int):
     """Walks of exactly ``depth`` toy edges (all 0.25 s) from ``node``."""
     ptr, dst = arrays["node_edge_ptr"], arrays["edge_dst"]
     frontier = [(node, ())]
@@ -209,10 +175,11 @@ def _prefixes(arrays: dict[str, np.ndarray], node: int, depth: int):
     ("heading_deg", "turn_edge", "side"), [(90.0, "turn+", 1.0), (-90.0, "turn-", -1.0)]
 )
 def test_wanted_heading_turns_towards_that_world_direction(heading_deg, turn_edge, side):
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     # no run, stop or transitions in the way: walking edges only are free
     w = exact(1.5, label_cost=(0.0, 10.0, 10.0))
-    result = steer_search(arrays, 0, (0.0, 0.0, 0.0), math.radians(heading_deg), w)
+    result = steer_search(graph, 0, (0.0, 0.0, 0.0), math.radians(heading_deg), w)
     names = [NAMES[e] for e in result.edges]
     assert names[:3] == [turn_edge] * 3  # turn at once, the full 90°
     end = end_pose(arrays, np.zeros(3), result.edges)
@@ -221,31 +188,32 @@ def test_wanted_heading_turns_towards_that_world_direction(heading_deg, turn_edg
 
 
 def test_wanted_heading_straight_ahead_keeps_straight():
-    arrays = toy_arrays()
+    graph = toy_graph()
     w = exact(1.0, label_cost=(0.0, 10.0, 10.0))
-    result = steer_search(arrays, 0, (0.0, 0.0, 0.0), 0.0, w)
+    result = steer_search(graph, 0, (0.0, 0.0, 0.0), 0.0, w)
     assert [NAMES[e] for e in result.edges] == ["straight"] * 4
     assert result.cost == pytest.approx(0.0, abs=1e-9)
 
 
 def test_steering_ray_points_along_the_heading_and_outruns_the_horizon():
-    arrays = toy_arrays()
-    ray = steer_ray(arrays, (0.0, 1.0, 2.0), math.radians(90), 1.5)
+    graph = toy_graph()
+    ray = steer_ray(graph, (0.0, 1.0, 2.0), math.radians(90), 1.5)
     assert ray[0] == pytest.approx([1.0, 2.0])
     direction = (ray[1] - ray[0]) / np.linalg.norm(ray[1] - ray[0])
     assert direction == pytest.approx([1.0, 0.0], abs=1e-12)
-    assert np.linalg.norm(ray[1] - ray[0]) > top_speed(arrays) * 1.5
+    assert np.linalg.norm(ray[1] - ray[0]) > top_speed(graph) * 1.5
 
 
 def test_label_costs_choose_run_or_walk():
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     path = np.array([[0.0, 0.0], [0.0, 10.0]])
     # running keeps up with the target as well as walking does (arc length), so only the
     # label and transition costs decide
     walk_dear = exact(1.5, transition_weight=0.0, label_cost=(1.0, 0.0, 5.0))
     run_dear = exact(1.5, transition_weight=0.0, label_cost=(0.0, 1.0, 5.0))
-    fast = path_search(arrays, 0, (0.0, 0.0, 0.0), path, 0.0, walk_dear)
-    slow = path_search(arrays, 0, (0.0, 0.0, 0.0), path, 0.0, run_dear)
+    fast = path_search(graph, 0, (0.0, 0.0, 0.0), path, 0.0, walk_dear)
+    slow = path_search(graph, 0, (0.0, 0.0, 0.0), path, 0.0, run_dear)
     assert [NAMES[e] for e in fast.edges][:2] == ["to-run", "run"]
     assert all(LABELS[arrays["edge_label"][e]] == "walk" for e in slow.edges)
 
@@ -258,58 +226,61 @@ def test_steering_label_costs_price_what_is_not_wanted():
     labels = ["jump", "stop", "walk", "run"]
     assert steering_label_costs(labels) == (1.0, 1.0, 0.0, 0.0)
     assert steering_label_costs(labels, run=True, allow_jump=True, cost=2.0) == (0, 2, 2, 0)
-    arrays = toy_arrays()
+    graph = toy_graph()
     w = exact(1.0, label_cost=steering_label_costs(LABELS, run=True))
-    result = steer_search(arrays, 2, (0.0, 0.0, 0.0), 0.0, w)  # from standing
+    result = steer_search(graph, 2, (0.0, 0.0, 0.0), 0.0, w)  # from standing
     assert [NAMES[e] for e in result.edges][:3] == ["start", "to-run", "run"]
 
 
 def test_transition_weight_prices_transitions():
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     path = np.array([[0.0, 0.0], [0.0, 10.0]])
     free = exact(1.0, transition_weight=0.0)
     dear = exact(1.0, transition_weight=100.0)
-    a = path_search(arrays, 0, (0.0, 0.0, 0.0), path, 0.0, free)
-    b = path_search(arrays, 0, (0.0, 0.0, 0.0), path, 0.0, dear)
+    a = path_search(graph, 0, (0.0, 0.0, 0.0), path, 0.0, free)
+    b = path_search(graph, 0, (0.0, 0.0, 0.0), path, 0.0, dear)
     assert b.cost >= a.cost
     assert all(arrays["edge_cost"][e] == 0 for e in b.edges)
 
 
 def test_target_holds_at_the_path_end():
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     path = np.array([[0.0, 0.0], [0.0, 0.6]])  # two walking edges long
     w = exact(1.0)
     # walking on past the end: sample i of edge 3 and 4 is (0.3 i / S + 0.6 * (k - 2)) past it
     over = np.concatenate([0.3 * np.arange(1, S + 1) / S, 0.3 + 0.3 * np.arange(1, S + 1) / S])
     expected = float(np.sum(over**2)) * DUR / S
     straight = [edge("straight")] * 4
-    assert walk_cost(arrays, (0.0, 0.0, 0.0), straight, path, 0.0, w) == pytest.approx(expected)
+    assert walk_cost(graph, (0.0, 0.0, 0.0), straight, path, 0.0, w) == pytest.approx(expected)
     # the kernel's closed form and loop agree with that, via the optimum over a short path
-    brute = min(walk_cost(arrays, (0, 0, 0), wk, path, 0.0, w) for wk in walks(arrays, 0, 1.0))
-    assert path_search(arrays, 0, (0.0, 0.0, 0.0), path, 0.0, w).cost == pytest.approx(brute)
+    brute = min(walk_cost(graph, (0, 0, 0), wk, path, 0.0, w) for wk in walks(arrays, 0, 1.0))
+    assert path_search(graph, 0, (0.0, 0.0, 0.0), path, 0.0, w).cost == pytest.approx(brute)
 
 
 def test_standing_still_on_the_path_costs_nothing():
     # the target moves by the distance walked, so stopping is free unless labels price it:
     # this is why a controller gives 'stop' a label cost while the player wants to move
-    arrays = toy_arrays()
+    graph = toy_graph()
     path = np.array([[0.0, 0.0], [0.0, 5.0]])
-    free = path_search(arrays, 2, (0.0, 0.0, 0.0), path, 0.0, exact(1.0))
+    free = path_search(graph, 2, (0.0, 0.0, 0.0), path, 0.0, exact(1.0))
     assert [NAMES[e] for e in free.edges] == ["stand"] * 4 and free.cost == 0.0
     priced = exact(1.0, label_cost=label_costs(LABELS, {"stop": 1.0}))
-    moving = path_search(arrays, 2, (0.0, 0.0, 0.0), path, 0.0, priced)
+    moving = path_search(graph, 2, (0.0, 0.0, 0.0), path, 0.0, priced)
     assert NAMES[moving.edges[0]] == "start"
 
 
 def test_tiny_budget_returns_a_valid_walk():
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     ticks = itertools.count()
 
     def clock() -> float:  # every reading is a second later: the budget is over at once
         return float(next(ticks))
 
     w = SearchWeights(horizon_s=1.5, budget_s=1e-6)
-    result = steer_search(arrays, 0, (0.0, 0.0, 0.0), 1.0, w, clock=clock)
+    result = steer_search(graph, 0, (0.0, 0.0, 0.0), 1.0, w, clock=clock)
     assert not result.optimal
     assert result.expanded >= 1
     assert len(result.edges) >= 1
@@ -317,45 +288,46 @@ def test_tiny_budget_returns_a_valid_walk():
 
 
 def test_max_expansions_gives_the_same_walk_every_time():
-    arrays = toy_arrays()
+    graph = toy_graph()
+    arrays = graph.arrays
     w = SearchWeights(horizon_s=2.0, budget_s=math.inf, max_expansions=40, label_cost=(0, 0, 1))
-    first = steer_search(arrays, 0, (0.0, 0.0, 0.0), 2.0, w)
-    again = steer_search(arrays, 0, (0.0, 0.0, 0.0), 2.0, w)
+    first = steer_search(graph, 0, (0.0, 0.0, 0.0), 2.0, w)
+    again = steer_search(graph, 0, (0.0, 0.0, 0.0), 2.0, w)
     assert first.expanded == again.expanded == 40
     assert first.edges == again.edges and first.cost == again.cost
     assert first.complete and is_walk(arrays, 0, first.edges)
 
 
 def test_an_incumbent_bounds_the_search_from_the_start():
-    arrays = toy_arrays()
+    graph = toy_graph()
     w = exact(1.5)
-    best = steer_search(arrays, 0, (0.0, 0.0, 0.0), 1.2, w)
-    warm = steer_search(arrays, 0, (0.0, 0.0, 0.0), 1.2, w, incumbent=best.edges)
+    best = steer_search(graph, 0, (0.0, 0.0, 0.0), 1.2, w)
+    warm = steer_search(graph, 0, (0.0, 0.0, 0.0), 1.2, w, incumbent=best.edges)
     assert warm.cost == pytest.approx(best.cost) and warm.edges == best.edges
     assert warm.expanded <= best.expanded
 
 
 def test_top_speed_is_the_fastest_edge():
-    assert top_speed(toy_arrays()) == pytest.approx(0.6 / DUR, rel=1e-5)
+    assert top_speed(toy_graph()) == pytest.approx(0.6 / DUR, rel=1e-5)
 
 
-def test_motion_graph_and_plain_arrays_give_the_same_result():
+def test_the_same_graph_built_twice_gives_the_same_result_and_keeps_its_tables():
     graph = toy_graph()
     w = exact(1.0)
     a = steer_search(graph, 0, (0.0, 0.0, 0.0), 0.7, w)
-    b = steer_search(toy_arrays(), 0, (0.0, 0.0, 0.0), 0.7, w)
+    b = steer_search(toy_graph(), 0, (0.0, 0.0, 0.0), 0.7, w)
     assert a.edges == b.edges and a.cost == pytest.approx(b.cost)
     assert edge_tables(graph) is edge_tables(graph)  # built once per graph
 
 
 def test_bad_input_is_rejected():
-    arrays = toy_arrays()
+    graph = toy_graph()
     with pytest.raises(ValueError, match="start_node"):
-        steer_search(arrays, 7, (0.0, 0.0, 0.0), 0.0)
+        steer_search(graph, 7, (0.0, 0.0, 0.0), 0.0)
     with pytest.raises(ValueError, match="start_pose"):
-        path_search(arrays, 0, (0.0, 0.0), np.zeros((2, 2)))
+        path_search(graph, 0, (0.0, 0.0), np.zeros((2, 2)))
     with pytest.raises(ValueError, match="path"):
-        path_search(arrays, 0, (0.0, 0.0, 0.0), np.zeros((0, 2)))
+        path_search(graph, 0, (0.0, 0.0, 0.0), np.zeros((0, 2)))
     with pytest.raises(ValueError, match="label_cost"):
         SearchWeights(label_cost=(0.0, -1.0))
     with pytest.raises(ValueError, match="horizon_s"):
