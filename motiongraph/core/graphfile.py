@@ -1,7 +1,7 @@
 """The versioned binary container for baked motion graphs (``.mgraph`` files).
 
 A graph file holds a set of named numeric arrays plus a JSON metadata dict. It is written
-once by ``mgbuild`` and read by the runtime, which memory-maps the arrays without copying.
+once by ``mgbuild`` and read by the runtime: into memory, or memory-mapped when it is large.
 This module is the only place that writes or reads the format; it knows nothing about
 what the arrays mean.
 
@@ -89,6 +89,16 @@ _DTYPES: frozenset[str] = frozenset(
 )
 
 _CHUNK = 1 << 20
+
+#: Files up to this size are read into memory even with ``mmap=True``: a map of the file
+#: dies with SIGBUS when the file is truncated or overwritten in place, and reading a file
+#: costs little more than the checksum pass that touches every byte anyway. The buffer is
+#: aligned so that the arrays keep the file's 64-byte alignment.
+MMAP_MIN_BYTES: int = 256 << 20
+
+# Opening a FIFO for reading blocks until a writer appears; O_NONBLOCK returns at once, so
+# the regular-file check comes before any read. It has no effect on regular files.
+_OPEN_FLAGS = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -296,36 +306,44 @@ def read_graph_file(path: str | os.PathLike[str], mmap: bool = True) -> GraphFil
     path : path-like
         The graph file.
     mmap : bool
-        If True (the default) the arrays are views over a read-only memory map of the
-        file, so loading costs little more than the checksum pass. If False the file is
-        read into memory and the arrays are views over that buffer.
+        If True (the default), files larger than :data:`MMAP_MIN_BYTES` are memory-mapped
+        read-only and the arrays are views over the map; smaller files, and every file if
+        False, are read into memory and the arrays are views over that buffer.
 
     Returns
     -------
     GraphFile
-        ``arrays`` (read-only, zero-copy), ``meta``, ``version`` and ``path``.
+        ``arrays`` (read-only views over one buffer), ``meta``, ``version`` and ``path``.
 
     Raises
     ------
     GraphFileError
-        For every problem with the file: missing, a directory, unreadable, empty, not a
-        graph file, a newer format, truncated, corrupt (checksum) or a malformed header.
+        For every problem with the file: missing, a directory or another non-regular file
+        (a FIFO, a device), unreadable, empty, not a graph file, a newer format, truncated,
+        corrupt (checksum) or a malformed header.
 
     Notes
     -----
-    A memory-mapped file stays valid while the arrays are alive even if ``mgbuild``
-    replaces it, because writers rename a new file into place rather than overwrite.
+    A file read into memory is unaffected by anything that later happens to the file. A
+    memory-mapped one stays valid while ``mgbuild`` replaces it, because writers rename a
+    new file into place; overwriting it in place is what the size limit guards against.
     """
     path = Path(path)
     try:
-        with open(path, "rb") as handle:
+        fd = os.open(path, _OPEN_FLAGS)
+        with os.fdopen(fd, "rb") as handle:
             st = os.fstat(handle.fileno())
+            if stat.S_ISDIR(st.st_mode):
+                raise GraphFileError(f"{path}: is a directory, not a graph file")
             if not stat.S_ISREG(st.st_mode):
                 raise GraphFileError(f"{path}: not a regular file, so not a graph file")
             first = handle.read(_PREAMBLE.size)
             expected_size = _check_preamble(path, first, st.st_size)
-            if mmap:
-                buf: Any = _mmap.mmap(handle.fileno(), 0, access=_mmap.ACCESS_READ)
+            buf: Any
+            if mmap and expected_size > MMAP_MIN_BYTES:
+                buf = _mmap.mmap(handle.fileno(), 0, access=_mmap.ACCESS_READ)
+            elif mmap:
+                buf = _read_aligned(path, handle, expected_size)
             else:
                 handle.seek(0)
                 buf = handle.read()
@@ -359,6 +377,25 @@ def read_graph_file(path: str | os.PathLike[str], mmap: bool = True) -> GraphFil
         arr.flags.writeable = False
         arrays[name] = arr
     return GraphFile(arrays=arrays, meta=meta, version=version, path=path)
+
+
+def _read_aligned(path: Path, handle: Any, size: int) -> memoryview:
+    """The ``size`` bytes of a file in memory, starting on a multiple of :data:`ALIGNMENT`."""
+    raw = np.empty(size + ALIGNMENT, dtype=np.uint8)
+    skip = -raw.ctypes.data % ALIGNMENT
+    buf = memoryview(raw[skip : skip + size])
+    handle.seek(0)
+    done = 0
+    while done < size:
+        n = handle.readinto(buf[done:])
+        if not n:
+            # the file shrank since it was checked
+            raise GraphFileError(
+                f"{path}: truncated: expected {size} bytes, found {done}; "
+                "rebuild it with mgbuild"
+            )
+        done += n
+    return buf
 
 
 def _check_preamble(path: Path, first: bytes, actual_size: int) -> int:

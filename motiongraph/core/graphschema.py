@@ -76,6 +76,16 @@ ARRAYS: dict[str, tuple[str, tuple[str | int, ...]]] = {
 _SIZE_FROM = {"J": "skel_parents", "F": "frame_root", "C": "clip_label", "N": "node_frame",
               "E": "edge_src", "S": "edge_samples", "T": "trans_src"}
 
+_JSON_NAMES: dict[type | tuple[type, ...], str] = {
+    str: "a string", int: "an integer", (int, float): "a number", list: "a list",
+    dict: "an object",
+}
+
+_FLOAT_ARRAYS = tuple(name for name, (dtype, _) in ARRAYS.items() if dtype[1] == "f")
+
+_SIZE_NAMES = {"F": "frames", "N": "nodes", "E": "edges", "J": "joints", "S": "edge samples",
+               "C": "clips"}
+
 #: Metadata every graph file holds, with the JSON type of each value.
 META: dict[str, type | tuple[type, ...]] = {
     "kind": str, "fps": (int, float), "window": int, "labels": list, "skeleton": dict,
@@ -162,8 +172,8 @@ def _check_meta_types(meta: Mapping[str, Any], path: str) -> None:
             raise _fail(path, f"no metadata {key!r}")
         value = meta[key]
         if not isinstance(value, kind) or isinstance(value, bool):
-            want = kind.__name__ if isinstance(kind, type) else "number"
-            raise _fail(path, f"metadata {key!r} should be a {want}, found {value!r:.60}")
+            raise _fail(path, f"metadata {key!r} should be {_JSON_NAMES[kind]}, "
+                              f"found {value!r:.60}")
     for key in META_STATS:
         if key not in meta["stats"]:
             raise _fail(path, f"no metadata stats[{key!r}]")
@@ -198,10 +208,6 @@ def _check_shapes(arrays: Mapping[str, np.ndarray], path: str) -> GraphDims:
     return dims
 
 
-_SIZE_NAMES = {"F": "frames", "N": "nodes", "E": "edges", "J": "joints", "S": "edge samples",
-               "C": "clips"}
-
-
 def _in_range(path: str, name: str, values: np.ndarray, lo: int, hi: int, what: str) -> None:
     """Every value in [lo, hi)."""
     if len(values) and (values.min() < lo or values.max() >= hi):
@@ -224,10 +230,11 @@ def _check_content(
     if not 1 <= window < d.F:
         raise _fail(path, f"window should be 1 to {d.F - 1} frames, found {window!r}")
 
-    for name, (dtype, _) in ARRAYS.items():
-        if dtype[1] == "f" and not np.isfinite(a[name]).all():
-            bad = int(np.flatnonzero(~np.isfinite(np.asarray(a[name]).reshape(len(a[name]), -1))
-                                     .all(axis=1))[0])
+    for name in _FLOAT_ARRAYS:
+        x = a[name]
+        # min and max propagate NaN and show inf without a temporary the size of the array
+        if len(x) and not (math.isfinite(x.min()) and math.isfinite(x.max())):
+            bad = int(np.flatnonzero(~np.isfinite(x.reshape(len(x), -1)).all(axis=1))[0])
             raise _fail(path, f"{name}[{bad}] is not finite")
 
     # the node-to-edge index: edges sorted by source, node_edge_ptr their CSR pointers
@@ -249,11 +256,12 @@ def _check_content(
     length, kind = a["edge_length"], a["edge_kind"]
     if (length < 1).any():
         bad = int(np.flatnonzero(length < 1)[0])
-        raise _fail(path, f"edge_length[{bad}] should be at least 1 frame, found {length[bad]}")
+        raise _fail(path, f"edge_length[{bad}] should be at least 1 frame, found "
+                          f"{int(length[bad])}")
     dur = a["edge_duration"]
     if (dur <= 0).any():
         bad = int(np.flatnonzero(dur <= 0)[0])
-        raise _fail(path, f"edge_duration[{bad}] should be > 0 s, found {dur[bad]!r}")
+        raise _fail(path, f"edge_duration[{bad}] should be > 0 s, found {float(dur[bad])}")
     _in_range(path, "edge_kind", kind.astype(np.int64), CLIP, TRANSITION + 1, "edge kind")
     _in_range(path, "edge_label", a["edge_label"].astype(np.int64), 0, len(labels), "label")
     trans = a["edge_transition"]
@@ -290,7 +298,7 @@ def _check_content(
     for name in ("edge_cost", "trans_cost"):
         if (a[name] < 0).any():
             bad = int(np.flatnonzero(a[name] < 0)[0])
-            raise _fail(path, f"{name}[{bad}] should be >= 0, found {a[name][bad]!r}")
+            raise _fail(path, f"{name}[{bad}] should be >= 0, found {float(a[name][bad])}")
 
     # clips
     clips = meta["clips"]

@@ -132,7 +132,8 @@ def test_round_trip_preserves_arrays_dtypes_shapes_and_meta(tmp_path, use_mmap):
 
 
 @pytest.mark.parametrize("use_mmap", [True, False])
-def test_arrays_are_read_only_zero_copy_views(tmp_path, use_mmap):
+def test_arrays_are_read_only_zero_copy_views(tmp_path, use_mmap, monkeypatch):
+    monkeypatch.setattr(graphfile, "MMAP_MIN_BYTES", 0)  # map even a small file
     graph = read_graph_file(write_sample(tmp_path), mmap=use_mmap)
     for name, arr in graph.arrays.items():
         assert not arr.flags.writeable, name
@@ -143,10 +144,29 @@ def test_arrays_are_read_only_zero_copy_views(tmp_path, use_mmap):
         graph.arrays["frames"][0, 0, 0] = 1.0
 
 
-def test_all_arrays_share_one_memory_map(tmp_path):
+def test_all_arrays_share_one_memory_map(tmp_path, monkeypatch):
+    monkeypatch.setattr(graphfile, "MMAP_MIN_BYTES", 0)
     graph = read_graph_file(write_sample(tmp_path))
     owners = {id(buffer_owner(a)) for a in graph.arrays.values() if a.size}
     assert len(owners) == 1
+
+
+def test_overwriting_a_loaded_file_in_place_leaves_its_arrays_intact(tmp_path):
+    path = write_sample(tmp_path)
+    graph = read_graph_file(path)
+    before = {name: arr.copy() for name, arr in graph.arrays.items()}
+    with open(path, "r+b") as handle:  # in place: same inode, truncated, then rewritten
+        handle.truncate(0)
+        handle.write(b"\0" * 100)
+    for name, arr in graph.arrays.items():
+        np.testing.assert_array_equal(arr, before[name])
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes")
+def test_a_fifo_is_refused_without_waiting_for_a_writer(tmp_path):
+    path = tmp_path / "g.mgraph"
+    os.mkfifo(path)
+    expect_error(path, "not a regular file, so not a graph file")
 
 
 def test_meta_tuples_and_numpy_scalars_come_back_as_json_values(tmp_path):
@@ -348,7 +368,7 @@ def test_permission_denied(tmp_path, monkeypatch):
         raise PermissionError(13, "Permission denied", str(path))
 
     # Patched rather than chmod-ed, so the test also holds when run as root.
-    monkeypatch.setattr(graphfile, "open", refuse, raising=False)
+    monkeypatch.setattr(graphfile.os, "open", refuse)
     expect_error(path, "cannot read: permission denied")
 
 
