@@ -86,8 +86,8 @@ def branch_and_bound(
     Children are tried cheapest first by their cost plus a look-ahead that is used for
     ordering only (it is not a bound): the deviation at the child's end held for the rest of
     the horizon, plus the error a heading off the path by φ would build at the edge's speed v,
-    ``∫ (2 v sin(φ/2) τ)² dτ``. On the bundled graph this finds a walk within a few per cent
-    of the optimum in half the expansions that ordering by cost alone needs.
+    ``∫ (2 v sin(φ/2) τ)² dτ``. It finds a near-optimal walk early, so the bound cuts sooner
+    than with ordering by cost alone.
 
     Parameters
     ----------

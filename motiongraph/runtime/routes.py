@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import heapq
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -60,7 +61,7 @@ def quickest_routes(
     return cost, hop, order
 
 
-def flight_edges(arrays, min_frames: int = 3) -> np.ndarray:
+def flight_edges(arrays: Mapping[str, np.ndarray], min_frames: int = 3) -> np.ndarray:
     """(E,) bool: edges of a baked graph with a flight phase, both feet off the ground for
     at least ``min_frames`` consecutive frames (the source's, and for a transition also
     the destination's). This is what tells a jump from the standing frames that the same
@@ -69,8 +70,8 @@ def flight_edges(arrays, min_frames: int = 3) -> np.ndarray:
     Parameters
     ----------
     arrays : mapping of str to ndarray
-        A graph file's arrays (``frame_contact``, ``edge_frame``, ``edge_length``,
-        ``edge_kind``, ``edge_transition``, ``trans_dst``).
+        A graph's arrays (``MotionGraph.arrays``): ``frame_contact``, ``edge_frame``,
+        ``edge_length``, ``edge_kind``, ``edge_transition``, ``trans_dst``.
     """
     air = ~np.asarray(arrays["frame_contact"]).any(axis=1)
     f0 = np.asarray(arrays["edge_frame"])
