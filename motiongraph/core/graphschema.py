@@ -208,10 +208,15 @@ def _check_shapes(arrays: Mapping[str, np.ndarray], path: str) -> GraphDims:
     return dims
 
 
+def _first(mask: np.ndarray) -> int:
+    """Index of the first True."""
+    return int(np.flatnonzero(mask)[0])
+
+
 def _in_range(path: str, name: str, values: np.ndarray, lo: int, hi: int, what: str) -> None:
     """Every value in [lo, hi)."""
     if len(values) and (values.min() < lo or values.max() >= hi):
-        bad = int(np.flatnonzero((values < lo) | (values >= hi))[0])
+        bad = _first((values < lo) | (values >= hi))
         raise _fail(path, f"{name}[{bad}] = {int(values[bad])} is not a valid {what} "
                           f"(expected {lo} to {hi - 1})")
 
@@ -219,6 +224,15 @@ def _in_range(path: str, name: str, values: np.ndarray, lo: int, hi: int, what: 
 def _check_content(
     a: Mapping[str, np.ndarray], meta: Mapping[str, Any], d: GraphDims, path: str
 ) -> None:
+    """Everything :func:`check_graph` checks after the schema, in the order of its docs."""
+    _check_rates(meta, d, path)
+    _check_finite(a, path)
+    _check_node_index(a, d, path)
+    _check_edges(a, meta["window"], len(meta["labels"]), d, path)
+    _check_clips_and_skeleton(a, meta, d, path)
+
+
+def _check_rates(meta: Mapping[str, Any], d: GraphDims, path: str) -> None:
     labels = meta["labels"]
     if not labels or not all(isinstance(x, str) and x for x in labels):
         raise _fail(path, f"metadata 'labels' should be a list of names, found {labels!r:.60}")
@@ -230,90 +244,99 @@ def _check_content(
     if not 1 <= window < d.F:
         raise _fail(path, f"window should be 1 to {d.F - 1} frames, found {window!r}")
 
+
+def _check_finite(a: Mapping[str, np.ndarray], path: str) -> None:
     for name in _FLOAT_ARRAYS:
         x = a[name]
-        # min and max propagate NaN and show inf without a temporary the size of the array
+        # min and max propagate NaN and show inf, without a temporary the size of the array
         if len(x) and not (math.isfinite(x.min()) and math.isfinite(x.max())):
-            bad = int(np.flatnonzero(~np.isfinite(x.reshape(len(x), -1)).all(axis=1))[0])
-            raise _fail(path, f"{name}[{bad}] is not finite")
+            bad = ~np.isfinite(x.reshape(len(x), -1)).all(axis=1)
+            raise _fail(path, f"{name}[{_first(bad)}] is not finite")
 
-    # the node-to-edge index: edges sorted by source, node_edge_ptr their CSR pointers
+
+def _check_node_index(a: Mapping[str, np.ndarray], d: GraphDims, path: str) -> None:
+    """Edges sorted by source node, ``node_edge_ptr`` their CSR pointers, every node an exit."""
     ptr, src = a["node_edge_ptr"], a["edge_src"]
-    if ptr[0] != 0 or ptr[-1] != d.E or (np.diff(ptr) < 0).any():
+    counts = np.diff(ptr)
+    if ptr[0] != 0 or ptr[-1] != d.E or counts.min() < 0:
+        falling = " falling" if counts.min() < 0 else ""
         raise _fail(path, f"node_edge_ptr should rise from 0 to {d.E}, found "
-                          f"{int(ptr[0])} … {int(ptr[-1])}" + (
-                              " falling" if (np.diff(ptr) < 0).any() else ""))
+                          f"{int(ptr[0])} … {int(ptr[-1])}{falling}")
     _in_range(path, "edge_src", src, 0, d.N, "node")
-    if not np.array_equal(src, np.repeat(np.arange(d.N), np.diff(ptr))):
+    if not np.array_equal(src, np.repeat(np.arange(d.N), counts)):
         raise _fail(path, "edges should be sorted by source node as node_edge_ptr says")
-    if (np.diff(ptr) == 0).any():
-        bad = int(np.flatnonzero(np.diff(ptr) == 0)[0])
-        raise _fail(path, f"node {bad} has no edge leaving it")
+    if counts.min() == 0:
+        raise _fail(path, f"node {_first(counts == 0)} has no edge leaving it")
     _in_range(path, "edge_dst", a["edge_dst"], 0, d.N, "node")
     _in_range(path, "node_frame", a["node_frame"], 0, d.F, "frame")
 
-    # edges: what they play, for how long
-    length, kind = a["edge_length"], a["edge_kind"]
-    if (length < 1).any():
-        bad = int(np.flatnonzero(length < 1)[0])
+
+def _check_edges(
+    a: Mapping[str, np.ndarray], window: int, num_labels: int, d: GraphDims, path: str
+) -> None:
+    """What each edge plays and for how long, and the transitions it uses."""
+    length, kind, trans = a["edge_length"], a["edge_kind"], a["edge_transition"]
+    if length.min() < 1:
+        bad = _first(length < 1)
         raise _fail(path, f"edge_length[{bad}] should be at least 1 frame, found "
                           f"{int(length[bad])}")
     dur = a["edge_duration"]
-    if (dur <= 0).any():
-        bad = int(np.flatnonzero(dur <= 0)[0])
+    if dur.min() <= 0:
+        bad = _first(dur <= 0)
         raise _fail(path, f"edge_duration[{bad}] should be > 0 s, found {float(dur[bad])}")
-    _in_range(path, "edge_kind", kind.astype(np.int64), CLIP, TRANSITION + 1, "edge kind")
-    _in_range(path, "edge_label", a["edge_label"].astype(np.int64), 0, len(labels), "label")
-    trans = a["edge_transition"]
+    _in_range(path, "edge_kind", kind, CLIP, TRANSITION + 1, "edge kind")
+    _in_range(path, "edge_label", a["edge_label"], 0, num_labels, "label")
     is_t = kind == TRANSITION
     if (trans[~is_t] != -1).any():
-        bad = int(np.flatnonzero(~is_t & (trans != -1))[0])
+        bad = _first(~is_t & (trans != -1))
         raise _fail(path, f"edge_transition[{bad}] of a clip edge should be -1, found "
                           f"{int(trans[bad])}")
     _in_range(path, "edge_transition", np.where(is_t, trans, 0), 0, max(d.T, 1), "transition")
-    if is_t.any() and d.T == 0:
+    if d.T == 0 and is_t.any():
         raise _fail(path, "transition edges but no transitions")
     _in_range(path, "trans_src", a["trans_src"], 0, d.F - window + 1, "blend start frame")
     _in_range(path, "trans_dst", a["trans_dst"], 0, d.F - window, "blend start frame")
     if (length[is_t] != window).any():
-        bad = int(np.flatnonzero(is_t & (length != window))[0])
+        bad = _first(is_t & (length != window))
         raise _fail(path, f"edge_length[{bad}] of a transition should be the window {window}, "
                           f"found {int(length[bad])}")
     f0 = a["edge_frame"]
     _in_range(path, "edge_frame", f0, 0, d.F, "frame")
     t_safe = np.maximum(trans, 0)
     if (f0[is_t] != a["trans_src"][t_safe[is_t]]).any():
-        bad = int(np.flatnonzero(is_t & (f0 != a["trans_src"][t_safe]))[0])
+        bad = _first(is_t & (f0 != a["trans_src"][t_safe]))
         raise _fail(path, f"edge_frame[{bad}] should be where its transition starts")
     # a clip edge plays frames f0 … f0 + n; a transition blends f0 … f0 + n - 1 into the
     # destination's b0 … b0 + n
     arrive = np.where(is_t, a["trans_dst"][t_safe] + length, f0 + length)
     _in_range(path, "arrival frame of edge", arrive, 0, d.F, "frame")
-    if not np.array_equal(a["node_frame"][src], f0):
-        bad = int(np.flatnonzero(a["node_frame"][src] != f0)[0])
+    node_frame = a["node_frame"]
+    if not np.array_equal(node_frame[a["edge_src"]], f0):
+        bad = _first(node_frame[a["edge_src"]] != f0)
         raise _fail(path, f"edge {bad} should start at the frame of its source node")
-    if not np.array_equal(a["node_frame"][a["edge_dst"]], arrive):
-        bad = int(np.flatnonzero(a["node_frame"][a["edge_dst"]] != arrive)[0])
+    if not np.array_equal(node_frame[a["edge_dst"]], arrive):
+        bad = _first(node_frame[a["edge_dst"]] != arrive)
         raise _fail(path, f"edge {bad} should arrive at the frame of its destination node")
     for name in ("edge_cost", "trans_cost"):
-        if (a[name] < 0).any():
-            bad = int(np.flatnonzero(a[name] < 0)[0])
+        if len(a[name]) and a[name].min() < 0:
+            bad = _first(a[name] < 0)
             raise _fail(path, f"{name}[{bad}] should be >= 0, found {float(a[name][bad])}")
 
-    # clips
-    clips = meta["clips"]
+
+def _check_clips_and_skeleton(
+    a: Mapping[str, np.ndarray], meta: Mapping[str, Any], d: GraphDims, path: str
+) -> None:
+    labels, clips = meta["labels"], meta["clips"]
     if len(clips) != d.C:
         raise _fail(path, f"metadata 'clips' should list the {d.C} clips, found {len(clips)}")
     _in_range(path, "frame_clip", a["frame_clip"], 0, d.C, "clip")
-    _in_range(path, "clip_label", a["clip_label"].astype(np.int64), 0, len(labels), "label")
+    _in_range(path, "clip_label", a["clip_label"], 0, len(labels), "label")
     for c, clip in enumerate(clips):
         if not isinstance(clip, dict) or any(k not in clip for k in META_CLIP):
             raise _fail(path, f"metadata clips[{c}] should have {', '.join(META_CLIP)}")
         if clip["label"] != labels[int(a["clip_label"][c])]:
             raise _fail(path, f"metadata clips[{c}] label {clip['label']!r} disagrees with "
                               f"clip_label ({labels[int(a['clip_label'][c])]!r})")
-
-    # skeleton
     sk = meta["skeleton"]
     for key in META_SKELETON:
         if not isinstance(sk.get(key), list) or len(sk[key]) != d.J:
