@@ -51,6 +51,10 @@ def test_mocap_and_build_never_import_the_runtime():
     assert _offences("build", ("motiongraph.runtime", "motiongraph.sim", "motiongraph.cli")) == []
 
 
+def test_sim_drives_the_runtime_without_the_build_side():
+    assert _offences("sim", ("motiongraph.build", "motiongraph.mocap", "motiongraph.cli")) == []
+
+
 def test_the_library_never_imports_pygame_opengl_or_game():
     assert _offences(".", ("pygame", "OpenGL", "game")) == []
 
