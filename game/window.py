@@ -23,10 +23,12 @@ benchmarks and screenshots.
 from __future__ import annotations
 
 import contextlib
+import glob
 import logging
 import os
 import sys
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -129,6 +131,10 @@ _MOUSE_BUTTONS = {1: "left", 2: "middle", 3: "right"}
 
 #: GL_RENDERER substrings of CPU rasterisers, where ``samples="auto"`` turns MSAA off.
 SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "software rasterizer")
+#: Times SDL's video driver is started before a silent fallback is reported.
+DISPLAY_ATTEMPTS = 3
+#: Pause between those attempts, seconds.
+DISPLAY_RETRY_S = 0.2
 
 
 def _key_table(pg: Any) -> dict[int, str]:
@@ -161,6 +167,19 @@ def _opengl_platform_name() -> str | None:
     mod = sys.modules.get("OpenGL.platform")
     plat = getattr(mod, "PLATFORM", None)
     return type(plat).__name__ if plat is not None else None
+
+
+def software_gl_expected() -> bool:
+    """Whether OpenGL will run on the CPU (Mesa's llvmpipe), as far as can be told before a
+    context exists: on Linux, when ``LIBGL_ALWAYS_SOFTWARE`` is set, or when the machine has
+    neither a DRM render node (``/dev/dri/renderD*``) nor an NVIDIA device, which every
+    hardware driver needs. Elsewhere False (the renderer string decides after the first
+    context)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    if os.environ.get("LIBGL_ALWAYS_SOFTWARE", "0") not in ("", "0"):
+        return True
+    return not (glob.glob("/dev/dri/renderD*") or os.path.exists("/dev/nvidia0"))
 
 
 def configure_platform(offscreen: bool | None = None) -> bool:
@@ -245,11 +264,11 @@ class Window:
         Ask for a swap interval of 1; silently falls back to 0 if refused.
     samples : int or "auto"
         Multisample antialiasing samples to ask for (0 disables); falls back to none when the
-        driver refuses. The granted number is :attr:`samples`. ``"auto"`` asks for 4 and, if
-        the context turns out to be a CPU rasteriser (:data:`SOFTWARE_RENDERERS`, e.g. Mesa
-        llvmpipe), re-creates it without MSAA: there 4x MSAA costs about +50% CPU per frame at
-        1280x720 (per-sample fills plus a ~7 ms resolve at every swap) and breaks a 60 fps
-        budget on two cores. Pass ``samples=4`` to insist.
+        driver refuses. The granted number is :attr:`samples`. ``"auto"`` asks for none where
+        OpenGL will run on the CPU (:func:`software_gl_expected`), else for 4; if the context
+        still turns out to be a CPU rasteriser (:data:`SOFTWARE_RENDERERS`, e.g. Mesa
+        llvmpipe), it is re-created without MSAA, since per-sample fills and the resolve at
+        every swap break a 60 fps budget there. Pass ``samples=4`` to insist.
 
     Raises
     ------
@@ -286,17 +305,7 @@ class Window:
         import pygame
 
         self._pg = pygame
-        try:
-            pygame.display.init()
-        except pygame.error as exc:
-            raise DisplayUnavailable(f"SDL could not start a video driver: {exc}") from exc
-        driver = pygame.display.get_driver()
-        if not self.offscreen and driver in ("offscreen", "dummy"):
-            # SDL falls back to these silently when the display cannot be opened.
-            pygame.display.quit()
-            raise DisplayUnavailable(
-                f"SDL could not open DISPLAY={os.environ.get('DISPLAY', '')!r} and fell back "
-                f"to its {driver!r} driver")
+        self._start_display()
         flags = pygame.OPENGL | pygame.DOUBLEBUF
         if fullscreen:
             flags |= pygame.FULLSCREEN
@@ -305,7 +314,9 @@ class Window:
             flags |= pygame.RESIZABLE
         if samples != "auto" and not (isinstance(samples, int) and samples >= 0):
             raise ValueError(f"samples must be an int >= 0 or 'auto', got {samples!r}")
-        want = 4 if samples == "auto" else int(samples)
+        # On a CPU rasteriser 4x MSAA costs more than a frame's budget; where that is known
+        # before the first window, ask for none, so that the window is never re-created.
+        want = int(samples) if samples != "auto" else 0 if software_gl_expected() else 4
         self._surface = self._open(tuple(size), flags, want, vsync)
         self._check_gl()
         from OpenGL import GL
@@ -318,7 +329,7 @@ class Window:
             log.info("%s is a CPU rasteriser: re-creating the context without MSAA",
                      self.renderer)
             pygame.display.quit()
-            pygame.display.init()
+            self._start_display()
             self._surface = self._open(tuple(size), flags, 0, vsync)
             self._check_gl()
             self.samples = int(GL.glGetIntegerv(GL.GL_SAMPLES))
@@ -329,6 +340,38 @@ class Window:
         self._closed = False
         log.info("window %dx%d driver=%s offscreen=%s samples=%d", *self._size,
                  pygame.display.get_driver(), self.offscreen, self.samples)
+
+    def _start_display(self) -> None:
+        """Start SDL's video driver and make sure it is the one asked for.
+
+        SDL falls back silently to its ``offscreen`` or ``dummy`` driver when it cannot open
+        the display, which would leave a game running with no window. A fallback right
+        after the display was closed and opened again can be transient, so it is retried a
+        few times before it is reported.
+
+        Raises
+        ------
+        DisplayUnavailable
+            No video driver, or only a fallback one when a real window was asked for.
+        """
+        pg = self._pg
+        driver = ""
+        for attempt in range(DISPLAY_ATTEMPTS):
+            if attempt:
+                pg.display.quit()
+                time.sleep(DISPLAY_RETRY_S)
+            try:
+                pg.display.init()
+            except pg.error as exc:
+                raise DisplayUnavailable(f"SDL could not start a video driver: {exc}") from exc
+            driver = pg.display.get_driver()
+            if self.offscreen or driver not in ("offscreen", "dummy"):
+                return
+            log.info("SDL fell back to its %r driver; starting the display again", driver)
+        pg.display.quit()
+        raise DisplayUnavailable(
+            f"SDL could not open DISPLAY={os.environ.get('DISPLAY', '')!r} and fell back "
+            f"to its {driver!r} driver")
 
     def _open(self, size: tuple[int, int], flags: int, samples: int, vsync: bool) -> Any:
         """set_mode with MSAA and vsync, stepping down to neither if the driver refuses."""
