@@ -133,8 +133,9 @@ def run_child(frames: int, size: tuple[int, int], offscreen: bool, screenshot: s
 
     configure_platform(offscreen)
     from game.render.camera import FollowCamera
+    from game.render.glsl import gl
     from game.render.hud import Hud
-    from game.render.renderer import Renderer, Scene, gl
+    from game.render.renderer import Renderer, Scene
 
     win = Window(size=size, title="bench_render", offscreen=offscreen, resizable=False,
                  samples=samples)

@@ -6,7 +6,8 @@ rasterised into an RGBA texture only when its text changes, so an unchanged HUD 
 textured quad per frame.
 
 Only ``pygame.font`` and ``pygame.image``/``Surface`` are used here (no display or event
-access), and OpenGL is imported lazily through :func:`game.render.renderer.gl`.
+access), and OpenGL is imported lazily through :func:`game.render.glsl.gl`. The quad
+shaders are ``shaders/hud.vert`` and ``shaders/hud.frag``.
 """
 
 from __future__ import annotations
@@ -19,33 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from game.render.renderer import RendererError, compile_program, gl
+from game.render.glsl import RendererError, gl, load_program, uniform_locations
 
 log = logging.getLogger(__name__)
-
-_HUD_VS = """
-#version 120
-attribute vec2 a_corner;     // (0, 0) top-left .. (1, 1) bottom-right
-uniform vec4 u_rect;         // x0, y0, x1, y1 in pixels, origin top-left
-uniform vec2 u_screen;
-varying vec2 v_uv;
-void main() {
-    vec2 px = mix(u_rect.xy, u_rect.zw, a_corner);
-    v_uv = a_corner;
-    gl_Position = vec4(px.x / u_screen.x * 2.0 - 1.0, 1.0 - px.y / u_screen.y * 2.0, 0.0, 1.0);
-}
-"""
-
-_HUD_FS = """
-#version 120
-uniform sampler2D u_tex;
-uniform vec4 u_colour;       // used instead of the texture when u_textured == 0
-uniform float u_textured;
-varying vec2 v_uv;
-void main() {
-    gl_FragColor = u_textured > 0.5 ? texture2D(u_tex, v_uv) : u_colour;
-}
-"""
 
 _CORNERS = ("top-left", "top-right", "bottom-left", "bottom-right")
 
@@ -134,9 +111,9 @@ class Hud:
     def init_gl(self) -> None:
         """Build the quad program and buffer. Needs a current GL context."""
         g = gl()
-        self._prog = compile_program(_HUD_VS, _HUD_FS, {"a_corner": 0})
-        self._u = {n: g.glGetUniformLocation(self._prog, n)
-                   for n in ("u_rect", "u_screen", "u_tex", "u_colour", "u_textured")}
+        self._prog = load_program("hud", {"a_corner": 0})
+        self._u = uniform_locations(self._prog,
+                                    ("u_rect", "u_screen", "u_tex", "u_colour", "u_textured"))
         self._vao = g.glGenVertexArrays(1)
         g.glBindVertexArray(self._vao)
         self._vbo = g.glGenBuffers(1)

@@ -254,21 +254,58 @@ def test_window_normalises_input_events(rendered):
 
 
 def test_zero_length_bones_are_skipped_and_buried_spheres_culled():
-    from game.render.renderer import Renderer, Scene  # no GL is touched by the packing step
+    from game.render.geometry import figure_instances
+    from game.render.renderer import RenderParams, Scene
 
     positions, parents = stick_human()
-    r = Renderer()
-    bones, spheres = r._instances(Scene(positions, parents, bone_radius=0.04), positions)
+    look = RenderParams()
+    bones, spheres = figure_instances(Scene(positions, parents, bone_radius=0.04), positions,
+                                      look)
     # 30 non-root joints, two of them (the clavicles) on top of their parent.
     assert bones.shape == (28, 12)
     assert (np.linalg.norm(bones[:, 4:7] - bones[:, 0:3], axis=1) > 1e-4).all()
     assert spheres.shape[0] == positions.shape[0]  # joint radius 1.25 x bone: all visible
     radii = np.full(positions.shape[0], 0.04)
-    _, buried = r._instances(Scene(positions, parents, bone_radii=radii, joint_radius=0.03),
-                             positions)
+    _, buried = figure_instances(
+        Scene(positions, parents, bone_radii=radii, joint_radius=0.03), positions, look)
     assert buried.shape[0] == 0
-    _, with_flag = r._instances(Scene(positions, parents, target=(1.0, 2.0)), positions)
+    _, with_flag = figure_instances(Scene(positions, parents, target=(1.0, 2.0)), positions,
+                                    look)
     assert with_flag.shape[0] == positions.shape[0] + 2  # pole and knob
+
+
+def test_floor_decals_shadow_every_figure_and_add_a_pennant_only_with_a_target():
+    from game.render import meshes
+    from game.render.geometry import floor_decals
+    from game.render.renderer import RenderParams, Scene
+
+    positions, parents = stick_human()
+    look = RenderParams()
+    flat, solid = floor_decals(Scene(positions, parents), positions, look)
+    assert flat.dtype == np.float32 and flat.shape[1] == meshes.DECAL_STRIDE
+    assert flat.shape[0] > 0 and solid.shape[0] == 0  # blob shadows, no flag
+    trail = np.stack([np.linspace(-1.0, 0.0, 20), np.zeros(20), np.zeros(20)], axis=1)
+    with_trail, _ = floor_decals(Scene(positions, parents, trail=trail), positions, look)
+    assert with_trail.shape[0] > flat.shape[0]
+    _, pennant = floor_decals(Scene(positions, parents, target=(1.0, 2.0)), positions, look)
+    assert pennant.shape[0] > 0 and pennant.shape[1] == meshes.DECAL_STRIDE
+
+
+@pytest.mark.parametrize("name", ["lit", "floor", "sky", "decal", "hud"])
+def test_every_shader_pair_is_found_as_package_data(name):
+    from game.render.glsl import shader_source
+
+    for suffix in ("vert", "frag"):
+        src = shader_source(f"{name}.{suffix}")
+        assert src.startswith("#version 120\n")
+        assert "void main()" in src
+
+
+def test_a_missing_shader_file_names_it():
+    from game.render.glsl import RendererError, shader_source
+
+    with pytest.raises(RendererError, match=r"shader nope\.frag is missing"):
+        shader_source("nope.frag")
 
 
 def test_scene_validation_names_the_field():
@@ -308,7 +345,8 @@ def test_opengl_imported_too_early_is_reported():
 
 def test_game_modules_import_without_pygame_or_opengl():
     code = ("import sys\nimport game.window, game.render.renderer, game.render.hud\n"
-            "import game.render.camera, game.render.meshes\n"
+            "import game.render.camera, game.render.meshes, game.render.geometry\n"
+            "import game.render.glsl\n"
             "print(sorted(m for m in ('pygame', 'OpenGL', 'OpenGL.GL') if m in sys.modules))\n")
     proc = subprocess.run([sys.executable, "-c", code], env=_clean_env(), capture_output=True,
                           text=True, timeout=60)
