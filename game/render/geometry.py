@@ -1,17 +1,18 @@
-"""Per-frame geometry of a :class:`~game.render.renderer.Scene`, packed with numpy (no GL).
+"""Per-frame geometry of a :class:`~game.render.renderer.Scene`, computed with numpy (no GL).
 
-Each frame the renderer uploads two kinds of arrays built here, so no Python runs per vertex:
+The renderer builds these each frame, as whole arrays so no Python runs per vertex:
 
 - instance rows for the lit shader (``shaders/lit.vert``), one per bone capsule and one per
   visible joint sphere (:func:`figure_instances`);
 - decal vertices (:data:`game.render.meshes.DECAL_STRIDE` floats each) for what lies on the
   floor: blob shadows, the trail, the dashed path, the target ring, and the flag's pennant
-  (:func:`floor_decals`).
+  (:func:`floor_decals`);
+- the screen row down to which the sky band is drawn (:func:`sky_bottom`).
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -165,3 +166,34 @@ def floor_decals(scene: Scene, positions: np.ndarray,
                                _rgb(p.target), scene.time)
     flat = np.concatenate(parts) if parts else np.zeros((0, meshes.DECAL_STRIDE), np.float32)
     return np.ascontiguousarray(flat, dtype=np.float32), solid
+
+
+def sky_bottom(camera: Any, vp: np.ndarray, floor_half_size: float) -> float:
+    """NDC y down to which the sky band must reach so that it meets the floor's far edge.
+
+    The floor quad ends ``floor_half_size`` metres from the eye, slightly below the true
+    horizon; the band reaches a little past that edge (the floor, drawn later, covers the
+    overlap) so no pixel is left unpainted and the colour buffer needs no clear.
+
+    Parameters
+    ----------
+    camera : game.render.camera.FollowCamera
+        Anything with ``position`` (3,) metres and ``yaw`` radians.
+    vp : (4, 4) float
+        Projection @ view matrix.
+    floor_half_size : float
+        Half the floor quad's edge, metres.
+
+    Returns
+    -------
+    float
+        In [-1, 1]; -1 when the floor's far edge is behind the eye.
+    """
+    yaw = camera.yaw
+    ahead = np.array([np.sin(yaw), 0.0, np.cos(yaw)])
+    edge = np.asarray(camera.position, dtype=np.float64) * [1.0, 0.0, 1.0]
+    edge = edge + 0.97 * floor_half_size * ahead
+    clip = vp.astype(np.float64) @ np.append(edge, 1.0)
+    if clip[3] <= 1e-6:
+        return -1.0
+    return float(np.clip(clip[1] / clip[3] - 0.03, -1.0, 1.0))

@@ -39,7 +39,12 @@ from typing import Any
 import numpy as np
 
 from game.render import meshes
-from game.render.geometry import INSTANCE_FLOATS, figure_instances, floor_decals
+from game.render.geometry import (
+    INSTANCE_FLOATS,
+    figure_instances,
+    floor_decals,
+    sky_bottom,
+)
 from game.render.glsl import RendererError, gl, load_program, uniform_locations
 
 log = logging.getLogger(__name__)
@@ -356,22 +361,6 @@ class Renderer:
         self._ready = False
 
     # ----------------------------------------------------------------- frame
-    def _sky_bottom(self, camera: Any, vp: np.ndarray) -> float:
-        """NDC y down to which the sky band must reach so that it meets the floor's far edge.
-
-        The floor disc ends at ``floor_half_size`` metres, slightly below the true horizon;
-        the band reaches a little past that edge (the floor, drawn later, covers the overlap)
-        so no pixel is left unpainted and the colour buffer needs no clear.
-        """
-        yaw = camera.yaw
-        ahead = np.array([np.sin(yaw), 0.0, np.cos(yaw)])
-        edge = np.asarray(camera.position, dtype=np.float64) * [1.0, 0.0, 1.0]
-        edge = edge + 0.97 * self.params.floor_half_size * ahead
-        clip = vp.astype(np.float64) @ np.append(edge, 1.0)
-        if clip[3] <= 1e-6:
-            return -1.0
-        return float(np.clip(clip[1] / clip[3] - 0.03, -1.0, 1.0))
-
     def render(self, camera: Any, scene: Scene) -> None:
         """Draw one frame into the current framebuffer.
 
@@ -406,7 +395,7 @@ class Renderer:
         g.glDisable(g.GL_MULTISAMPLE)
 
         # 1. Sky band above the horizon.
-        bottom = self._sky_bottom(camera, vp)
+        bottom = sky_bottom(camera, vp, p.floor_half_size)
         if bottom < 1.0:
             rot_view = view.copy()
             rot_view[:3, 3] = 0.0

@@ -291,6 +291,19 @@ def test_floor_decals_shadow_every_figure_and_add_a_pennant_only_with_a_target()
     assert pennant.shape[0] > 0 and pennant.shape[1] == meshes.DECAL_STRIDE
 
 
+def test_the_sky_band_ends_just_below_the_floor_s_far_edge_and_not_when_it_is_behind():
+    from game.render.camera import FollowCamera
+    from game.render.geometry import sky_bottom
+
+    cam = FollowCamera()
+    cam.snap(np.array([0.0, 1.0, 0.0]), 0.0)
+    vp = cam.projection_matrix(16 / 9) @ cam.view_matrix()
+    bottom = sky_bottom(cam, vp, 300.0)
+    assert -1.0 < bottom < 1.0
+    assert sky_bottom(cam, vp, 30.0) < bottom  # a nearer far edge is lower on the screen
+    assert sky_bottom(cam, vp, -300.0) == -1.0  # behind the eye: the band fills the screen
+
+
 @pytest.mark.parametrize("name", ["lit", "floor", "sky", "decal", "hud"])
 def test_every_shader_pair_is_found_as_package_data(name):
     from game.render.glsl import shader_source

@@ -15,24 +15,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from game.view.app import (
-    SPEEDS,
-    GraphBrowser,
-    KeyRepeat,
-    Playhead,
-    Viewer,
-    ViewerApp,
-    clips_show,
-    export_times,
-    key_action,
-    load_sources,
-    main,
-    parse_range,
-    placement,
-    start_heading,
-    timeline_length,
-    transition_play,
-)
+from game.view.app import ViewerApp
+from game.view.browser import GraphBrowser, transition_play
+from game.view.export import export_times, parse_range
+from game.view.keys import KeyRepeat, key_action
+from game.view.main import main
+from game.view.playhead import SPEEDS, Playhead
+from game.view.show import clips_show, placement, start_heading, timeline_length
+from game.view.sources import load_sources
+from game.view.viewer import Viewer
 from motiongraph.core import planar
 from motiongraph.core.fk import forward_kinematics
 from motiongraph.core.graphschema import CLIP
@@ -372,7 +363,7 @@ def _offscreen_env() -> dict[str, str]:
 
 
 def _mgview(*argv: str, env: dict[str, str] | None = None, cwd: Path | None = None):
-    return subprocess.run([sys.executable, "-m", "game.view.app", *argv],
+    return subprocess.run([sys.executable, "-m", "game.view.main", *argv],
                           env=env or _offscreen_env(), cwd=cwd, capture_output=True, text=True,
                           timeout=120)
 
@@ -507,7 +498,7 @@ class ViewApp:
         self.state_path = tmp / "state.json"
         self.stderr = open(tmp / "stderr.txt", "w")  # closed in stop()
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "game.view.app", *argv, "--state", str(self.state_path)],
+            [sys.executable, "-m", "game.view.main", *argv, "--state", str(self.state_path)],
             env=self.env, cwd=tmp, stdout=subprocess.DEVNULL, stderr=self.stderr,
         )
         self.xdo("search", "--sync", "--onlyvisible", "--pid", str(self.proc.pid), timeout=60)
