@@ -1,7 +1,7 @@
 """One frame of mgview for the renderer: the scene of figures, camera framing, the sidecar.
 
-Shared by the window (:mod:`game.view.app`) and the export (:mod:`game.view.export`), so both
-draw the same picture of the same viewer state.
+Shared by the window (:mod:`game.view.app`) and the export (:mod:`game.view.export`), so
+both draw the same picture of the same viewer state.
 """
 
 from __future__ import annotations

@@ -17,12 +17,12 @@ import pytest
 
 from game.view.app import ViewerApp
 from game.view.browser import GraphBrowser, transition_play
-from game.view.export import export_times, parse_range
+from game.view.export import export, export_times, find_ffmpeg, parse_range
 from game.view.keys import KeyRepeat, key_action
 from game.view.main import main
 from game.view.playhead import SPEEDS, Playhead
 from game.view.show import clips_show, placement, start_heading, timeline_length
-from game.view.sources import load_sources
+from game.view.sources import UsageError, load_sources
 from game.view.viewer import Viewer
 from motiongraph.core import planar
 from motiongraph.core.fk import forward_kinematics
@@ -206,6 +206,21 @@ def test_a_video_export_without_ffmpeg_says_so_in_one_line(tmp_path, capsys, mon
     line = _one_line(err)
     assert "needs ffmpeg on PATH" in line and "--export DIR" in line
     assert not (tmp_path / "walk.mp4").exists()
+
+
+def test_images_into_a_file_or_a_video_into_a_missing_folder_are_refused(walk, tmp_path,
+                                                                       monkeypatch):
+    taken = tmp_path / "taken.png"
+    taken.write_text("x")
+    with pytest.raises(UsageError, match=r"expected a folder for the images, or a video"):
+        export(Viewer([walk]), taken)
+    fake = tmp_path / "ffmpeg"
+    fake.write_text("#!/bin/sh\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", str(tmp_path))
+    assert find_ffmpeg(tmp_path / "walk.mp4") == str(fake)
+    with pytest.raises(UsageError, match=r"the folder .*nowhere does not exist"):
+        find_ffmpeg(tmp_path / "nowhere" / "walk.mp4")
 
 
 def test_export_ranges_and_times():
