@@ -241,8 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
     """Command-line parser."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=600, help="timed frames per backend")
-    ap.add_argument("--size", type=lambda s: tuple(int(v) for v in s.split("x")),
-                    default=(1280, 720), help="WIDTHxHEIGHT (default 1280x720)")
+    ap.add_argument("--size", default="1280x720", help="WIDTHxHEIGHT (default 1280x720)")
     ap.add_argument("--backend", choices=("egl", "xvfb", "both"), default="both")
     ap.add_argument("--samples", type=lambda s: s if s == "auto" else int(s), default="auto",
                     help="MSAA samples to request, or 'auto' (the Window default: none on "
@@ -255,7 +254,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print a markdown table."""
-    args = build_parser().parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    from motiongraph.cli.common import window_size
+    from motiongraph.core.errors import MotionGraphError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        args.size = window_size(args.size)
+    except MotionGraphError as exc:
+        parser.error(str(exc))
     if args.child:
         stats = run_child(args.frames, args.size, args.child == "egl", args.screenshot,
                           args.screenshot_frame, args.samples)
