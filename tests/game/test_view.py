@@ -15,24 +15,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from game.view.app import (
-    SPEEDS,
-    GraphBrowser,
-    KeyRepeat,
-    Playhead,
-    Viewer,
-    ViewerApp,
-    clips_show,
-    export_times,
-    key_action,
-    load_sources,
-    main,
-    parse_range,
-    placement,
-    start_heading,
-    timeline_length,
-    transition_play,
-)
+from game.view.app import ViewerApp
+from game.view.browser import GraphBrowser, transition_play
+from game.view.export import export, export_times, find_ffmpeg, parse_range
+from game.view.keys import KeyRepeat, key_action
+from game.view.main import main
+from game.view.playhead import SPEEDS, Playhead
+from game.view.show import clips_show, placement, start_heading, timeline_length
+from game.view.sources import UsageError, load_sources
+from game.view.viewer import Viewer
 from motiongraph.core import planar
 from motiongraph.core.fk import forward_kinematics
 from motiongraph.core.graphschema import CLIP
@@ -217,6 +208,21 @@ def test_a_video_export_without_ffmpeg_says_so_in_one_line(tmp_path, capsys, mon
     assert not (tmp_path / "walk.mp4").exists()
 
 
+def test_images_into_a_file_or_a_video_into_a_missing_folder_are_refused(walk, tmp_path,
+                                                                       monkeypatch):
+    taken = tmp_path / "taken.png"
+    taken.write_text("x")
+    with pytest.raises(UsageError, match=r"expected a folder for the images, or a video"):
+        export(Viewer([walk]), taken)
+    fake = tmp_path / "ffmpeg"
+    fake.write_text("#!/bin/sh\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", str(tmp_path))
+    assert find_ffmpeg(tmp_path / "walk.mp4") == str(fake)
+    with pytest.raises(UsageError, match=r"the folder .*nowhere does not exist"):
+        find_ffmpeg(tmp_path / "nowhere" / "walk.mp4")
+
+
 def test_export_ranges_and_times():
     assert parse_range(None, 50) == (0, 50)
     assert parse_range("10:20", 50) == (10, 20)
@@ -372,7 +378,7 @@ def _offscreen_env() -> dict[str, str]:
 
 
 def _mgview(*argv: str, env: dict[str, str] | None = None, cwd: Path | None = None):
-    return subprocess.run([sys.executable, "-m", "game.view.app", *argv],
+    return subprocess.run([sys.executable, "-m", "game.view.main", *argv],
                           env=env or _offscreen_env(), cwd=cwd, capture_output=True, text=True,
                           timeout=120)
 
@@ -507,7 +513,7 @@ class ViewApp:
         self.state_path = tmp / "state.json"
         self.stderr = open(tmp / "stderr.txt", "w")  # closed in stop()
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "game.view.app", *argv, "--state", str(self.state_path)],
+            [sys.executable, "-m", "game.view.main", *argv, "--state", str(self.state_path)],
             env=self.env, cwd=tmp, stdout=subprocess.DEVNULL, stderr=self.stderr,
         )
         self.xdo("search", "--sync", "--onlyvisible", "--pid", str(self.proc.pid), timeout=60)
