@@ -53,9 +53,13 @@ class DisplayUnavailable(MotionGraphError):
     'no usable OpenGL display (no DISPLAY is set); set SDL_VIDEODRIVER=offscreen ...'
     """
 
-    def __init__(self, reason: str) -> None:
+    def __init__(self, reason: str, hint: str = DISPLAY_HINT) -> None:
         self.reason = " ".join(str(reason).split())  # one line, whatever the driver said
-        super().__init__(f"no usable OpenGL display ({self.reason}); {DISPLAY_HINT}")
+        super().__init__(f"no usable OpenGL display ({self.reason}); {hint}")
+
+    def with_hint(self, hint: str) -> DisplayUnavailable:
+        """The same error with a tool's own advice (what it can do without a display)."""
+        return DisplayUnavailable(self.reason, hint)
 
 
 # --------------------------------------------------------------------------- events
@@ -206,7 +210,9 @@ def configure_platform(offscreen: bool | None = None) -> bool:
 
     Notes
     -----
-    Always sets ``PYGAME_HIDE_SUPPORT_PROMPT=1`` and, unless set, ``SDL_AUDIODRIVER=dummy``
+    With ``DISPLAY`` and no Wayland display or ``SDL_VIDEODRIVER``, it sets
+    ``SDL_VIDEODRIVER=x11``. Always sets ``PYGAME_HIDE_SUPPORT_PROMPT=1`` and, unless set,
+    ``SDL_AUDIODRIVER=dummy``
     (else ``pygame`` prints ALSA errors on machines with no sound card). With EGL under X11 it
     also sets ``SDL_VIDEO_X11_FORCE_EGL=1`` so SDL creates the EGL context PyOpenGL expects.
     """
@@ -228,6 +234,11 @@ def configure_platform(offscreen: bool | None = None) -> bool:
         has_wayland = bool(env.get("WAYLAND_DISPLAY"))
         if unix and not driver and not has_x and not has_wayland:
             raise DisplayUnavailable("no DISPLAY is set and offscreen rendering was not asked for")
+        if unix and not driver and has_x and not has_wayland:
+            # X only: name the driver, so that SDL neither probes Wayland first (which
+            # prints "XDG_RUNTIME_DIR is invalid" where that is unset) nor falls back to a
+            # driver with no window when the X server cannot be reached
+            env["SDL_VIDEODRIVER"] = "x11"
         if has_wayland and not has_x:
             env.setdefault("PYOPENGL_PLATFORM", "egl")  # Wayland has no GLX
         if env.get("PYOPENGL_PLATFORM", "").lower() == "egl" and has_x:
@@ -345,9 +356,9 @@ class Window:
         """Start SDL's video driver and make sure it is the one asked for.
 
         SDL falls back silently to its ``offscreen`` or ``dummy`` driver when it cannot open
-        the display, which would leave a game running with no window. A fallback right
-        after the display was closed and opened again can be transient, so it is retried a
-        few times before it is reported.
+        the display, which would leave a game running with no window. Starting the display
+        right after it was closed can fail for a moment (the X connection is still being
+        torn down), so a failure or a fallback is retried a few times before it is reported.
 
         Raises
         ------
@@ -355,7 +366,7 @@ class Window:
             No video driver, or only a fallback one when a real window was asked for.
         """
         pg = self._pg
-        driver = ""
+        problem = ""
         for attempt in range(DISPLAY_ATTEMPTS):
             if attempt:
                 pg.display.quit()
@@ -363,15 +374,17 @@ class Window:
             try:
                 pg.display.init()
             except pg.error as exc:
-                raise DisplayUnavailable(f"SDL could not start a video driver: {exc}") from exc
+                problem = f"SDL could not start a video driver: {exc}"
+                log.info("%s; starting the display again", problem)
+                continue
             driver = pg.display.get_driver()
             if self.offscreen or driver not in ("offscreen", "dummy"):
                 return
-            log.info("SDL fell back to its %r driver; starting the display again", driver)
+            problem = (f"SDL could not open DISPLAY={os.environ.get('DISPLAY', '')!r} and "
+                       f"fell back to its {driver!r} driver")
+            log.info("%s; starting the display again", problem)
         pg.display.quit()
-        raise DisplayUnavailable(
-            f"SDL could not open DISPLAY={os.environ.get('DISPLAY', '')!r} and fell back "
-            f"to its {driver!r} driver")
+        raise DisplayUnavailable(problem)
 
     def _open(self, size: tuple[int, int], flags: int, samples: int, vsync: bool) -> Any:
         """set_mode with MSAA and vsync, stepping down to neither if the driver refuses."""

@@ -97,7 +97,8 @@ def export(viewer: Viewer, dest: Path, fmt: str = "png", frames: tuple[int, int]
 
     Notes
     -----
-    Image ``frame_NNNNNN.png`` (numbered from 0) comes with ``frame_NNNNNN.json``: the
+    Image ``frame_NNNNNN.png`` (NNNNNN: the frame at the export rate, which at the clip's own
+    rate is the 0-based timeline frame shown) comes with ``frame_NNNNNN.json``: the
     timeline frame and time, each track's frame, the joints drawn (all figures,
     concatenated; ``figure_joints`` gives the counts) and the camera's view and projection
     matrices, row-major, as :func:`game.render.camera.camera_record` writes them.
@@ -136,6 +137,9 @@ def export(viewer: Viewer, dest: Path, fmt: str = "png", frames: tuple[int, int]
         if ffmpeg is not None:
             proc = _start_ffmpeg(ffmpeg, dest, (w, h), out_fps)
         suffix = IMAGE_FORMATS[fmt]
+        # files are numbered by frame at the export rate, so that at the clip's own rate
+        # an image carries the (0-based) timeline frame it shows
+        numbers = np.rint(times * out_fps).astype(np.int64)
         for i, t in enumerate(times):
             viewer.playhead.seek(math.floor(t * viewer.show.fps + 1e-9))
             if i:
@@ -143,12 +147,12 @@ def export(viewer: Viewer, dest: Path, fmt: str = "png", frames: tuple[int, int]
             renderer.render(camera, figure_scene(viewer, Scene, float(t)))
             if overlay is not None:
                 draw_slider(overlay, viewer.slider, viewer.playhead.frame)
-                overlay.set_lines(viewer.hud_lines()[:-1])
+                overlay.set_lines(viewer.hud_lines(export=True)[:-1])
                 overlay.draw(w, h)
             if proc is not None:
                 _feed(proc, window.read_pixels().tobytes(), dest)
             else:
-                path = dest / f"frame_{i:06d}{suffix}"
+                path = dest / f"frame_{numbers[i]:06d}{suffix}"
                 window.save_screenshot(path)
                 side = sidecar(viewer, camera, (w, h))
                 side.update(index=i, export_time=round(float(t), 6))

@@ -24,6 +24,7 @@ from game.view.browser import CONTEXT_S
 from game.view.export import VIDEO_SUFFIXES, export, find_ffmpeg, parse_range
 from game.view.sources import UsageError, load_sources
 from game.view.viewer import Viewer
+from game.window import DisplayUnavailable
 from motiongraph.cli.common import positive_number, run_cli, window_size
 from motiongraph.core.motion import Motion
 from motiongraph.runtime.graph import MotionGraph
@@ -96,7 +97,15 @@ def _main(argv: Sequence[str] | None) -> int:
 
     app = ViewerApp(viewer, size=size, offscreen=args.offscreen, state_path=args.state,
                     shot_format=args.shot_format, duration=args.duration, loader=loader)
-    return app.run()
+    try:
+        return app.run()
+    except DisplayUnavailable as exc:
+        raise exc.with_hint(NO_DISPLAY_HINT) from None
+
+
+#: What mgview can do on a machine with no display.
+NO_DISPLAY_HINT = ("mgview --export DIR (or --offscreen) renders without one, or run it under "
+                   "Xvfb (xvfb-run -a mgview ...)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

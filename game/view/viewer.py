@@ -211,18 +211,26 @@ class Viewer:
         s = self.playhead.speed
         return f"{s:g}x" if s >= 1 else f"1/{round(1 / s)}x"
 
-    def hud_lines(self) -> list[str]:
-        """The status panel: frame, time, speed, what is shown."""
+    def hud_lines(self, export: bool = False) -> list[str]:
+        """The status panel: frame, time, speed, what is shown.
+
+        Frames are counted from 1 (frame 1 / 471 to 471 / 471 for a 471-frame clip).
+        ``export``: the lines drawn into exported images, without the interactive state
+        (playing or paused, speed, loop) that an exported frame does not have.
+        """
         ph = self.playhead
-        lines = [f"frame {ph.frame} / {ph.num_frames - 1}   t {ph.time:.3f} s   speed "
-                 f"{self._speed_text()}   {'playing' if ph.playing else 'paused'}   "
-                 f"loop {'on' if ph.loop else 'off'}"]
+        head = f"frame {ph.frame + 1} / {ph.num_frames}   t {ph.time:.3f} s"
+        if not export:
+            head += (f"   speed {self._speed_text()}   "
+                     f"{'playing' if ph.playing else 'paused'}   "
+                     f"loop {'on' if ph.loop else 'off'}")
+        lines = [head]
         show = self.show
         frames = self.track_frames()
         if show.kind == "clips":
             for i, (tr, f) in enumerate(zip(show.tracks, frames, strict=True)):
-                lines.append(f"{i + 1}. {tr.name}  {tr.fps:g} Hz  frame {f} / "
-                             f"{tr.num_frames - 1}")
+                lines.append(f"{i + 1}. {tr.name}  {tr.fps:g} Hz  frame {f + 1} / "
+                             f"{tr.num_frames}")
         elif show.kind == "clip":
             b = self.browser
             tr = show.tracks[0]
@@ -232,6 +240,7 @@ class Viewer:
                 f"{len(b.clips)}  {tr.name} ({b.label(self.clip_index)})  at {tr.fps:g} Hz",
                 f"source frame {tr.source_frames[frames[0]]:g}   {show.ticks.size} nodes, "
                 f"{n_trans} transitions leave (T plays the nearest)",
+                "slider: blue ticks below = nodes, pink marks above = transitions leave",
             ]
         else:
             lines += self._transition_lines(frames)
@@ -255,8 +264,10 @@ class Viewer:
             phase = f"blending {f - first + 1} / {last - first + 1}"
         else:
             phase = "before the blend (source)" if f < first else "after the blend (destination)"
-        where = ("ghosts: source blue, destination green" if self.overlay
-                 else "left: source as captured   right: destination, aligned")
+        where = ("solid: the blend played   ghosts: source blue, destination green"
+                 if self.overlay else
+                 "left: source as captured   middle: the blend played   "
+                 "right: destination, aligned   slider: pink = the blend")
         n = int(a["edge_length"][e])
         return [
             f"transition {k + 1} / {len(edges)} (edge {e}): {src_name} frame {src_frame:g} -> "

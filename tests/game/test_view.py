@@ -341,7 +341,7 @@ def test_scrubbing_holds_playback_and_resumes_it(walk):
     v.scrub(250)
     v.scrub_end(260)
     assert v.playhead.playing and v.playhead.frame == 260
-    assert "frame 260 / 470" in v.hud_lines()[0]
+    assert "frame 261 / 471" in v.hud_lines()[0]   # counted from 1, of 471 frames
     assert "speed 1x" in v.hud_lines()[0] and "t 2.167 s" in v.hud_lines()[0]
 
 
@@ -455,7 +455,7 @@ def test_jpeg_export_of_two_clips_side_by_side_draws_both(tmp_path):
                 "100:102", "--size", "480x270")
     assert r.returncode == 0, r.stderr
     jpgs = sorted(out.glob("frame_*.jpg"))
-    assert len(jpgs) == 2
+    assert [p.name for p in jpgs] == ["frame_000100.jpg", "frame_000101.jpg"]  # their frames
     assert jpgs[0].read_bytes()[:3] == b"\xff\xd8\xff"   # JPEG, not PNG with another name
     side = json.loads(jpgs[1].with_suffix(".json").read_text())
     assert side["frame"] == 101 and side["track_frames"] == [101, 101]
@@ -610,3 +610,29 @@ def test_a_real_mouse_drag_on_the_slider_scrubs_to_the_frame_under_the_pointer(x
     finally:
         code = app.stop()
     assert code == 0
+
+
+def test_exported_hud_lines_have_no_interactive_state_and_count_frames_from_1(amc_16_15):
+    v = Viewer([amc_16_15], paused=True)
+    v.playhead.seek(470)
+    live, exported = v.hud_lines()[0], v.hud_lines(export=True)[0]
+    assert "frame 471 / 471" in live and "paused" in live
+    assert exported.startswith("frame 471 / 471") and "paused" not in exported
+    assert "speed" not in exported and "loop" not in exported
+
+
+def test_the_clip_view_labels_the_slider_ticks(default_graph):
+    text = "\n".join(Viewer(default_graph, paused=True, clip="16_15").hud_lines())
+    assert "blue ticks below = nodes" in text and "pink marks above = transitions" in text
+
+
+def test_mgview_with_no_display_points_to_its_own_offscreen_export(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("SDL_VIDEODRIVER",
+                                                            "PYOPENGL_PLATFORM")}
+    env.update(DISPLAY=":87", SDL_AUDIODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1")
+    r = _mgview(str(AMC), env=env)
+    assert r.returncode == 2
+    line = r.stderr.strip()
+    assert len(line.splitlines()) == 1
+    assert "no usable OpenGL display" in line and "mgview --export DIR" in line
+    assert "mgplay" not in line
