@@ -14,11 +14,18 @@ import math
 import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from motiongraph.build.decisions import (
+    certify_minima,
+    gemm_error_factor,
+    half_norms,
+    reference_half_distance,
+)
 from motiongraph.build.distance import check_band, in_band, pair_terms, translation
 from motiongraph.build.gemm import Operands, combine, gemms
 from motiongraph.build.windows import PAIR_CHUNK, WindowFeatures
@@ -80,9 +87,12 @@ def find_local_minima(
     operands of ``4·L + 4`` values per window (90 MB for N = 18,000 and k·J = 310), on top of
     the features themselves (``3·L`` values per window).
 
-    The minimum test runs on the GEMM values in ``features.dtype``; the reported ``d``,
-    ``theta``, ``x0``, ``z0`` are recomputed per pair in float64
-    (:func:`motiongraph.build.distance.pair_distances`).
+    Which pairs are minima below the threshold is decided on a float64 reference value
+    of each pair that does not depend on the BLAS thread count or summation order; the
+    GEMM values in ``features.dtype`` settle a test alone only where their proven error
+    bound allows (:mod:`motiongraph.build.decisions`), so the result is the same with any
+    number of BLAS threads. The reported ``d``, ``theta``, ``x0``, ``z0`` are recomputed
+    per pair in float64 (:func:`motiongraph.build.distance.pair_distances`).
 
     Parameters
     ----------
@@ -145,7 +155,7 @@ def find_local_minima(
     ops = Operands.build(features, sel)
     clip = features.window_clip if sel is None else features.window_clip[sel]
     start = features.window_start if sel is None else features.window_start[sel]
-    a, b = _scan_upper(ops, clip, start, thr, band, tile_rc, excl, progress)
+    a, b = _scan_upper(features, sel, ops, clip, start, thr, band, tile_rc, excl, progress)
     if sel is not None:
         a, b = _descend(features, sel[a], sel[b])
         swap = a > b
@@ -192,6 +202,8 @@ def _combine_rows(a: np.ndarray, b: np.ndarray, g: np.ndarray, lo: int, hi: int)
 
 
 def _scan_upper(
+    features: WindowFeatures,
+    sel: np.ndarray | None,
     ops: Operands,
     clip: np.ndarray,
     start: np.ndarray,
@@ -201,11 +213,21 @@ def _scan_upper(
     excl: np.ndarray | None,
     progress: Callable[[int, int], None] | None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Local minima ``(a, b)`` with ``a < b``, below threshold, outside the band, by tiles."""
+    """Local minima ``(a, b)`` with ``a < b``, below threshold, outside the band, by tiles.
+
+    Indices are of the scanned windows (``sel``, or all windows when None).
+    """
     n = clip.size
     dt = ops.xz.dtype
     # The tiles hold D/2; halving is exact in binary floating point.
-    thr_half = dt.type(threshold / 2.0) if math.isfinite(threshold) else dt.type(np.inf)
+    thr_half = threshold / 2.0
+    kappa, tau = gemm_error_factor(features.n_points, dt)
+    h3 = _neighbourhood_max(half_norms(features) if sel is None else half_norms(features)[sel])
+    index = np.arange(features.n_windows) if sel is None else sel
+
+    def reference(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        return reference_half_distance(features, index[rows], index[cols])
+
     prev_ok = np.zeros(n, dtype=bool)
     prev_ok[1:] = clip[1:] == clip[:-1]
     next_ok = np.zeros(n, dtype=bool)
@@ -258,10 +280,20 @@ def _scan_upper(
                 abuf[:hr, :hc],
                 bbuf[:hr, :hc],
             )
-            row_info = (prev_ok[i0:i1], next_ok[i0:i1], edge[i0:i1])
-            col_info = (prev_ok[j0:j1], next_ok[j0:j1], edge[j0:j1])
+            ctx = _TileContext(
+                threshold_half=thr_half,
+                row_info=(prev_ok[i0:i1], next_ok[i0:i1], edge[i0:i1]),
+                col_info=(prev_ok[j0:j1], next_ok[j0:j1], edge[j0:j1]),
+                i0=i0,
+                j0=j0,
+                h3_rows=h3[i0:i1],
+                h3_cols=h3[j0:j1],
+                kappa=kappa,
+                tau=tau,
+                reference=reference,
+            )
             combine = partial(_combine_rows, a, b, g)
-            minima = partial(_tile_minima, e, eflat, width, thr_half, row_info, col_info)
+            minima = partial(_tile_minima, e, eflat, width, ctx)
             if pool is None or nr * nc < _PARALLEL_MIN_CELLS:
                 combine(0, hr)
                 r, c = minima(0, nr)
@@ -302,27 +334,57 @@ def _row_blocks(n_rows: int) -> tuple[list[int], list[int]]:
     return los, [min(lo + _ROW_BLOCK, n_rows) for lo in los]
 
 
+@dataclass(frozen=True)
+class _TileContext:
+    """What the minimum test of one tile needs besides its values.
+
+    ``row_info`` / ``col_info`` are (prev exists, next exists, is a clip edge) per interior
+    row / column; ``h3_rows`` / ``h3_cols`` the largest half norm ``h`` among each interior
+    row's (column's) window and its two neighbours, so that ``kappa·(h3_r + h3_c) + tau``
+    bounds the GEMM error of a cell and of all its neighbours
+    (:mod:`motiongraph.build.decisions`).
+    """
+
+    threshold_half: float
+    row_info: tuple[np.ndarray, np.ndarray, np.ndarray]
+    col_info: tuple[np.ndarray, np.ndarray, np.ndarray]
+    i0: int
+    j0: int
+    h3_rows: np.ndarray
+    h3_cols: np.ndarray
+    kappa: float
+    tau: float
+    reference: Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+    @property
+    def delta_max(self) -> float:
+        """An error bound that holds for every cell of the tile."""
+        return self.kappa * (float(self.h3_rows.max()) + float(self.h3_cols.max())) + self.tau
+
+
 def _tile_minima(
     e: np.ndarray,
     eflat: np.ndarray,
     width: int,
-    thr: np.floating,
-    row_info: tuple[np.ndarray, np.ndarray, np.ndarray],
-    col_info: tuple[np.ndarray, np.ndarray, np.ndarray],
+    ctx: _TileContext,
     r0: int,
     r1: int,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Interior cells in rows ``r0 … r1 − 1`` of a halo-padded tile that are local minima
-    below ``thr``, as (row, column) interior indices.
+    below the threshold, as (row, column) interior indices.
 
     ``e`` is (nr+2, nc+2) and is a view at offset 0 of the contiguous buffer ``eflat`` whose
-    rows are ``width`` long. ``row_info`` / ``col_info`` are (prev exists, next exists, is a
-    clip edge) per interior row / column of the tile.
+    rows are ``width`` long. The passes here only discard cells that the error bound proves
+    are not minima below the threshold; :func:`_certified_test` decides the rest.
     """
     es = e[r0 : r1 + 2]
     nr, nc = r1 - r0, e.shape[1] - 2
     centre = es[1:-1, 1:-1]
-    cand = centre < thr
+    dt = e.dtype.type
+    delta_max = ctx.delta_max
+    # Rounded up to the tile dtype, so the float comparison keeps every cell that could be
+    # below the threshold in float64.
+    cand = centre < _round_up(dt, ctx.threshold_half + delta_max)
     n_cand = np.count_nonzero(cand)
     if n_cand == 0:
         empty = np.empty(0, dtype=np.int64)
@@ -330,53 +392,62 @@ def _tile_minima(
     if n_cand <= _SPARSE_FRACTION * nr * nc:
         r, c = np.divmod(np.flatnonzero(cand), nc)
         r += r0
-        ok = _exact_minimum_test(eflat, width, r, c, row_info, col_info)
+        ok = _certified_test(eflat, width, r, c, ctx)
         return r[ok], c[ok]
 
     # Dense: 3×3 minimum filter as two separable passes (4 np.minimum instead of 8
-    # comparisons). It ignores clip edges, so rows and columns on an edge are redone exactly.
+    # comparisons). A cell more than two error bounds above that minimum surely has a lower
+    # neighbour; the filter ignores clip edges, so cells on an edge always go to the test.
     rmin = np.minimum(es[:-2], es[1:-1])
     np.minimum(rmin, es[2:], out=rmin)
     m3 = np.minimum(rmin[:, :-2], rmin[:, 1:-1])
     np.minimum(m3, rmin[:, 2:], out=m3)
-    ok = np.equal(centre, m3)
-    ok &= cand
-    row_edge = row_info[2][r0:r1]
-    edge_r = np.flatnonzero(row_edge)
-    edge_c = np.flatnonzero(col_info[2])
-    ok[edge_r, :] = False
-    ok[:, edge_c] = False
-    r, c = np.divmod(np.flatnonzero(ok), nc)
-    # Candidates on edge rows, then on edge columns (minus those already on an edge row).
-    er, ec = np.nonzero(cand[edge_r, :])
-    er = edge_r[er]
-    cr, cc = np.nonzero(cand[:, edge_c])
-    cc = edge_c[cc]
-    not_edge_row = ~row_edge[cr]
-    r2 = np.concatenate([er, cr[not_edge_row]]) + r0
-    c2 = np.concatenate([ec, cc[not_edge_row]])
-    ok2 = _exact_minimum_test(eflat, width, r2, c2, row_info, col_info)
-    return np.concatenate([r + r0, r2[ok2]]), np.concatenate([c, c2[ok2]])
+    np.subtract(centre, m3, out=m3)
+    # fl(c − m) ≤ (c − m)(1 + u): a float excess above 2·δ·(1 + 1e-3) proves the real one.
+    keep = m3 <= _round_up(dt, 2.0 * delta_max * (1.0 + 1e-3))
+    keep &= cand
+    edge_r = np.flatnonzero(ctx.row_info[2][r0:r1])
+    edge_c = np.flatnonzero(ctx.col_info[2])
+    keep[edge_r] |= cand[edge_r]
+    keep[:, edge_c] |= cand[:, edge_c]
+    r, c = np.divmod(np.flatnonzero(keep), nc)
+    r += r0
+    ok = _certified_test(eflat, width, r, c, ctx)
+    return r[ok], c[ok]
 
 
-def _exact_minimum_test(
-    eflat: np.ndarray,
-    width: int,
-    r: np.ndarray,
-    c: np.ndarray,
-    row_info: tuple[np.ndarray, np.ndarray, np.ndarray],
-    col_info: tuple[np.ndarray, np.ndarray, np.ndarray],
+def _round_up(dt: type, value: float) -> np.floating:
+    """The smallest value of type ``dt`` that is ≥ ``value``."""
+    v = dt(value)
+    return v if float(v) >= value else np.nextafter(v, dt(np.inf))
+
+
+def _certified_test(
+    eflat: np.ndarray, width: int, r: np.ndarray, c: np.ndarray, ctx: _TileContext
 ) -> np.ndarray:
-    """Minimum test of interior cells (r, c) against the neighbours that exist."""
+    """Minimum and threshold test of interior cells (r, c), decided on the float64
+    reference value (:func:`motiongraph.build.decisions.certify_minima`)."""
     base = (r + 1) * width + (c + 1)
-    centre = eflat[base]
-    ok = np.ones(r.size, dtype=bool)
-    row_exists = {-1: row_info[0][r], 0: True, 1: row_info[1][r]}
-    col_exists = {-1: col_info[0][c], 0: True, 1: col_info[1][c]}
-    for dr, dc in _NEIGHBOUR_OFFSETS:
-        exists = row_exists[dr] & col_exists[dc]
-        ok &= (centre <= eflat[base + dr * width + dc]) | ~exists
-    return ok
+    centre = eflat[base].astype(np.float64)
+    neigh = np.empty((r.size, len(_NEIGHBOUR_OFFSETS)))
+    exists = np.empty((r.size, len(_NEIGHBOUR_OFFSETS)), dtype=bool)
+    row_exists = {-1: ctx.row_info[0][r], 0: True, 1: ctx.row_info[1][r]}
+    col_exists = {-1: ctx.col_info[0][c], 0: True, 1: ctx.col_info[1][c]}
+    for k, (dr, dc) in enumerate(_NEIGHBOUR_OFFSETS):
+        exists[:, k] = row_exists[dr] & col_exists[dc]
+        neigh[:, k] = eflat[base + dr * width + dc]
+    delta = ctx.kappa * (ctx.h3_rows[r] + ctx.h3_cols[c]) + ctx.tau
+    return certify_minima(
+        centre,
+        neigh,
+        exists,
+        delta,
+        ctx.threshold_half,
+        r + ctx.i0,
+        c + ctx.j0,
+        _NEIGHBOUR_OFFSETS,
+        ctx.reference,
+    )
 
 
 def _tile_is_empty(
@@ -407,12 +478,22 @@ def _tile_is_empty(
     return False
 
 
+def _neighbourhood_max(h: np.ndarray) -> np.ndarray:
+    """``max(h[i − 1], h[i], h[i + 1])`` per index (the ends use the neighbours they have)."""
+    out = h.copy()
+    if h.size > 1:
+        np.maximum(out[1:], h[:-1], out=out[1:])
+        np.maximum(out[:-1], h[1:], out=out[:-1])
+    return out
+
+
 def _descend(f: WindowFeatures, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Steepest descent over full-resolution neighbours to a local minimum, vectorised.
 
-    Each step evaluates the 3×3 neighbourhood of every active pair as batched 3×3 matrix
-    products in ``f.dtype`` (the same closed form as the scan), and moves to the lowest
-    neighbour if it is strictly lower than the centre. Returns the end points.
+    Each step evaluates the 3×3 neighbourhood of every active pair with the float64
+    reference (:func:`motiongraph.build.decisions.reference_half_distance`), so the path
+    does not depend on BLAS, and moves to the lowest neighbour (the first in row-major order
+    on a tie) if it is strictly lower than the centre. Returns the end points.
     """
     a = a.astype(np.int64, copy=True)
     b = b.astype(np.int64, copy=True)
@@ -434,23 +515,18 @@ def _descend(f: WindowFeatures, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarra
 
 
 def _neighbourhood(f: WindowFeatures, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``D/2`` on the 3×3 neighbourhoods of pairs (a, b), shape (P, 3, 3); +inf where a
-    neighbour does not exist (outside the clip of the centre along that axis)."""
-    n_pts = f.n_points
+    """Reference ``D/2`` on the 3×3 neighbourhoods of pairs (a, b), shape (P, 3, 3); +inf
+    where a neighbour does not exist (outside the clip of the centre along that axis)."""
     offsets = np.arange(-1, 2)
     rows = np.clip(a[:, None] + offsets, 0, f.n_windows - 1)
     cols = np.clip(b[:, None] + offsets, 0, f.n_windows - 1)
     row_ok = (rows == a[:, None] + offsets) & (f.window_clip[rows] == f.window_clip[a, None])
     col_ok = (cols == b[:, None] + offsets) & (f.window_clip[cols] == f.window_clip[b, None])
-    xr, xc = f.xz[rows], f.xz[cols]  # (P, 3, 2L)
-    xc_t = xc.transpose(0, 2, 1)
-    cos_term = xr @ xc_t
-    sin_term = xr[..., :n_pts] @ xc_t[:, n_pts:] - xr[..., n_pts:] @ xc_t[:, :n_pts]
-    half = (f.xz_sq + f.y_sq) * 0.5
-    e = half[rows][:, :, None] + half[cols][:, None, :] - f.y[rows] @ f.y[cols].transpose(0, 2, 1)
-    e -= np.sqrt(cos_term * cos_term + sin_term * sin_term)
-    np.maximum(e, 0.0, out=e)
-    e[~(row_ok[:, :, None] & col_ok[:, None, :])] = np.inf
+    ok = row_ok[:, :, None] & col_ok[:, None, :]
+    rr = np.broadcast_to(rows[:, :, None], ok.shape)
+    cc = np.broadcast_to(cols[:, None, :], ok.shape)
+    e = np.full(ok.shape, np.inf)
+    e[ok] = reference_half_distance(f, rr[ok], cc[ok])
     return e
 
 
