@@ -53,13 +53,26 @@ class ClipSpec:
     fps: float | None = None
 
 
-def read_manifest(path: str | os.PathLike[str]) -> list[ClipSpec]:
+def read_manifest(
+    path: str | os.PathLike[str], allow_outside: bool = False
+) -> list[ClipSpec]:
     """Read a clip manifest.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The ``.toml`` manifest.
+    allow_outside : bool
+        Let clip and skeleton paths leave the manifest's folder (absolute paths, ``..``,
+        symbolic links that point elsewhere). By default they must resolve inside it, so
+        that a manifest from elsewhere cannot make the build read arbitrary files.
 
     Raises
     ------
     FormatError
-        Malformed TOML, missing keys, wrong types, or files that do not exist.
+        Malformed TOML, missing keys, wrong types, files that do not exist, paths outside
+        the manifest's folder, or files that are not ``.amc``/``.bvh`` clips or an ``.asf``
+        skeleton. The message quotes the path as written, never the file's content.
     """
     p = Path(path)
     try:
@@ -77,6 +90,9 @@ def read_manifest(path: str | os.PathLike[str]) -> list[ClipSpec]:
     skeleton = data.get("skeleton")
     if skeleton is not None and not isinstance(skeleton, str):
         raise FormatError(p, None, "skeleton = \"FILE.asf\"", repr(skeleton))
+    asf = None
+    if skeleton:
+        asf = _member(p, base, skeleton, (".asf",), "the skeleton", allow_outside)
     fps = data.get("fps")
     if fps is not None and (not isinstance(fps, (int, float)) or fps <= 0):
         raise FormatError(p, None, "fps = a positive number", repr(fps))
@@ -88,9 +104,7 @@ def read_manifest(path: str | os.PathLike[str]) -> list[ClipSpec]:
         where = f"clip {k}"
         if not isinstance(entry, dict) or not isinstance(entry.get("file"), str):
             raise FormatError(p, None, f"file = \"...\" in {where}", repr(entry)[:60])
-        file = base / entry["file"]
-        if not file.is_file():
-            raise FormatError(p, None, f"an existing file for {where}", str(file))
+        file = _member(p, base, entry["file"], (".amc", ".bvh"), where, allow_outside)
         label = entry.get("label", "motion")
         if not isinstance(label, str) or not label:
             raise FormatError(p, None, f"label = \"NAME\" in {where}", repr(label))
@@ -106,8 +120,45 @@ def read_manifest(path: str | os.PathLike[str]) -> list[ClipSpec]:
                 label=label,
                 first=first,
                 last=last,
-                asf=(base / skeleton) if skeleton else None,
+                asf=asf,
                 fps=float(fps) if fps else None,
             )
         )
     return out
+
+
+def _member(
+    manifest: Path,
+    base: Path,
+    name: str,
+    suffixes: tuple[str, ...],
+    what: str,
+    allow_outside: bool,
+) -> Path:
+    """The file ``name`` of the manifest (relative to ``base``), checked before any read.
+
+    Raises
+    ------
+    FormatError
+        Not one of ``suffixes``, outside ``base`` (unless ``allow_outside``), or missing.
+    """
+    file = base / name
+    if file.suffix.lower() not in suffixes:
+        raise FormatError(
+            manifest, None, f"a {' or '.join(suffixes)} file for {what}", repr(name)
+        )
+    if not allow_outside:
+        try:
+            inside = file.resolve().is_relative_to(base.resolve())
+        except (OSError, RuntimeError):  # a symlink loop, an unreadable folder
+            inside = False
+        if not inside:
+            raise FormatError(
+                manifest, None,
+                f"a path inside the manifest's folder for {what} "
+                "(mgbuild --allow-outside-paths lifts this)",
+                repr(name),
+            )
+    if not file.is_file():
+        raise FormatError(manifest, None, f"an existing file for {what}", str(file))
+    return file

@@ -162,13 +162,27 @@ def summarise(
 
 
 def specs_from_paths(
-    paths: Sequence[str | os.PathLike[str]], asf: str | os.PathLike[str] | None, fps: float | None
+    paths: Sequence[str | os.PathLike[str]],
+    asf: str | os.PathLike[str] | None,
+    fps: float | None,
+    allow_outside: bool = False,
 ) -> list[ClipSpec]:
-    """Clip specs from files, folders (their .amc and .bvh files) and manifests (.toml)."""
+    """Clip specs from files, folders (their .amc and .bvh files) and manifests (.toml).
+
+    ``allow_outside`` lets manifests name files outside their own folder
+    (:func:`motiongraph.build.manifest.read_manifest`).
+
+    Raises
+    ------
+    FormatError
+        A missing path, a file that is not a clip, manifest or (for ``asf``) a skeleton.
+    """
     from motiongraph.build.manifest import read_manifest
     from motiongraph.core.errors import FormatError
     from motiongraph.mocap.asf import asf_path_for
 
+    if asf is not None and Path(asf).suffix.lower() != ".asf":
+        raise FormatError(asf, None, "an .asf skeleton for --asf", f"'{Path(asf).suffix}'")
     out: list[ClipSpec] = []
     for raw in paths:
         p = Path(raw)
@@ -179,7 +193,7 @@ def specs_from_paths(
             if not files:
                 raise FormatError(p, None, "a folder with .amc or .bvh files", "none in it")
         elif p.suffix.lower() == ".toml":
-            out.extend(read_manifest(p))
+            out.extend(read_manifest(p, allow_outside))
             continue
         elif p.is_file():
             files = [p]

@@ -8,13 +8,33 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from motiongraph.cli.common import run_cli
+from motiongraph.cli.common import ToolParser, bounded_float, bounded_int, run_cli
 from motiongraph.core.errors import BuildError
+
+#: Ranges of mgbuild's numeric options: wide enough for any real capture, narrow enough that
+#: the build's arrays stay bounded and its arithmetic finite.
+GRAPH_FPS_RANGE_HZ = (1.0, 240.0)
+CLIP_FPS_RANGE_HZ = (1.0, 1000.0)
+WINDOW_RANGE_S = (0.01, 10.0)
+DISTANCE_MAX_M = 10.0
+WEIGHT_MAX = 1000.0
+BRIDGES_MAX = 1000
+STRIDE_MAX = 64
+
+_weight = bounded_float(0.0, WEIGHT_MAX)
+
+
+def joint_weight(text: str) -> tuple[str, float]:
+    """An argparse type: ``NAME=W`` with W a weight from 0 to :data:`WEIGHT_MAX`."""
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=WEIGHT, found {text[:40]!r}")
+    return name, _weight(value)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of mgbuild."""
-    p = argparse.ArgumentParser(
+    """The argument parser of mgbuild; every numeric option is range-checked here."""
+    p = ToolParser(
         prog="mgbuild",
         description="Build a motion graph from ASF/AMC or BVH clips and bake it to a graph file.",
     )
@@ -25,26 +45,34 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("-o", "--output", default="graph.bin", help="graph file (default graph.bin)")
     p.add_argument("--asf", help="skeleton for AMC clips (default: the .asf beside them)")
-    p.add_argument("--amc-fps", type=float, default=None, help="rate of AMC clips (default 120)")
-    p.add_argument("--fps", type=float, default=30.0, help="graph frame rate, Hz (default 30)")
-    p.add_argument("--window", type=float, default=1 / 3,
+    p.add_argument("--amc-fps", type=bounded_float(*CLIP_FPS_RANGE_HZ, "Hz"), default=None,
+                   help="rate of AMC clips (default 120)")
+    p.add_argument("--fps", type=bounded_float(*GRAPH_FPS_RANGE_HZ, "Hz"), default=30.0,
+                   help="graph frame rate, Hz (default 30)")
+    p.add_argument("--window", type=bounded_float(*WINDOW_RANGE_S, "seconds"), default=1 / 3,
                    help="transition window and blend length, seconds (default 1/3)")
-    p.add_argument("--threshold", type=float, default=None,
+    p.add_argument("--threshold", type=bounded_float(0.0, DISTANCE_MAX_M, "metres",
+                                                     lo_open=True), default=None,
                    help="absolute threshold: RMS point distance in metres (e.g. 0.05)")
-    p.add_argument("--threshold-percentile", type=float, default=2.0,
+    p.add_argument("--threshold-percentile",
+                   type=bounded_float(0.0, 100.0, lo_open=True, hi_open=True), default=2.0,
                    help="relative threshold: this percentile of random pair distances "
                    "(default 2)")
-    p.add_argument("--joint-weight", action="append", default=[], metavar="NAME=W",
-                   help="weight of one joint in the distance (repeatable)")
-    p.add_argument("--low-weight", type=float, default=0.1,
+    p.add_argument("--joint-weight", type=joint_weight, action="append", default=[],
+                   metavar="NAME=W", help="weight of one joint in the distance (repeatable)")
+    p.add_argument("--low-weight", type=_weight, default=0.1,
                    help="weight of hands, wrists and fingers (default 0.1)")
-    p.add_argument("--bridges", type=int, default=6,
+    p.add_argument("--bridges", type=bounded_int(0, BRIDGES_MAX), default=6,
                    help="best transitions kept between each pair of labels even above the "
                    "threshold (default 6; 0 turns them off)")
-    p.add_argument("--bridge-max", type=float, default=0.12,
+    p.add_argument("--bridge-max", type=bounded_float(0.0, DISTANCE_MAX_M, "metres",
+                                                      lo_open=True), default=0.12,
                    help="worst RMS distance of a bridge transition, metres (default 0.12)")
-    p.add_argument("--coarse", type=int, default=1, metavar="STRIDE",
+    p.add_argument("--coarse", type=bounded_int(1, STRIDE_MAX), default=1, metavar="STRIDE",
                    help="coarse-to-fine search with this stride (default 1: exhaustive)")
+    p.add_argument("--allow-outside-paths", action="store_true",
+                   help="let a manifest name clips and skeletons outside its own folder "
+                   "(absolute paths, '..')")
     p.add_argument("--report", metavar="PNG", help="write a report plot (needs matplotlib)")
     p.add_argument("--report-clips", nargs=2, metavar=("A", "B"),
                    help="clip names whose distance image the report shows (default: all)")
@@ -56,25 +84,6 @@ def _params(args: argparse.Namespace):
     from motiongraph.build.pipeline import BuildParams
     from motiongraph.build.transitions import TransitionParams
 
-    weights = {}
-    for item in args.joint_weight:
-        name, sep, value = item.partition("=")
-        try:
-            weights[name] = float(value)
-        except ValueError:
-            sep = ""
-        if not sep or not name:
-            raise BuildError(f"--joint-weight expects NAME=WEIGHT, found '{item}'")
-    if not args.fps > 0:
-        raise BuildError(f"--fps must be positive, found {args.fps}")
-    if not args.window > 0:
-        raise BuildError(f"--window must be positive (seconds), found {args.window}")
-    if args.threshold is not None and not args.threshold > 0:
-        raise BuildError(f"--threshold must be positive (metres), found {args.threshold}")
-    if not 0 < args.threshold_percentile < 100:
-        raise BuildError("--threshold-percentile must be between 0 and 100")
-    if args.coarse < 1:
-        raise BuildError("--coarse must be 1 or more")
     return BuildParams(
         fps=args.fps,
         transitions=TransitionParams(
@@ -82,9 +91,9 @@ def _params(args: argparse.Namespace):
             threshold_m=args.threshold,
             threshold_percentile=args.threshold_percentile,
             low_weight=args.low_weight,
-            joint_weights=weights,
+            joint_weights=dict(args.joint_weight),
             stride=args.coarse,
-            bridges_per_pair=max(0, args.bridges),
+            bridges_per_pair=args.bridges,
             bridge_max_m=args.bridge_max,
         ),
     )
@@ -98,7 +107,7 @@ def _main(argv: Sequence[str] | None) -> int:
 
     params = _params(args)
     clips = args.clips or [str(default_manifest())]
-    specs = specs_from_paths(clips, args.asf, args.amc_fps)
+    specs = specs_from_paths(clips, args.asf, args.amc_fps, args.allow_outside_paths)
     if args.report_clips:
         names = [sp.path.stem for sp in specs]
         for name in args.report_clips:

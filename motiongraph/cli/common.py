@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 from collections.abc import Callable, Sequence
+from typing import NoReturn
 
 from motiongraph.core.errors import MotionGraphError
 
@@ -67,36 +69,146 @@ def run_cli(
     return 0 if code is None else int(code)
 
 
+#: Range of the ``--turn-assist`` rate of mgplay and mgsynth, degrees per second.
+TURN_ASSIST_RANGE_DEG_S = (0.0, 720.0)
+
+
 def check_turn_assist(deg_s: float) -> float:
-    """The ``--turn-assist`` rate (degrees per second) of mgplay and mgsynth, checked.
+    """The ``--turn-assist`` rate (degrees per second) of mgplay, checked.
 
     Raises
     ------
     MotionGraphError
-        Outside 0 to 720.
+        Outside :data:`TURN_ASSIST_RANGE_DEG_S`, or NaN.
     """
-    if not 0.0 <= deg_s <= 720.0:
+    lo, hi = TURN_ASSIST_RANGE_DEG_S
+    if not lo <= deg_s <= hi:
         raise MotionGraphError(
             f"--turn-assist expects 0 to 720 degrees per second, found {deg_s:g}"
         )
     return deg_s
 
 
-def positive_number(text: str) -> float:
-    """An argparse type: a finite number above 0.
+class ToolParser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line on stderr and exit status 2.
 
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        Not a number, not above 0, or not finite.
+    ``prog: error: argument --fps: expected ..., found 'inf' (see --help)``: the usage
+    summary that argparse prints first is left out, so the error is the whole message.
     """
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}") from None
-    if not 0 < value < float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}")
-    return value
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``message`` as one line and exit with :data:`EXIT_BAD_INPUT`."""
+        one_line = " ".join(message.split())
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {one_line} (see --help)\n")
+
+
+# Longest option text quoted back in a message: a pasted megabyte stays one short line.
+_QUOTE_MAX = 40
+
+
+def _quoted(text: str) -> str:
+    return repr(text if len(text) <= _QUOTE_MAX else text[:_QUOTE_MAX] + "…")
+
+
+def _num(x: float) -> str:
+    return str(x) if isinstance(x, int) else f"{x:g}"
+
+
+def _range_text(lo: float, hi: float, lo_open: bool, hi_open: bool, unit: str) -> str:
+    lo_s, hi_s = _num(lo), _num(hi)
+    if math.isinf(hi):
+        span = f"above {lo_s}" if lo_open else f"of at least {lo_s}"
+    elif lo_open or hi_open:
+        start = f"above {lo_s}" if lo_open else f"of at least {lo_s}"
+        end = f"below {hi_s}" if hi_open else f"at most {hi_s}"
+        span = f"{start} and {end}"
+    else:
+        span = f"from {lo_s} to {hi_s}"
+    return f"{span}{' ' + unit if unit else ''}"
+
+
+def bounded_float(
+    lo: float,
+    hi: float,
+    unit: str = "",
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> Callable[[str], float]:
+    """An argparse type: a finite number in ``[lo, hi]`` (ends excluded when ``*_open``).
+
+    Parameters
+    ----------
+    lo, hi : float
+        The range; ``hi`` may be ``math.inf`` (then any finite number above ``lo``).
+    unit : str
+        Unit named in the message (``"Hz"``, ``"seconds"``, ``"metres"``).
+    lo_open, hi_open : bool
+        Exclude that end.
+
+    Returns
+    -------
+    callable(str) -> float
+        Raises ``argparse.ArgumentTypeError`` (one line, naming the range) on NaN, an
+        infinity, a value outside the range or text that is not a number.
+
+    Examples
+    --------
+    >>> fps = bounded_float(1.0, 1000.0, "Hz")
+    >>> fps("30")
+    30.0
+    """
+    expected = f"expected a number {_range_text(lo, hi, lo_open, hi_open, unit)}"
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{expected}, found {_quoted(text)}") from None
+        ok = (
+            math.isfinite(value)
+            and (value > lo if lo_open else value >= lo)
+            and (value < hi if hi_open else value <= hi)
+        )
+        if not ok:
+            raise argparse.ArgumentTypeError(f"{expected}, found {_quoted(text)}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+def bounded_int(lo: int, hi: int, unit: str = "") -> Callable[[str], int]:
+    """An argparse type: a whole number from ``lo`` to ``hi`` inclusive.
+
+    Returns
+    -------
+    callable(str) -> int
+        Raises ``argparse.ArgumentTypeError`` (one line) on text that is not a whole
+        number (also one of thousands of digits) or is outside the range.
+    """
+    expected = f"expected a whole number {_range_text(lo, hi, False, False, unit)}"
+    # More digits than the bounds have cannot be in range: refused before int() parses them.
+    max_digits = max(len(str(lo)), len(str(hi))) + 1
+
+    def parse(text: str) -> int:
+        stripped = text.strip()
+        if len(stripped) > max_digits:
+            raise argparse.ArgumentTypeError(f"{expected}, found {_quoted(text)}")
+        try:
+            value = int(stripped)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{expected}, found {_quoted(text)}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{expected}, found {_quoted(text)}")
+        return value
+
+    parse.__name__ = "whole number"
+    return parse
+
+
+#: An argparse type: a finite number above 0.
+positive_number = bounded_float(0.0, math.inf, lo_open=True)
 
 
 def window_size(text: str) -> tuple[int, int]:

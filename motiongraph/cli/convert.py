@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from motiongraph.cli.common import positive_number, run_cli
+from motiongraph.cli.common import ToolParser, bounded_float, bounded_int, run_cli
 from motiongraph.core import conventions
 from motiongraph.core.errors import FormatError, MotionGraphError
 from motiongraph.core.motion import Motion, RawChannels
@@ -42,15 +42,16 @@ class UsageError(MotionGraphError):
     """A command line that names files that cannot be used together."""
 
 
-def _precision(text: str) -> int:
-    if not text.isdigit() or not 0 <= int(text) <= 15:
-        raise argparse.ArgumentTypeError(f"expected a whole number 0 to 15, found {text!r}")
-    return int(text)
+#: Ranges of the numeric options. Lengths stay within a factor 1000 of the input's, so
+#: every number written is finite and reads back.
+FPS_RANGE_HZ = (1.0, 1000.0)
+SCALE_RANGE = (1e-3, 1e3)
+BVH_UNIT_RANGE_M = (1e-4, 10.0)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of mgconvert."""
-    p = argparse.ArgumentParser(
+    p = ToolParser(
         prog=PROG,
         description="Convert motion capture between ASF/AMC and BVH (the output's "
         "extension picks the format); optionally resample and rescale.",
@@ -61,16 +62,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output .bvh, or .amc (the .asf is written beside it)")
     p.add_argument("--asf", metavar="SKELETON.asf",
                    help="skeleton of an AMC input (default: the one .asf beside it)")
-    p.add_argument("--fps", type=positive_number, help="resample to this frame rate (Hz)")
-    p.add_argument("--scale", type=positive_number, default=1.0,
+    fps = bounded_float(*FPS_RANGE_HZ, "Hz")
+    p.add_argument("--fps", type=fps, help="resample to this frame rate (Hz)")
+    p.add_argument("--scale", type=bounded_float(*SCALE_RANGE), default=1.0,
                    help="multiply all lengths and positions by this factor (default 1)")
-    p.add_argument("--amc-fps", type=positive_number, default=CMU_FPS,
+    p.add_argument("--amc-fps", type=fps, default=CMU_FPS,
                    help=f"frame rate of an AMC input, which does not store one "
                    f"(default {CMU_FPS:g}, CMU's)")
-    p.add_argument("--bvh-unit-m", type=positive_number, default=conventions.BVH_DEFAULT_UNIT_M,
+    p.add_argument("--bvh-unit-m", type=bounded_float(*BVH_UNIT_RANGE_M, "metres"),
+                   default=conventions.BVH_DEFAULT_UNIT_M,
                    help="metres per BVH length unit, for BVH input and output "
                    "(default 0.01: centimetres)")
-    p.add_argument("--precision", type=_precision, default=6,
+    p.add_argument("--precision", type=bounded_int(0, 15), default=6,
                    help="digits after the decimal point in the output (default 6)")
     return p
 

@@ -8,13 +8,13 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from motiongraph.cli.common import run_cli
+from motiongraph.cli.common import ToolParser, run_cli
 from motiongraph.core.errors import MotionGraphError
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of mginfo."""
-    p = argparse.ArgumentParser(prog="mginfo", description="Summarise a motion graph file.")
+    p = ToolParser(prog="mginfo", description="Summarise a motion graph file.")
     p.add_argument("graph", help="graph file written by mgbuild")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
     p.add_argument("--graphml", metavar="OUT",

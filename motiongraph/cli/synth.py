@@ -6,22 +6,35 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from motiongraph.cli.common import check_turn_assist, run_cli
-from motiongraph.core.errors import MotionGraphError
+from motiongraph.cli.common import (
+    TURN_ASSIST_RANGE_DEG_S,
+    ToolParser,
+    bounded_float,
+    bounded_int,
+    run_cli,
+)
+
+#: Longest random walk, seconds (a day).
+RANDOM_MAX_S = 24 * 3600.0
+#: Largest seed (NumPy seeds are non-negative).
+SEED_MAX = 2**63 - 1
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of mgsynth."""
-    p = argparse.ArgumentParser(
+    p = ToolParser(
         prog="mgsynth", description="Synthesise motion from a motion graph and export it."
     )
     p.add_argument("graph", help="graph file written by mgbuild")
     mode = p.add_mutually_exclusive_group(required=True)
-    mode.add_argument("--random", type=float, metavar="SECONDS",
-                      help="a seeded random walk of this length")
+    mode.add_argument("--random", type=bounded_float(0.0, RANDOM_MAX_S, "seconds",
+                                                     lo_open=True),
+                      metavar="SECONDS", help="a seeded random walk of this length")
     mode.add_argument("--path", help='follow a polyline: JSON {"points": [[x, z], ...]}')
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--turn-assist", type=float, default=90.0, metavar="DEG_PER_S",
+    p.add_argument("--seed", type=bounded_int(0, SEED_MAX), default=0,
+                   help="random seed (default 0)")
+    turn_rate = bounded_float(*TURN_ASSIST_RANGE_DEG_S, "degrees per second")
+    p.add_argument("--turn-assist", type=turn_rate, default=90.0, metavar="DEG_PER_S",
                    help="with --path: extra turn toward the path, at most this rate on top of "
                         "the graph's motion (default 90; 0 plays Kovar's pure graph walk)")
     p.add_argument("-o", "--output", required=True, help="output .bvh or .amc")
@@ -37,8 +50,6 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.random is not None:
         from motiongraph.runtime.playback import play_walk, random_walk
 
-        if not 0 < args.random <= 24 * 3600:
-            raise MotionGraphError("--random expects seconds between 0 and 86400")
         edges = random_walk(graph, args.random, seed=args.seed)
         motion, _ = play_walk(graph, edges)
         n = round(args.random * graph.fps) + 1
@@ -49,8 +60,7 @@ def _main(argv: Sequence[str] | None) -> int:
         from motiongraph.sim.pathfollow import follow_path, load_path
 
         points = load_path(args.path)
-        rate = check_turn_assist(args.turn_assist)
-        motion, info = follow_path(graph, points, assist=AssistParams(rate))
+        motion, info = follow_path(graph, points, assist=AssistParams(args.turn_assist))
         summary = (f"followed {len(points)} points: RMS error {info['rms_m']:.2f} m, "
                    f"max {info['max_m']:.2f} m")
     files = save_motion(args.output, motion)
