@@ -21,6 +21,7 @@ from motiongraph.build.bake import bake
 from motiongraph.build.clipset import ClipSet, load_clipset
 from motiongraph.build.manifest import ClipSpec
 from motiongraph.build.structure import GraphStructure, build_structure, prune, strongly_connected
+from motiongraph.build.target import claim_target
 from motiongraph.build.transitions import TransitionParams, TransitionSearch, find_transitions
 from motiongraph.core.errors import BuildError
 from motiongraph.core.graphfile import write_graph_file
@@ -77,8 +78,24 @@ def build(
     Raises
     ------
     BuildError, FormatError
-        With a message that names the fix; nothing is written then.
+        With a message that names the fix; nothing is written then. Also when another
+        build is writing ``output`` (:func:`motiongraph.build.target.claim_target`, which
+        removes temp files of killed builds of ``output`` first).
     """
+    if output is None:
+        return _run(specs, params, None, progress)
+    with claim_target(output) as removed:
+        for tmp in removed:
+            log.warning("removed %s, left by a build of %s that was killed", tmp.name, output)
+        return _run(specs, params, output, progress)
+
+
+def _run(
+    specs: Sequence[ClipSpec],
+    params: BuildParams,
+    output: str | os.PathLike[str] | None,
+    progress: ProgressFactory | None,
+) -> BuildResult:
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     k = params.transitions.window_frames(params.fps)

@@ -8,7 +8,13 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from motiongraph.cli.common import ToolParser, bounded_float, bounded_int, run_cli
+from motiongraph.cli.common import (
+    ToolParser,
+    bounded_float,
+    bounded_int,
+    check_output_path,
+    run_cli,
+)
 from motiongraph.core.errors import BuildError
 
 #: Ranges of mgbuild's numeric options: wide enough for any real capture, narrow enough that
@@ -106,6 +112,8 @@ def _main(argv: Sequence[str] | None) -> int:
     from motiongraph.build.progress import ProgressBars
 
     params = _params(args)
+    if args.report:
+        check_output_path(args.report, "--report")
     clips = args.clips or [str(default_manifest())]
     specs = specs_from_paths(clips, args.asf, args.amc_fps, args.allow_outside_paths)
     if args.report_clips:

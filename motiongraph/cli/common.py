@@ -5,8 +5,11 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+import os
+import re
 import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import NoReturn
 
 from motiongraph.core.errors import MotionGraphError
@@ -51,9 +54,7 @@ def run_cli(
     except BrokenPipeError:
         return 0
     except OSError as exc:
-        name = exc.filename if exc.filename is not None else ""
-        where = f"{name}: " if name else ""
-        print(f"{prog}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        print(f"{prog}: error: {os_error_text(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception as exc:  # one line for users; the traceback only on request
         import os
@@ -71,6 +72,48 @@ def run_cli(
 
 #: Range of the ``--turn-assist`` rate of mgplay and mgsynth, degrees per second.
 TURN_ASSIST_RANGE_DEG_S = (0.0, 720.0)
+
+
+# The name of a temporary file of motiongraph.core.atomic.atomic_open: ".NAME.XXXXXXXX.tmp".
+_TEMP_NAME = re.compile(r"\.(?P<target>.+)\.[a-z0-9_]{8}\.tmp")
+
+
+def os_error_text(exc: OSError) -> str:
+    """One line for an OSError that names the file the user gave, never a temp file.
+
+    An error on the temporary file of an atomic write (``.out.bvh.k2j4x9qz.tmp``) is
+    reported on its target (``out.bvh: cannot write: ...``).
+
+    Examples
+    --------
+    >>> os_error_text(FileNotFoundError(2, "No such file or directory", "/x/.g.bin.ab12cd34.tmp"))
+    '/x/g.bin: cannot write: No such file or directory'
+    """
+    reason = exc.strerror or str(exc)
+    if exc.filename is None:
+        return reason
+    name = os.fsdecode(exc.filename)
+    head, tail = os.path.split(name)
+    temp = _TEMP_NAME.fullmatch(tail)
+    if temp:
+        return f"{os.path.join(head, temp['target'])}: cannot write: {reason}"
+    return f"{name}: {reason}"
+
+
+def check_output_path(path: str | os.PathLike[str], option: str) -> Path:
+    """An output file path checked before any work: not a folder, in an existing folder.
+
+    Raises
+    ------
+    MotionGraphError
+        The path is a folder, or its folder does not exist (the message names ``option``).
+    """
+    out = Path(path)
+    if out.is_dir():
+        raise MotionGraphError(f"{option} {out}: is a folder; give a file name")
+    if not out.parent.is_dir():
+        raise MotionGraphError(f"{option} {out}: the folder {out.parent} does not exist")
+    return out
 
 
 def check_turn_assist(deg_s: float) -> float:

@@ -6,10 +6,8 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 
-from motiongraph.cli.common import ToolParser, run_cli
-from motiongraph.core.errors import MotionGraphError
+from motiongraph.cli.common import ToolParser, check_output_path, run_cli
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -42,7 +40,7 @@ def graph_summary(path: str, graphml: str | None = None) -> dict:
     from motiongraph.runtime.graph import MotionGraph
 
     if graphml is not None:
-        _check_output(Path(graphml))
+        check_output_path(graphml, "--graphml")
     g = MotionGraph.load(path)
     nxg = to_networkx(g)
     if graphml is not None:
@@ -69,14 +67,6 @@ def graph_summary(path: str, graphml: str | None = None) -> dict:
         "sources": [{"file": c["source"], "sha256": c["sha256"]} for c in g.meta["clips"]],
         "label_reachability": label_reachability(nxg, g.labels),
     }
-
-
-def _check_output(out: Path) -> None:
-    """Refuse an output path that cannot be written, before any work is done."""
-    if out.is_dir():
-        raise MotionGraphError(f"--graphml {out}: is a folder; give a file name")
-    if not out.parent.is_dir():
-        raise MotionGraphError(f"--graphml {out}: the folder {out.parent} does not exist")
 
 
 def _main(argv: Sequence[str] | None) -> int:

@@ -234,3 +234,45 @@ def test_malformed_input_in_a_fresh_process_prints_one_line_no_traceback(tmp_pat
     assert lines[0].startswith("mgconvert: error: ")
     assert "Traceback" not in r.stderr
     _assert_nothing_written(tmp_path, out)
+
+
+BAD_OPTIONS = [
+    ("--fps", "1e300"), ("--fps", "inf"), ("--fps", "nan"), ("--fps", "0"), ("--fps", "-30"),
+    ("--fps", "1001"),
+    ("--bvh-unit-m", "1e300"), ("--bvh-unit-m", "nan"), ("--bvh-unit-m", "0"),
+    ("--bvh-unit-m", "-0.01"), ("--bvh-unit-m", "1e-300"),
+    ("--scale", "1e300"), ("--scale", "nan"), ("--scale", "0"), ("--scale", "-1"),
+    ("--scale", "1e-300"), ("--scale", "inf"),
+    ("--amc-fps", "-1"), ("--amc-fps", "nan"), ("--amc-fps", "inf"), ("--amc-fps", "1e6"),
+    ("--precision", "-1"), ("--precision", "16"), ("--precision", "1.5"),
+    ("--precision", "9" * 5000),
+]
+
+
+@pytest.mark.parametrize(("option", "value"), BAD_OPTIONS)
+def test_bad_numeric_option_is_refused_at_parse_time_in_one_line(tmp_path, capsys, option,
+                                                                 value):
+    out = tmp_path / "o.amc"
+    with pytest.raises(SystemExit) as exc:
+        main([str(BVH), "-o", str(out), f"{option}={value}"])
+    assert exc.value.code == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mgconvert: error: argument ")
+    assert option in lines[0] and len(lines[0]) < 200
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_ends_of_the_option_ranges_convert_and_read_back(tmp_path, capsys):
+    out = tmp_path / "big.amc"
+    assert main([str(BVH), "-o", str(out), "--bvh-unit-m", "10", "--scale", "1000",
+                 "--fps", "1", "--precision", "15"]) == 0
+    asf = read_asf(out.with_suffix(".asf"))
+    assert read_amc(out, asf).num_frames >= 1
+
+
+def test_a_write_error_names_the_output_not_its_temp_file(capsys):
+    # /proc refuses new files (also to root), so the atomic writer's mkstemp fails there.
+    assert main([str(BVH), "-o", "/proc/walk.amc"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mgconvert: error: /proc/walk.amc: cannot write")
+    assert ".tmp" not in err
