@@ -35,6 +35,7 @@ certain when they differ by more than ``δ_p + δ_q``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -138,7 +139,7 @@ def certify_minima(
     rows: np.ndarray,
     cols: np.ndarray,
     offsets: tuple[tuple[int, int], ...],
-    reference: object,
+    reference: Callable[[np.ndarray, np.ndarray], np.ndarray],
 ) -> np.ndarray:
     """Which candidate cells are local minima below the threshold, decided on ``R``.
 

@@ -26,9 +26,10 @@ from motiongraph.build.decisions import (
     half_norms,
     reference_half_distance,
 )
+from motiongraph.build.descent import descend
 from motiongraph.build.distance import check_band, in_band, pair_terms, translation
 from motiongraph.build.gemm import Operands, combine, gemms
-from motiongraph.build.windows import PAIR_CHUNK, WindowFeatures
+from motiongraph.build.windows import WindowFeatures
 
 log = logging.getLogger(__name__)
 
@@ -157,7 +158,7 @@ def find_local_minima(
     start = features.window_start if sel is None else features.window_start[sel]
     a, b = _scan_upper(features, sel, ops, clip, start, thr, band, tile_rc, excl, progress)
     if sel is not None:
-        a, b = _descend(features, sel[a], sel[b])
+        a, b = descend(features, sel[a], sel[b])
         swap = a > b
         a, b = np.where(swap, b, a), np.where(swap, a, b)
         keep = ~in_band(features.window_clip, features.window_start, a, b, band)
@@ -485,49 +486,6 @@ def _neighbourhood_max(h: np.ndarray) -> np.ndarray:
         np.maximum(out[1:], h[:-1], out=out[1:])
         np.maximum(out[:-1], h[1:], out=out[:-1])
     return out
-
-
-def _descend(f: WindowFeatures, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Steepest descent over full-resolution neighbours to a local minimum, vectorised.
-
-    Each step evaluates the 3×3 neighbourhood of every active pair with the float64
-    reference (:func:`motiongraph.build.decisions.reference_half_distance`), so the path
-    does not depend on BLAS, and moves to the lowest neighbour (the first in row-major order
-    on a tie) if it is strictly lower than the centre. Returns the end points.
-    """
-    a = a.astype(np.int64, copy=True)
-    b = b.astype(np.int64, copy=True)
-    active = np.arange(a.size)
-    # Each step strictly lowers the centre value, so this ends; the bound guards against a bug.
-    for _ in range(f.n_windows + 1):
-        if active.size == 0:
-            break
-        for lo in range(0, active.size, PAIR_CHUNK):
-            chunk = active[lo : lo + PAIR_CHUNK]
-            flat = _neighbourhood(f, a[chunk], b[chunk]).reshape(chunk.size, 9)
-            best = np.argmin(flat, axis=1)
-            moved = flat[np.arange(chunk.size), best] < flat[:, 4]
-            a[chunk[moved]] += best[moved] // 3 - 1
-            b[chunk[moved]] += best[moved] % 3 - 1
-            active[lo : lo + chunk.size] = np.where(moved, chunk, -1)
-        active = active[active >= 0]
-    return a, b
-
-
-def _neighbourhood(f: WindowFeatures, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Reference ``D/2`` on the 3×3 neighbourhoods of pairs (a, b), shape (P, 3, 3); +inf
-    where a neighbour does not exist (outside the clip of the centre along that axis)."""
-    offsets = np.arange(-1, 2)
-    rows = np.clip(a[:, None] + offsets, 0, f.n_windows - 1)
-    cols = np.clip(b[:, None] + offsets, 0, f.n_windows - 1)
-    row_ok = (rows == a[:, None] + offsets) & (f.window_clip[rows] == f.window_clip[a, None])
-    col_ok = (cols == b[:, None] + offsets) & (f.window_clip[cols] == f.window_clip[b, None])
-    ok = row_ok[:, :, None] & col_ok[:, None, :]
-    rr = np.broadcast_to(rows[:, :, None], ok.shape)
-    cc = np.broadcast_to(cols[:, None, :], ok.shape)
-    e = np.full(ok.shape, np.inf)
-    e[ok] = reference_half_distance(f, rr[ok], cc[ok])
-    return e
 
 
 def _check_tile(tile: int | tuple[int, int]) -> tuple[int, int]:
