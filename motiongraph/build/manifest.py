@@ -27,6 +27,10 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 
+#: Range of a manifest's ``fps`` (the rate of its AMC clips), Hz.
+FPS_RANGE_HZ = (1.0, 1000.0)
+
+
 @dataclass(frozen=True)
 class ClipSpec:
     """One clip to load.
@@ -94,8 +98,15 @@ def read_manifest(
     if skeleton:
         asf = _member(p, base, skeleton, (".asf",), "the skeleton", allow_outside)
     fps = data.get("fps")
-    if fps is not None and (not isinstance(fps, (int, float)) or fps <= 0):
-        raise FormatError(p, None, "fps = a positive number", repr(fps))
+    if fps is not None and (
+        isinstance(fps, bool)
+        or not isinstance(fps, (int, float))
+        or not FPS_RANGE_HZ[0] <= fps <= FPS_RANGE_HZ[1]  # also refuses TOML's nan and inf
+    ):
+        raise FormatError(
+            p, None, f"fps = a number from {FPS_RANGE_HZ[0]:g} to {FPS_RANGE_HZ[1]:g} Hz",
+            repr(fps),
+        )
     clips = data.get("clip")
     if not isinstance(clips, list) or not clips:
         raise FormatError(p, None, "one or more [[clip]] tables", "none")
@@ -110,7 +121,9 @@ def read_manifest(
             raise FormatError(p, None, f"label = \"NAME\" in {where}", repr(label))
         first, last = entry.get("first"), entry.get("last")
         for name, value in (("first", first), ("last", last)):
-            if value is not None and (not isinstance(value, int) or value < 1):
+            if value is not None and (
+                isinstance(value, bool) or not isinstance(value, int) or value < 1
+            ):
                 raise FormatError(p, None, f"{name} = a frame number ≥ 1 in {where}", repr(value))
         if first is not None and last is not None and last < first:
             raise FormatError(p, None, f"last ≥ first in {where}", f"{first}..{last}")

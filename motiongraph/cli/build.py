@@ -8,6 +8,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from motiongraph.build.manifest import FPS_RANGE_HZ as CLIP_FPS_RANGE_HZ
 from motiongraph.cli.common import (
     ToolParser,
     bounded_float,
@@ -20,7 +21,6 @@ from motiongraph.core.errors import BuildError
 #: Ranges of mgbuild's numeric options: wide enough for any real capture, narrow enough that
 #: the build's arrays stay bounded and its arithmetic finite.
 GRAPH_FPS_RANGE_HZ = (1.0, 240.0)
-CLIP_FPS_RANGE_HZ = (1.0, 1000.0)
 WINDOW_RANGE_S = (0.01, 10.0)
 DISTANCE_MAX_M = 10.0
 WEIGHT_MAX = 1000.0

@@ -106,3 +106,20 @@ def test_an_asf_option_that_is_not_a_skeleton_is_refused_before_reading(tmp_path
     with pytest.raises(FormatError, match=r"an \.asf skeleton for --asf") as exc:
         specs_from_paths([str(MOCAP / "cmu16" / "16_15.amc")], str(tmp_path / "passwd"), None)
     assert "secret" not in str(exc.value)
+
+
+@pytest.mark.parametrize("fps", ["nan", "inf", "-inf", "0", "-120", "1e6", "true", '"120"'])
+def test_a_manifest_fps_that_is_not_a_finite_rate_is_refused(layout, fps):
+    path = layout / "set.toml"
+    path.write_text(f'fps = {fps}\n[[clip]]\nfile = "cmu/16_15.amc"\n')
+    with pytest.raises(FormatError, match=r"fps = a number from 1 to 1000 Hz"):
+        read_manifest(path)
+
+
+@pytest.mark.parametrize(("key", "value"), [("first", "true"), ("last", "false"),
+                                            ("first", "0"), ("last", "1.5")])
+def test_a_manifest_trim_that_is_not_a_frame_number_is_refused(layout, key, value):
+    path = layout / "set.toml"
+    path.write_text(f'skeleton = "cmu/16.asf"\n[[clip]]\nfile = "cmu/16_15.amc"\n{key} = {value}\n')
+    with pytest.raises(FormatError, match=f"{key} = a frame number"):
+        read_manifest(path)
