@@ -14,7 +14,8 @@ norm of a window, ``u`` the unit roundoff of the GEMM dtype and ``γ_n = n·u/(1
 A dot product of length ``n`` in floating point, summed in *any* order (blocked, threaded,
 with or without FMA), is within ``γ_n·Σ|x_i y_i|`` of the exact value (Higham, *Accuracy and
 Stability of Numerical Algorithms*, §3.1); this holds for every conventional GEMM
-(OpenBLAS, MKL, BLIS), which forms each entry as such a dot product. By Cauchy–Schwarz and ``2√(st) ≤ s + t``:
+(OpenBLAS, MKL, BLIS), which forms each entry as such a dot product. By Cauchy–Schwarz
+and ``2√(st) ≤ s + t``:
 
 - ``A`` and ``B`` (length ``2L``): ``Σ|x_i y_i| ≤ ‖xz_a‖·‖xz_b‖ ≤ H``, so each is within
   ``γ_{2L}·H``, and ``√(A² + B²)`` within ``√2·γ_{2L}·H`` (triangle inequality in the plane);

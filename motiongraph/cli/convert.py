@@ -149,6 +149,23 @@ def convert(args: argparse.Namespace) -> str:
     motion = scale_motion(motion, args.scale)
     if args.fps is not None:
         motion = resample(motion, args.fps)
+    try:
+        written = _write(out, kind, motion, asf, args)
+    except OSError as exc:
+        if exc.filename is not None:  # run_cli names its target (the temp file's, mapped)
+            raise
+        # A failed write (disk full) carries no file name: name the output.
+        raise UsageError(f"{out}: cannot write: {exc.strerror or exc}") from None
+    return (
+        f"{PROG}: wrote {' and '.join(str(p) for p in written)}: {motion.num_frames} frames "
+        f"at {motion.fps:g} fps ({motion.duration:.3f} s), {motion.skeleton.num_joints} joints"
+    )
+
+
+def _write(
+    out: Path, kind: str, motion: Motion, asf: AsfFile | None, args: argparse.Namespace
+) -> list[Path]:
+    """Write ``motion`` to ``out`` (and its .asf beside an .amc); return the files written."""
     written = [out]
     if kind == ".bvh":
         write_bvh(out, motion, unit_m=args.bvh_unit_m, precision=args.precision)
@@ -163,10 +180,7 @@ def convert(args: argparse.Namespace) -> str:
         write_amc(out, motion, asf_out, precision=args.precision, source_asf=asf)
         if asf_out is not None:
             written.append(asf_out)
-    return (
-        f"{PROG}: wrote {' and '.join(str(p) for p in written)}: {motion.num_frames} frames "
-        f"at {motion.fps:g} fps ({motion.duration:.3f} s), {motion.skeleton.num_joints} joints"
-    )
+    return written
 
 
 def _main(argv: Sequence[str] | None) -> int:

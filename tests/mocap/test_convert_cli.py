@@ -276,3 +276,18 @@ def test_a_write_error_names_the_output_not_its_temp_file(capsys):
     err = capsys.readouterr().err
     assert err.startswith("mgconvert: error: /proc/walk.amc: cannot write")
     assert ".tmp" not in err
+
+
+def test_a_full_disk_names_the_output(tmp_path, capsys, monkeypatch):
+    import errno
+
+    from motiongraph.cli import convert
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(convert, "write_bvh", full)
+    out = tmp_path / "w.bvh"
+    assert main([str(BVH), "-o", str(out)]) == 2
+    expected = f"mgconvert: error: {out}: cannot write: No space left on device\n"
+    assert capsys.readouterr().err == expected
