@@ -27,6 +27,10 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 
+#: Range of a manifest's ``fps`` (the rate of its AMC clips), Hz.
+FPS_RANGE_HZ = (1.0, 1000.0)
+
+
 @dataclass(frozen=True)
 class ClipSpec:
     """One clip to load.
@@ -53,13 +57,26 @@ class ClipSpec:
     fps: float | None = None
 
 
-def read_manifest(path: str | os.PathLike[str]) -> list[ClipSpec]:
+def read_manifest(
+    path: str | os.PathLike[str], allow_outside: bool = False
+) -> list[ClipSpec]:
     """Read a clip manifest.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The ``.toml`` manifest.
+    allow_outside : bool
+        Let clip and skeleton paths leave the manifest's folder (absolute paths, ``..``,
+        symbolic links that point elsewhere). By default they must resolve inside it, so
+        that a manifest from elsewhere cannot make the build read arbitrary files.
 
     Raises
     ------
     FormatError
-        Malformed TOML, missing keys, wrong types, or files that do not exist.
+        Malformed TOML, missing keys, wrong types, files that do not exist, paths outside
+        the manifest's folder, or files that are not ``.amc``/``.bvh`` clips or an ``.asf``
+        skeleton. The message quotes the path as written, never the file's content.
     """
     p = Path(path)
     try:
@@ -77,9 +94,19 @@ def read_manifest(path: str | os.PathLike[str]) -> list[ClipSpec]:
     skeleton = data.get("skeleton")
     if skeleton is not None and not isinstance(skeleton, str):
         raise FormatError(p, None, "skeleton = \"FILE.asf\"", repr(skeleton))
+    asf = None
+    if skeleton:
+        asf = _member(p, base, skeleton, (".asf",), "the skeleton", allow_outside)
     fps = data.get("fps")
-    if fps is not None and (not isinstance(fps, (int, float)) or fps <= 0):
-        raise FormatError(p, None, "fps = a positive number", repr(fps))
+    if fps is not None and (
+        isinstance(fps, bool)
+        or not isinstance(fps, (int, float))
+        or not FPS_RANGE_HZ[0] <= fps <= FPS_RANGE_HZ[1]  # also refuses TOML's nan and inf
+    ):
+        raise FormatError(
+            p, None, f"fps = a number from {FPS_RANGE_HZ[0]:g} to {FPS_RANGE_HZ[1]:g} Hz",
+            repr(fps),
+        )
     clips = data.get("clip")
     if not isinstance(clips, list) or not clips:
         raise FormatError(p, None, "one or more [[clip]] tables", "none")
@@ -88,15 +115,15 @@ def read_manifest(path: str | os.PathLike[str]) -> list[ClipSpec]:
         where = f"clip {k}"
         if not isinstance(entry, dict) or not isinstance(entry.get("file"), str):
             raise FormatError(p, None, f"file = \"...\" in {where}", repr(entry)[:60])
-        file = base / entry["file"]
-        if not file.is_file():
-            raise FormatError(p, None, f"an existing file for {where}", str(file))
+        file = _member(p, base, entry["file"], (".amc", ".bvh"), where, allow_outside)
         label = entry.get("label", "motion")
         if not isinstance(label, str) or not label:
             raise FormatError(p, None, f"label = \"NAME\" in {where}", repr(label))
         first, last = entry.get("first"), entry.get("last")
         for name, value in (("first", first), ("last", last)):
-            if value is not None and (not isinstance(value, int) or value < 1):
+            if value is not None and (
+                isinstance(value, bool) or not isinstance(value, int) or value < 1
+            ):
                 raise FormatError(p, None, f"{name} = a frame number ≥ 1 in {where}", repr(value))
         if first is not None and last is not None and last < first:
             raise FormatError(p, None, f"last ≥ first in {where}", f"{first}..{last}")
@@ -106,8 +133,45 @@ def read_manifest(path: str | os.PathLike[str]) -> list[ClipSpec]:
                 label=label,
                 first=first,
                 last=last,
-                asf=(base / skeleton) if skeleton else None,
+                asf=asf,
                 fps=float(fps) if fps else None,
             )
         )
     return out
+
+
+def _member(
+    manifest: Path,
+    base: Path,
+    name: str,
+    suffixes: tuple[str, ...],
+    what: str,
+    allow_outside: bool,
+) -> Path:
+    """The file ``name`` of the manifest (relative to ``base``), checked before any read.
+
+    Raises
+    ------
+    FormatError
+        Not one of ``suffixes``, outside ``base`` (unless ``allow_outside``), or missing.
+    """
+    file = base / name
+    if file.suffix.lower() not in suffixes:
+        raise FormatError(
+            manifest, None, f"a {' or '.join(suffixes)} file for {what}", repr(name)
+        )
+    if not allow_outside:
+        try:
+            inside = file.resolve().is_relative_to(base.resolve())
+        except (OSError, RuntimeError):  # a symlink loop, an unreadable folder
+            inside = False
+        if not inside:
+            raise FormatError(
+                manifest, None,
+                f"a path inside the manifest's folder for {what} "
+                "(mgbuild --allow-outside-paths lifts this)",
+                repr(name),
+            )
+    if not file.is_file():
+        raise FormatError(manifest, None, f"an existing file for {what}", str(file))
+    return file

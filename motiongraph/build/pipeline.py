@@ -21,6 +21,7 @@ from motiongraph.build.bake import bake
 from motiongraph.build.clipset import ClipSet, load_clipset
 from motiongraph.build.manifest import ClipSpec
 from motiongraph.build.structure import GraphStructure, build_structure, prune, strongly_connected
+from motiongraph.build.target import claim_target
 from motiongraph.build.transitions import TransitionParams, TransitionSearch, find_transitions
 from motiongraph.core.errors import BuildError
 from motiongraph.core.graphfile import write_graph_file
@@ -77,8 +78,24 @@ def build(
     Raises
     ------
     BuildError, FormatError
-        With a message that names the fix; nothing is written then.
+        With a message that names the fix; nothing is written then. Also when another
+        build is writing ``output`` (:func:`motiongraph.build.target.claim_target`, which
+        removes temp files of killed builds of ``output`` first).
     """
+    if output is None:
+        return _run(specs, params, None, progress)
+    with claim_target(output) as removed:
+        for tmp in removed:
+            log.warning("removed %s, left by a build of %s that was killed", tmp.name, output)
+        return _run(specs, params, output, progress)
+
+
+def _run(
+    specs: Sequence[ClipSpec],
+    params: BuildParams,
+    output: str | os.PathLike[str] | None,
+    progress: ProgressFactory | None,
+) -> BuildResult:
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     k = params.transitions.window_frames(params.fps)
@@ -162,13 +179,27 @@ def summarise(
 
 
 def specs_from_paths(
-    paths: Sequence[str | os.PathLike[str]], asf: str | os.PathLike[str] | None, fps: float | None
+    paths: Sequence[str | os.PathLike[str]],
+    asf: str | os.PathLike[str] | None,
+    fps: float | None,
+    allow_outside: bool = False,
 ) -> list[ClipSpec]:
-    """Clip specs from files, folders (their .amc and .bvh files) and manifests (.toml)."""
+    """Clip specs from files, folders (their .amc and .bvh files) and manifests (.toml).
+
+    ``allow_outside`` lets manifests name files outside their own folder
+    (:func:`motiongraph.build.manifest.read_manifest`).
+
+    Raises
+    ------
+    FormatError
+        A missing path, a file that is not a clip, manifest or (for ``asf``) a skeleton.
+    """
     from motiongraph.build.manifest import read_manifest
     from motiongraph.core.errors import FormatError
     from motiongraph.mocap.asf import asf_path_for
 
+    if asf is not None and Path(asf).suffix.lower() != ".asf":
+        raise FormatError(asf, None, "an .asf skeleton for --asf", f"'{Path(asf).suffix}'")
     out: list[ClipSpec] = []
     for raw in paths:
         p = Path(raw)
@@ -179,7 +210,7 @@ def specs_from_paths(
             if not files:
                 raise FormatError(p, None, "a folder with .amc or .bvh files", "none in it")
         elif p.suffix.lower() == ".toml":
-            out.extend(read_manifest(p))
+            out.extend(read_manifest(p, allow_outside))
             continue
         elif p.is_file():
             files = [p]
