@@ -28,10 +28,13 @@ class RunResult:
     ----------
     ticks : int
         Ticks run.
-    motion : Motion
-        One frame per tick at :data:`~motiongraph.sim.loop.TICK_HZ`.
+    motion : Motion or None
+        One frame per tick at :data:`~motiongraph.sim.loop.TICK_HZ` (None unless recorded);
+        its arrays map a temporary file rather than fill memory.
     records : list of dict
-        One log record per tick.
+        One log record per tick with ``keep_records``, else empty.
+    last_record : dict or None
+        The last tick's log record (None for a run of no ticks).
     events : list of (time s, name)
         The controller's events (e.g. ``"target"``, ``"jump"``).
     messages : list of str
@@ -41,8 +44,9 @@ class RunResult:
     """
 
     ticks: int
-    motion: Motion
+    motion: Motion | None
     records: list[dict]
+    last_record: dict | None
     events: list[tuple[float, str]]
     messages: list[str]
     actions: list[str]
@@ -54,6 +58,9 @@ def run_script(
     log_path: str | os.PathLike[str] | None = None,
     params: ControllerParams | None = None,
     deterministic: bool = True,
+    *,
+    record: bool = True,
+    keep_records: bool = False,
 ) -> RunResult:
     """Run ``script`` on ``graph`` at :data:`~motiongraph.sim.loop.TICK_HZ` with no window.
 
@@ -64,20 +71,27 @@ def run_script(
         Its ``duration`` sets the number of ticks; with no ``camera_heading`` the camera
         looks along the character's initial heading.
     log_path : path-like, optional
-        Per-tick JSON-lines log, written atomically at the end.
+        Per-tick JSON-lines log, streamed to a temporary file beside it as the run goes and
+        renamed over it at the end.
     params : ControllerParams, optional
     deterministic : bool
         Search budgets count expansions, not wall time, so the run does not depend on
         the machine's speed (the default for scripted runs); the log's ``search_ms`` is then
         0 so that it is the same on every machine too.
+    record : bool
+        Record the motion (``RunResult.motion``); the frames go to a temporary file, so
+        memory stays flat however long the script.
+    keep_records : bool
+        Keep every tick's log record in ``RunResult.records`` (memory grows with the run).
 
     Returns
     -------
     RunResult
-        The motion at the tick rate (for ``--record``) and one log record per tick.
+        The motion at the tick rate (for ``--record``), the last log record, and every
+        record when asked.
     """
     sim = Simulation(graph, ScriptPlayer(script), params, deterministic=deterministic,
-                     log_path=log_path, record=True, keep_records=True)
+                     log_path=log_path, record=record, keep_records=keep_records)
     with sim:
         ctl = sim.controller
         cam = (
@@ -89,8 +103,15 @@ def run_script(
         n = round(script.duration * TICK_HZ)
         for _ in range(n):
             sim.tick(cam, annotate)
-    motion = sim.motion(Path(str(log_path or "run")).stem)
-    return RunResult(n, motion, sim.records, list(ctl.events), list(ctl.messages), ctl.actions)
+    last = sim.last_record
+    if last is None and n:
+        # no log and no kept records: the tick made no record, the controller still can
+        last = ctl.log_record()
+        if deterministic:
+            last["search_ms"] = 0.0
+    motion = sim.motion(Path(str(log_path or "run")).stem) if record else None
+    return RunResult(n, motion, sim.records or [], last, list(ctl.events),
+                     list(ctl.messages), ctl.actions)
 
 
 def _no_search_time(record: dict, command: Command, pose: object) -> None:

@@ -24,6 +24,7 @@ from motiongraph.core.motion import Motion
 from motiongraph.runtime.controller import Command, Controller, ControllerParams
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.sim.commands import CommandSource
+from motiongraph.sim.recording import Recording
 from motiongraph.sim.ticklog import TickLog
 
 if TYPE_CHECKING:
@@ -137,9 +138,12 @@ class Simulation:
     follow_log : bool
         Write the log in place, flushed per line, instead of atomically at :meth:`close`.
     record : bool
-        Keep each tick's root and joint rotations for :meth:`motion`.
+        Record each tick's root and joint rotations for :meth:`motion` (spilled to a
+        temporary file, see :class:`~motiongraph.sim.recording.Recording`, so memory stays
+        flat however long the run).
     keep_records : bool
-        Keep each tick's log record in :attr:`records`.
+        Keep each tick's log record in :attr:`records` (memory grows with the run: for
+        tests and short runs).
     """
 
     def __init__(
@@ -160,8 +164,10 @@ class Simulation:
         self.deterministic = deterministic
         self.record = record
         self.records: list[dict] | None = [] if keep_records else None
-        self._roots: list[np.ndarray] = []
-        self._rotations: list[np.ndarray] = []
+        #: The latest tick's log record (None before the first tick, or with no log and no
+        #: kept records).
+        self.last_record: dict | None = None
+        self.recording = Recording(graph.skeleton, TICK_HZ) if record else None
         self.log = TickLog(log_path, follow=follow_log) if log_path else None
         self.reset()
 
@@ -208,13 +214,13 @@ class Simulation:
             record = self.controller.log_record()
             if annotate is not None:
                 annotate(record, command, pose)
+            self.last_record = record
             if self.records is not None:
                 self.records.append(record)
             if self.log is not None:
                 self.log.write(record)
-        if self.record:
-            self._roots.append(pose.root.copy())
-            self._rotations.append(pose.rotations.copy())
+        if self.recording is not None:
+            self.recording.append(pose.root, pose.rotations)
         self.ticks += 1
         return pose
 
@@ -230,14 +236,19 @@ class Simulation:
     @property
     def recorded_ticks(self) -> int:
         """Ticks recorded so far (0 unless ``record``)."""
-        return len(self._roots)
+        return 0 if self.recording is None else len(self.recording)
 
     def motion(self, name: str) -> Motion:
-        """The recorded motion at :data:`TICK_HZ`: one frame per tick since the start."""
-        j = self.graph.skeleton.num_joints
-        roots = np.array(self._roots, dtype=np.float64).reshape(-1, 3)
-        rotations = np.array(self._rotations, dtype=np.float64).reshape(-1, j, 4)
-        return Motion(self.graph.skeleton, roots, rotations, TICK_HZ, name=name)
+        """The recorded motion at :data:`TICK_HZ`: one frame per tick since the start.
+
+        Raises
+        ------
+        ValueError
+            The simulation was made without ``record``.
+        """
+        if self.recording is None:
+            raise ValueError("this simulation records no motion (made without record=True)")
+        return self.recording.motion(name)
 
     def close(self, error: BaseException | None = None) -> None:
         """Finish the log (see :meth:`TickLog.close`); idempotent."""

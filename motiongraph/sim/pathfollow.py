@@ -8,7 +8,6 @@ runtime's heading assist turns it toward the path as it plays (see :func:`follow
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from pathlib import Path
@@ -32,6 +31,7 @@ from motiongraph.runtime.playback import (
     place_edge,
     start_transform,
 )
+from motiongraph.sim.jsonfile import read_json_file
 
 #: Longest path accepted, metres.
 MAX_PATH_M = 10_000.0
@@ -40,20 +40,17 @@ MAX_PATH_M = 10_000.0
 def load_path(path: str | os.PathLike[str]) -> np.ndarray:
     """Read ``{"points": [[x, z], ...]}`` (metres); at least two distinct points.
 
+    The file is refused unread when larger than
+    :data:`~motiongraph.sim.jsonfile.MAX_JSON_BYTES` or nested deeper than
+    :data:`~motiongraph.sim.jsonfile.MAX_JSON_DEPTH`.
+
     Raises
     ------
     ScriptError
         One line naming the file and what is wrong.
     """
     p = Path(path)
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScriptError(f"{p}: no such path file") from None
-    except json.JSONDecodeError as exc:
-        raise ScriptError(f"{p}:{exc.lineno}: expected JSON, found {exc.msg}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScriptError(f"{p}: cannot read the path file: {exc}") from None
+    data = read_json_file(p, "path")
     pts = data.get("points") if isinstance(data, dict) else None
     if not isinstance(pts, list) or len(pts) < 2:
         raise ScriptError(f"{p}: expected {{\"points\": [[x, z], ...]}} with 2 or more points")

@@ -27,6 +27,7 @@ from pathlib import Path
 from motiongraph.core.atomic import atomic_write_text
 from motiongraph.core.errors import ScriptError
 from motiongraph.runtime.control.intent import KEYS
+from motiongraph.sim.jsonfile import read_json_file
 
 log = logging.getLogger(__name__)
 
@@ -79,22 +80,17 @@ class Script:
 def load_script(path: str | os.PathLike[str]) -> Script:
     """Read and check a script file.
 
+    The file is refused unread when larger than
+    :data:`~motiongraph.sim.jsonfile.MAX_JSON_BYTES` or nested deeper than
+    :data:`~motiongraph.sim.jsonfile.MAX_JSON_DEPTH`.
+
     Raises
     ------
     ScriptError
         One line naming the file, the event and what is wrong.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScriptError(f"{p}: no such script file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScriptError(f"{p}: cannot read the script: {exc}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ScriptError(f"{p}:{exc.lineno}: expected JSON, found {exc.msg}") from None
+    data = read_json_file(p, "script")
     return parse_script(data, str(p))
 
 

@@ -140,7 +140,8 @@ def test_deterministic_runs_repeat_exactly(default_graph):
 
 
 def test_run_script_is_a_simulation_ticked_for_the_script_duration(default_graph, tmp_path):
-    result = run_script(default_graph, WALK, log_path=tmp_path / "walk.jsonl")
+    result = run_script(default_graph, WALK, log_path=tmp_path / "walk.jsonl",
+                        keep_records=True)
     sim = Simulation(default_graph, ScriptPlayer(WALK), keep_records=True)
     for _ in range(60):
         sim.tick(0.0)
