@@ -77,7 +77,8 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs) -> Iter
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     except OSError as exc:
-        raise _name_target(exc, target, "") from None
+        # the error names the temporary file mkstemp tried
+        raise _name_target(exc, target, exc.filename) from None
     try:
         # mkstemp makes the file 0600; give it what open() would have
         os.fchmod(fd, 0o666 & ~_umask())
