@@ -35,6 +35,7 @@ class TickLog:
     """
 
     def __init__(self, path: str | os.PathLike[str], follow: bool = False) -> None:
+        self.path = path
         self.follow = follow
         self._atomic = None if follow else atomic_open(path, "w", newline="\n")
         self._file: IO[str] = (
@@ -45,10 +46,20 @@ class TickLog:
         self._closed = False
 
     def write(self, record: dict) -> None:
-        """Append one record as a line of compact JSON."""
-        self._file.write(json.dumps(record, separators=(",", ":")) + "\n")
-        if self.follow:
-            self._file.flush()
+        """Append one record as a line of compact JSON.
+
+        Raises
+        ------
+        OSError
+            Writing failed (e.g. the disk is full); its ``filename`` is the log's path, not
+            the temporary file's.
+        """
+        try:
+            self._file.write(json.dumps(record, separators=(",", ":")) + "\n")
+            if self.follow:
+                self._file.flush()
+        except OSError as exc:
+            raise OSError(exc.errno, exc.strerror or str(exc), str(self.path)) from None
 
     def close(self, error: BaseException | None = None) -> None:
         """Finish the file; idempotent.

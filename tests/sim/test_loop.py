@@ -168,3 +168,18 @@ def test_tick_log_writes_compact_json_lines(tmp_path):
         log.write({"t": 0.0, "root": [1, 2]})
         log.write({"t": 0.5})
     assert path.read_bytes() == b'{"t":0.0,"root":[1,2]}\n{"t":0.5}\n'
+
+
+def test_a_log_write_error_names_the_log_not_its_temporary_file(tmp_path):
+    path = tmp_path / "run.jsonl"
+
+    class _Full:
+        def write(self, text: str) -> int:
+            raise OSError(28, "No space left on device")
+
+    log = TickLog(path)
+    log._file.close()
+    log._file = _Full()
+    with pytest.raises(OSError, match="No space left") as info:
+        log.write({"t": 0.0})
+    assert info.value.filename == str(path)
