@@ -140,7 +140,8 @@ def test_deterministic_runs_repeat_exactly(default_graph):
 
 
 def test_run_script_is_a_simulation_ticked_for_the_script_duration(default_graph, tmp_path):
-    result = run_script(default_graph, WALK, log_path=tmp_path / "walk.jsonl")
+    result = run_script(default_graph, WALK, log_path=tmp_path / "walk.jsonl",
+                        keep_records=True)
     sim = Simulation(default_graph, ScriptPlayer(WALK), keep_records=True)
     for _ in range(60):
         sim.tick(0.0)
@@ -167,3 +168,18 @@ def test_tick_log_writes_compact_json_lines(tmp_path):
         log.write({"t": 0.0, "root": [1, 2]})
         log.write({"t": 0.5})
     assert path.read_bytes() == b'{"t":0.0,"root":[1,2]}\n{"t":0.5}\n'
+
+
+def test_a_log_write_error_names_the_log_not_its_temporary_file(tmp_path):
+    path = tmp_path / "run.jsonl"
+
+    class _Full:
+        def write(self, text: str) -> int:
+            raise OSError(28, "No space left on device")
+
+    log = TickLog(path)
+    log._file.close()
+    log._file = _Full()
+    with pytest.raises(OSError, match="No space left") as info:
+        log.write({"t": 0.0})
+    assert info.value.filename == str(path)
