@@ -13,9 +13,9 @@ from motiongraph.cli.common import (
     ToolParser,
     bounded_float,
     bounded_int,
-    check_output_path,
     run_cli,
 )
+from motiongraph.core.atomic import check_output_path
 from motiongraph.core.errors import BuildError
 
 #: Ranges of mgbuild's numeric options: wide enough for any real capture, narrow enough that

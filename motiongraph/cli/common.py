@@ -9,7 +9,6 @@ import os
 import re
 import sys
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import NoReturn
 
 from motiongraph.core.errors import MotionGraphError
@@ -98,22 +97,6 @@ def os_error_text(exc: OSError) -> str:
     if temp:
         return f"{os.path.join(head, temp['target'])}: cannot write: {reason}"
     return f"{name}: {reason}"
-
-
-def check_output_path(path: str | os.PathLike[str], option: str) -> Path:
-    """An output file path checked before any work: not a folder, in an existing folder.
-
-    Raises
-    ------
-    MotionGraphError
-        The path is a folder, or its folder does not exist (the message names ``option``).
-    """
-    out = Path(path)
-    if out.is_dir():
-        raise MotionGraphError(f"{option} {out}: is a folder; give a file name")
-    if not out.parent.is_dir():
-        raise MotionGraphError(f"{option} {out}: the folder {out.parent} does not exist")
-    return out
 
 
 def check_turn_assist(deg_s: float) -> float:

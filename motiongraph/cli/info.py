@@ -7,7 +7,8 @@ import json
 import sys
 from collections.abc import Sequence
 
-from motiongraph.cli.common import ToolParser, check_output_path, run_cli
+from motiongraph.cli.common import ToolParser, run_cli
+from motiongraph.core.atomic import check_output_path
 
 
 def build_parser() -> argparse.ArgumentParser:
