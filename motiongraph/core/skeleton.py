@@ -125,9 +125,19 @@ class Skeleton:
         children is a joint like any other to the writers)."""
         return bool(self.end_sites[j]) and not self.children(j)
 
+    @cached_property
+    def _children_table(self) -> tuple[tuple[int, ...], ...]:
+        """Each joint's direct children in index order, built in one pass over ``parents``
+        so that walking a skeleton of any width costs time linear in its joints."""
+        table: list[list[int]] = [[] for _ in self.names]
+        for c, parent in enumerate(self.parents.tolist()):
+            if parent >= 0:
+                table[parent].append(c)
+        return tuple(tuple(kids) for kids in table)
+
     def children(self, j: int) -> list[int]:
-        """Indices of the direct children of joint ``j``."""
-        return [int(c) for c in np.flatnonzero(self.parents == j)]
+        """Indices of the direct children of joint ``j``, ascending."""
+        return list(self._children_table[j])
 
     def has_translation(self) -> bool:
         """Whether any non-root joint has translation or length channels."""

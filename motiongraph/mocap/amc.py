@@ -3,6 +3,9 @@
 An AMC file holds no frame rate; pass ``fps`` (CMU data is 120 Hz). Frames may be numbered
 from any start (consecutively), and bones may come in any order within a frame. Angles are
 ``:DEGREES`` or ``:RADIANS`` (default: the ASF's ``:units angle``).
+
+Bounds from :mod:`motiongraph.mocap.limits`: frame numbers of bounded length, every value
+finite and bounded, and frames × joints bounded before the clip's arrays are made.
 """
 
 from __future__ import annotations
@@ -17,7 +20,14 @@ from motiongraph.core import quat
 from motiongraph.core.errors import FormatError
 from motiongraph.core.motion import Motion, RawChannels
 from motiongraph.mocap.asf import AsfFile, read_asf
-from motiongraph.mocap.textio import parse_float, read_text
+from motiongraph.mocap.limits import (
+    MAX_ABS_VALUE,
+    MAX_FPS,
+    MAX_FRAME_NUMBER_DIGITS,
+    MAX_JOINT_FRAMES,
+    MIN_FPS,
+)
+from motiongraph.mocap.textio import parse_float, parse_int, quote, read_text
 
 #: CMU's capture rate.
 CMU_FPS = 120.0
@@ -39,7 +49,8 @@ def read_amc(
     asf : AsfFile or path-like
         The skeleton it was recorded with.
     fps : float
-        Frame rate (the format does not store one).
+        Frame rate in Hz (the format does not store one), from
+        :data:`~motiongraph.mocap.limits.MIN_FPS` to ``MAX_FPS``.
 
     Returns
     -------
@@ -49,12 +60,18 @@ def read_amc(
     Raises
     ------
     FormatError
-        Naming the file, line, what was expected and what was found.
+        Naming the file, line, what was expected and what was found; also for an ``fps``
+        out of range (a FormatError is a ValueError).
+    ValueError
+        For an ``fps`` that is not positive.
     """
     if not isinstance(asf, AsfFile):
         asf = read_asf(asf)
     if not fps > 0:
         raise ValueError(f"fps must be positive, got {fps}")
+    if not MIN_FPS <= fps <= MAX_FPS:
+        raise FormatError(path, None, f"an AMC frame rate from {MIN_FPS:g} to {MAX_FPS:g} Hz",
+                          quote(repr(fps)))
     text = read_text(path, "an AMC motion")
     return _AmcReader(str(path), text, asf, fps).read()
 
@@ -96,7 +113,7 @@ class _AmcReader:
                 elif key in (":FULLY-SPECIFIED", ":FULLY_SPECIFIED"):
                     pass
                 else:
-                    raise self.err(i + 1, ":FULLY-SPECIFIED, :DEGREES or :RADIANS", key)
+                    raise self.err(i + 1, ":FULLY-SPECIFIED, :DEGREES or :RADIANS", quote(key))
                 continue
             body_start = i
             break
@@ -104,7 +121,7 @@ class _AmcReader:
             raise self.err(None, "AMC frames (a frame number, then one line a bone)", "none")
         first = lines[body_start].split()
         if len(first) != 1 or not _INT.fullmatch(first[0]):
-            raise self.err(body_start + 1, "a frame number", lines[body_start].strip())
+            raise self.err(body_start + 1, "a frame number", quote(lines[body_start].strip()))
         values = self._fast(lines, body_start)
         if values is None:
             values = self._slow(lines, body_start)
@@ -152,7 +169,7 @@ class _AmcReader:
                     c += 1
         except ValueError:
             return None
-        if not np.all(np.isfinite(out)):
+        if not np.all(np.abs(out) <= MAX_ABS_VALUE):  # (NaN fails the comparison too)
             return None
         return out
 
@@ -169,7 +186,7 @@ class _AmcReader:
             missing = [name for _, name, _ in self.layout if name not in seen]
             if missing:
                 frame = "" if expected_number is None else f" in frame {expected_number - 1}"
-                raise self.err(line, f"a line for bone '{missing[0]}'{frame}",
+                raise self.err(line, f"a line for bone '{quote(missing[0])}'{frame}",
                                "none (truncated frame?)")
 
         for i in range(start, len(lines)):
@@ -181,32 +198,37 @@ class _AmcReader:
                 if current is not None:
                     finish(line)
                     rows.append(current)
-                number = int(s[0])
+                number = parse_int(s[0], self.path, line, "a frame number",
+                                   digits=MAX_FRAME_NUMBER_DIGITS)
                 if expected_number is not None and number != expected_number:
-                    raise self.err(line, f"frame number {expected_number}", s[0])
+                    raise self.err(line, f"frame number {expected_number}", quote(s[0]))
                 expected_number = number + 1
                 current = np.zeros(offsets[-1])
                 seen = set()
                 frame_line = line
                 continue
             if current is None:
-                raise self.err(line, "a frame number", " ".join(s))
+                raise self.err(line, "a frame number", quote(" ".join(s)))
             name = s[0]
             if name not in self.by_name:
                 if name in self.dofless:
-                    raise self.err(line, f"no values for bone '{name}' (it has no dof)", name)
+                    raise self.err(line, f"no values for bone '{quote(name)}' (it has no dof)",
+                                   quote(name))
                 if name[:1].isdigit() or name[:1] in "-+.":
-                    raise self.err(line, "a bone name or a frame number", " ".join(s)[:40])
-                raise self.err(line, "a bone of the ASF skeleton", f"unknown bone '{name}'")
+                    raise self.err(line, "a bone name or a frame number", quote(" ".join(s)))
+                raise self.err(line, "a bone of the ASF skeleton",
+                               f"unknown bone '{quote(name)}'")
             if name in seen:
-                raise self.err(line, f"bone '{name}' once in frame {expected_number - 1}",
-                               "it again")
+                raise self.err(line, f"bone '{quote(name)}' once in frame "
+                               f"{expected_number - 1}", "it again")
             k = self.by_name[name]
             dofs = self.layout[k][2]
             if len(s) - 1 != len(dofs):
-                raise self.err(line, f"{len(dofs)} values for bone '{name}' ({' '.join(dofs)})",
+                raise self.err(line, f"{len(dofs)} values for bone '{quote(name)}' "
+                               f"({' '.join(dofs)})",
                                f"{len(s) - 1} values")
-            vals = [parse_float(t, self.path, line, f"a number for bone '{name}'") for t in s[1:]]
+            what = f"a number for bone '{quote(name)}'"
+            vals = [parse_float(t, self.path, line, what) for t in s[1:]]
             current[offsets[k] : offsets[k + 1]] = vals
             seen.add(name)
         if current is None:
@@ -220,6 +242,9 @@ class _AmcReader:
         sk = asf.skeleton
         unit = asf.length_unit_m
         frames = values.shape[0]
+        if frames * sk.num_joints > MAX_JOINT_FRAMES:
+            raise self.err(None, f"at most {MAX_JOINT_FRAMES} frames × joints",
+                           f"{frames} frames × {sk.num_joints} joints")
         rotations = np.zeros((frames, sk.num_joints, 4))
         rotations[..., 0] = 1.0
         root_pos = np.tile(sk.offsets[0], (frames, 1))

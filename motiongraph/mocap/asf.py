@@ -17,6 +17,12 @@ With E(order, angles) applying the axes in ``order`` (``XYZ``: X first):
 C = E(axis), M = E(dof angles), world(bone) = world(parent) · C · M · C⁻¹, and the bone
 ends at its start plus world(bone) · direction · length. The root's rotation is
 E(RX, RY, RZ) in the order of its ``order`` line.
+
+Limits
+------
+Bounds from :mod:`motiongraph.mocap.limits`: every number finite and bounded, bone ids of
+bounded length, a length unit within range, and a hierarchy depth limit. The skeleton is
+assembled without recursion, in time linear in the number of bones.
 """
 
 from __future__ import annotations
@@ -31,7 +37,8 @@ import numpy as np
 from motiongraph.core import conventions, quat
 from motiongraph.core.errors import FormatError
 from motiongraph.core.skeleton import Skeleton
-from motiongraph.mocap.textio import parse_float, read_text
+from motiongraph.mocap.limits import MAX_DEPTH, MAX_UNIT_M, MIN_UNIT_M
+from motiongraph.mocap.textio import check_range, parse_float, parse_int, quote, read_text
 
 _DOFS = ("rx", "ry", "rz", "tx", "ty", "tz", "l")
 
@@ -83,7 +90,8 @@ def read_asf(path: str | os.PathLike[str], length_unit_m: float | None = None) -
     ----------
     path : path-like
     length_unit_m : float, optional
-        Metres per ASF length unit. Default: 0.0254 / ``:units length``.
+        Metres per ASF length unit. Default: 0.0254 / ``:units length``. Either must lie
+        from :data:`~motiongraph.mocap.limits.MIN_UNIT_M` to ``MAX_UNIT_M``.
 
     Returns
     -------
@@ -153,7 +161,7 @@ class _Parser:
             raise self.err(None, "an ASF skeleton", "no content")
         if not first[1][0].startswith(":"):
             raise self.err(first[0], "an ASF keyword such as ':version' or ':root'",
-                           " ".join(first[1]))
+                           quote(" ".join(first[1])))
         while (item := self.next_line()) is not None:
             line, tok = item
             key = tok[0].lower()
@@ -177,18 +185,14 @@ class _Parser:
                 # Unknown sections (e.g. ':skin') are skipped up to the next keyword.
                 self.skip_section()
             else:
-                raise self.err(line, "an ASF keyword starting with ':'", " ".join(tok))
+                raise self.err(line, "an ASF keyword starting with ':'", quote(" ".join(tok)))
         if not seen_root:
             raise self.err(None, "a ':root' section", "none")
         if not seen_bones:
             raise self.err(None, "a ':bonedata' section", "none")
         if self.hierarchy is None:
             raise self.err(None, "a ':hierarchy' section", "none")
-        try:
-            return _assemble(self)
-        except RecursionError:  # a hostile file; real skeletons are tens of bones deep
-            raise self.err(getattr(self, "hierarchy_line", None),
-                           "a bone hierarchy under 500 levels deep", "deeper nesting") from None
+        return _assemble(self)
 
     def skip_section(self) -> None:
         while (nxt := self.peek()) is not None and not nxt[1][0].startswith(":"):
@@ -202,22 +206,27 @@ class _Parser:
             line = nxt[0]
         for tok in items:
             if len(tok) != 2:
-                raise self.err(line, "'mass|length|angle VALUE' in :units", " ".join(tok))
+                raise self.err(line, "'mass|length|angle VALUE' in :units",
+                               quote(" ".join(tok)))
             unit, value = tok[0].lower(), tok[1]
             if unit == "angle":
                 if value.lower() not in ("deg", "rad", "degree", "degrees", "radian", "radians"):
-                    raise self.err(line, "angle deg or rad", value)
+                    raise self.err(line, "angle deg or rad", quote(value))
                 self.angle = "deg" if value.lower().startswith("deg") else "rad"
             elif unit in ("mass", "length"):
                 v = parse_float(value, self.path, line, f"a {unit} scale")
                 if v <= 0:
-                    raise self.err(line, f"a positive {unit} scale", value)
+                    raise self.err(line, f"a positive {unit} scale", quote(value))
+                if unit == "length":
+                    # the scale divides an inch: the unit it gives must be in range
+                    check_range(conventions.INCH_M / v, MIN_UNIT_M, MAX_UNIT_M, self.path,
+                                line, "a length unit (0.0254 / scale) in metres", value)
                 if unit == "mass":
                     self.mass = v
                 else:
                     self.length = v
             else:
-                raise self.err(line, "mass, length or angle in :units", tok[0])
+                raise self.err(line, "mass, length or angle in :units", quote(tok[0]))
 
     def parse_documentation(self, rest: list[str]) -> None:
         if rest:
@@ -235,18 +244,20 @@ class _Parser:
                 order = tuple(t.lower() for t in tok[1:])
                 bad = [t for t in order if t not in ("tx", "ty", "tz", "rx", "ry", "rz")]
                 if bad or len(set(order)) != len(order) or not order:
-                    raise self.err(line, "root order from TX TY TZ RX RY RZ", " ".join(tok[1:]))
+                    raise self.err(line, "root order from TX TY TZ RX RY RZ",
+                                   quote(" ".join(tok[1:])))
                 self.root_order = order
             elif key == "axis":
                 if len(tok) != 2:
-                    raise self.err(line, "root axis order such as XYZ", " ".join(tok[1:]))
+                    raise self.err(line, "root axis order such as XYZ", quote(" ".join(tok[1:])))
                 self.root_axis = _axis_order(tok[1], self.path, line)
             elif key == "position":
                 self.root_position = self.floats(tok[1:], 3, line, "root position")
             elif key == "orientation":
                 self.root_orientation = self.floats(tok[1:], 3, line, "root orientation")
             else:
-                raise self.err(line, "order, axis, position or orientation in :root", tok[0])
+                raise self.err(line, "order, axis, position or orientation in :root",
+                               quote(tok[0]))
         if self.root_order is None:
             raise self.err(line, "an 'order' line in :root", "none")
 
@@ -255,10 +266,10 @@ class _Parser:
             self.next_line()
             line, tok = nxt
             if tok[0].lower() != "begin":
-                raise self.err(line, "'begin' of a bone", " ".join(tok))
+                raise self.err(line, "'begin' of a bone", quote(" ".join(tok)))
             bone = self.parse_bone(line)
             if bone.name in self.bones or bone.name == "root":
-                raise self.err(bone.line, "a unique bone name", f"'{bone.name}' again")
+                raise self.err(bone.line, "a unique bone name", f"'{quote(bone.name)}' again")
             self.bones[bone.name] = bone
         if not self.bones:
             raise self.err(line, "at least one bone in :bonedata", "none")
@@ -276,15 +287,16 @@ class _Parser:
             if key == "end":
                 break
             if key.startswith(":"):
-                raise self.err(line, f"'end' of the bone begun at line {begin_line}", tok[0])
+                raise self.err(line, f"'end' of the bone begun at line {begin_line}",
+                               quote(tok[0]))
             have.add(key)
             if key == "id":
                 if len(tok) != 2 or not re.fullmatch(r"-?[0-9]+", tok[1]):
-                    raise self.err(line, "an integer bone id", " ".join(tok[1:]))
-                bone.id = int(tok[1])
+                    raise self.err(line, "an integer bone id", quote(" ".join(tok[1:])))
+                bone.id = parse_int(tok[1], self.path, line, "an integer bone id")
             elif key == "name":
                 if len(tok) != 2:
-                    raise self.err(line, "one bone name", " ".join(tok[1:]))
+                    raise self.err(line, "one bone name", quote(" ".join(tok[1:])))
                 bone.name = tok[1]
                 bone.line = line
             elif key == "direction":
@@ -292,20 +304,20 @@ class _Parser:
             elif key == "length":
                 bone.length = self.floats(tok[1:], 1, line, "bone length")[0]
                 if bone.length < 0:
-                    raise self.err(line, "a non-negative bone length", tok[1])
+                    raise self.err(line, "a non-negative bone length", quote(tok[1]))
             elif key == "axis":
                 if len(tok) != 5:
                     raise self.err(line, "axis: 3 angles and an order such as XYZ",
-                                   " ".join(tok[1:]))
+                                   quote(" ".join(tok[1:])))
                 bone.axis = self.floats(tok[1:4], 3, line, "bone axis")
                 bone.axis_order = _axis_order(tok[4], self.path, line)
             elif key == "dof":
                 dof = tuple(t.lower() for t in tok[1:])
                 bad = [t for t in dof if t not in _DOFS]
                 if bad:
-                    raise self.err(line, "dof names from rx ry rz tx ty tz l", bad[0])
+                    raise self.err(line, "dof names from rx ry rz tx ty tz l", quote(bad[0]))
                 if len(set(dof)) != len(dof):
-                    raise self.err(line, "each dof once", " ".join(tok[1:]))
+                    raise self.err(line, "each dof once", quote(" ".join(tok[1:])))
                 bone.dof = dof
             elif key == "limits":
                 bone.limits = self.parse_limits(tok[1:], line, bone)
@@ -313,16 +325,17 @@ class _Parser:
                 setattr(bone, key, self.floats(tok[1:], 1, line, key)[0])
             else:
                 raise self.err(line, "a bone field (id, name, direction, length, axis, dof, "
-                               "limits, bodymass, cofmass) or 'end'", tok[0])
+                               "limits, bodymass, cofmass) or 'end'", quote(tok[0]))
         for needed in ("name", "direction", "length"):
             if needed not in have:
                 raise self.err(begin_line, f"a '{needed}' in the bone", "none")
         if "limits" in have and len(bone.limits) != len(bone.dof):
-            raise self.err(begin_line, f"{len(bone.dof)} limits for bone '{bone.name}'",
+            raise self.err(begin_line, f"{len(bone.dof)} limits for bone '{quote(bone.name)}'",
                            f"{len(bone.limits)}")
         norm = float(np.linalg.norm(bone.direction))
         if norm < 1e-12 and bone.length > 0:
-            raise self.err(bone.line, f"a non-zero direction for bone '{bone.name}'", "0 0 0")
+            raise self.err(bone.line, f"a non-zero direction for bone '{quote(bone.name)}'",
+                           "0 0 0")
         if norm > 0:
             bone.direction = bone.direction / norm
         return bone
@@ -344,7 +357,7 @@ class _Parser:
         for lo, hi in pairs:
             out.append((_limit_value(lo, self.path, line), _limit_value(hi, self.path, line)))
         if len(out) != count:
-            raise self.err(line, f"{count} limit pairs for bone '{bone.name or '?'}'",
+            raise self.err(line, f"{count} limit pairs for bone '{quote(bone.name or '?')}'",
                            f"{len(out)}")
         return out
 
@@ -352,9 +365,11 @@ class _Parser:
         item = self.next_line()
         if item is None or item[1][0].lower() != "begin":
             raise self.err(item[0] if item else self.last_line, "'begin' after :hierarchy",
-                           " ".join(item[1]) if item else "the end of the file")
+                           quote(" ".join(item[1])) if item else "the end of the file")
         hierarchy: dict[str, list[str]] = {}
         parent_of: dict[str, str] = {}
+        #: the :hierarchy line that names each bone as a child, for depth errors
+        self.parent_line: dict[str, int] = {}
         while True:
             item = self.next_line()
             if item is None:
@@ -363,20 +378,22 @@ class _Parser:
             if tok[0].lower() == "end":
                 break
             if tok[0].startswith(":"):
-                raise self.err(line, "'end' of :hierarchy", tok[0])
+                raise self.err(line, "'end' of :hierarchy", quote(tok[0]))
             parent, kids = tok[0], tok[1:]
             if parent != "root" and parent not in self.bones:
-                raise self.err(line, "a bone defined in :bonedata", f"unknown bone '{parent}'")
+                raise self.err(line, "a bone defined in :bonedata",
+                               f"unknown bone '{quote(parent)}'")
             for kid in kids:
                 if kid not in self.bones:
-                    what = "the root as a child" if kid == "root" else f"unknown bone '{kid}'"
+                    what = ("the root as a child" if kid == "root"
+                            else f"unknown bone '{quote(kid)}'")
                     raise self.err(line, "a bone defined in :bonedata", what)
                 if kid in parent_of:
-                    raise self.err(line, f"one parent for bone '{kid}'",
-                                   f"'{parent_of[kid]}' and '{parent}'")
+                    raise self.err(line, f"one parent for bone '{quote(kid)}'",
+                                   f"'{quote(parent_of[kid])}' and '{quote(parent)}'")
                 parent_of[kid] = parent
+                self.parent_line[kid] = line
             hierarchy.setdefault(parent, []).extend(kids)
-            self.hierarchy_line = line
         # every bone must hang off the root, with no cycles
         reached = set()
         stack = ["root"]
@@ -392,8 +409,9 @@ class _Parser:
             cyc = [b for b in missing if b in parent_of]
             if cyc:
                 raise self.err(line, "a hierarchy without cycles reaching every bone from root",
-                               f"a cycle through '{cyc[0]}'")
-            raise self.err(line, f"bone '{missing[0]}' in :hierarchy", "no parent for it")
+                               f"a cycle through '{quote(cyc[0])}'")
+            raise self.err(line, f"bone '{quote(missing[0])}' in :hierarchy",
+                           "no parent for it")
         self.hierarchy = hierarchy
 
 
@@ -402,6 +420,8 @@ def _assemble(p: _Parser) -> AsfFile:
     start) plus an end site at the tip of every leaf bone, in metres."""
     assert p.hierarchy is not None and p.root_order is not None
     unit = p.length_unit_m if p.length_unit_m else conventions.INCH_M / p.length
+    check_range(unit, MIN_UNIT_M, MAX_UNIT_M, p.path, None, "a length unit in metres",
+                repr(unit))
     deg = p.angle == "deg"
     names: list[str] = ["root"]
     parents: list[int] = [-1]
@@ -413,7 +433,16 @@ def _assemble(p: _Parser) -> AsfFile:
     joint_bones: list[str | None] = ["root"]
     taken = set(p.bones) | {"root"}
 
-    def visit(bone_name: str, parent_index: int) -> None:
+    # Depth first, children in file order, each leaf bone followed by its end site: the
+    # order a recursive walk gives, with an explicit stack of (bone, parent joint, level).
+    # The root is level 1; every joint, end sites included, must be under MAX_DEPTH.
+    stack = [(kid, 0, 2) for kid in reversed(p.hierarchy.get("root", []))]
+    while stack:
+        bone_name, parent_index, level = stack.pop()
+        kids = p.hierarchy.get(bone_name, [])
+        if level + (0 if kids else 1) >= MAX_DEPTH:
+            raise p.err(p.parent_line.get(bone_name), f"a bone hierarchy under {MAX_DEPTH} "
+                        "levels deep", "deeper nesting")
         bone = p.bones[bone_name]
         if parent_index == 0:
             offset = np.zeros(3)
@@ -429,9 +458,7 @@ def _assemble(p: _Parser) -> AsfFile:
         axes.append(quat.from_euler(bone.axis, bone.axis_order, deg))
         ends.append(False)
         joint_bones.append(bone_name)
-        kids = p.hierarchy.get(bone_name, [])
-        for kid in kids:
-            visit(kid, index)
+        stack.extend((kid, index, level + 1) for kid in reversed(kids))
         if not kids:
             end_name = f"{bone_name}_end"
             while end_name in taken:
@@ -446,8 +473,6 @@ def _assemble(p: _Parser) -> AsfFile:
             ends.append(True)
             joint_bones.append(None)
 
-    for kid in p.hierarchy.get("root", []):
-        visit(kid, 0)
     skeleton = Skeleton(
         tuple(names),
         np.array(parents),
@@ -480,7 +505,7 @@ def _assemble(p: _Parser) -> AsfFile:
 def _axis_order(token: str, path: str, line: int) -> str:
     order = token.lower()
     if len(order) != 3 or set(order) != {"x", "y", "z"}:
-        raise FormatError(path, line, "an axis order such as XYZ", token)
+        raise FormatError(path, line, "an axis order such as XYZ", quote(token))
     return order
 
 

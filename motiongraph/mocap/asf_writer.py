@@ -195,14 +195,11 @@ def plan_asf(
     for j in range(1, skeleton.num_joints):
         if skeleton.is_leaf_end_site(j):
             continue
-        groups: list[list[int]] = []
+        # children with equal offsets, first-seen order (a dict: linear in the children)
+        by_offset: dict[tuple[float, ...], list[int]] = {}
         for c in skeleton.children(j):
-            for g in groups:
-                if np.array_equal(skeleton.offsets[g[0]], skeleton.offsets[c]):
-                    g.append(c)
-                    break
-            else:
-                groups.append([c])
+            by_offset.setdefault(tuple(skeleton.offsets[c].tolist()), []).append(c)
+        groups = list(by_offset.values())
         if groups:
             # the most common offset among real joints (end sites only if there are none)
             pool = [g for g in groups if any(not skeleton.is_leaf_end_site(c) for c in g)] or groups

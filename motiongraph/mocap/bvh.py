@@ -10,6 +10,12 @@ Rz @ Rx @ Ry: the listed axes are applied last-to-first, application order ``"yx
 
 Units: BVH files do not state theirs. Lengths are read as centimetres by default
 (``unit_m=0.01``); pass another scale for files in metres or inches.
+
+Nothing in a file is taken on trust (bounds in :mod:`motiongraph.mocap.limits`): the
+hierarchy is parsed without recursion up to a depth limit, in time linear in the number
+of joints; at least one joint must have channels; ``Frames:`` must equal the number of
+frame lines present (one frame a line) before anything is allocated; ``Frame Time`` must
+give a rate within bounds and every number must be finite and bounded.
 """
 
 from __future__ import annotations
@@ -24,7 +30,16 @@ from motiongraph.core import conventions, quat
 from motiongraph.core.errors import FormatError
 from motiongraph.core.motion import Motion, RawChannels
 from motiongraph.core.skeleton import Skeleton
-from motiongraph.mocap.textio import parse_float, read_text
+from motiongraph.mocap.limits import (
+    MAX_ABS_VALUE,
+    MAX_DEPTH,
+    MAX_FPS,
+    MAX_JOINT_FRAMES,
+    MAX_UNIT_M,
+    MIN_FPS,
+    MIN_UNIT_M,
+)
+from motiongraph.mocap.textio import check_range, parse_float, parse_int, quote, read_text
 
 _CHANNELS = {
     "xposition": "tx",
@@ -46,7 +61,8 @@ def read_bvh(
     ----------
     path : path-like
     unit_m : float
-        Metres per file length unit (0.01 for centimetres, the default).
+        Metres per file length unit (0.01 for centimetres, the default), from
+        :data:`~motiongraph.mocap.limits.MIN_UNIT_M` to ``MAX_UNIT_M``.
 
     Returns
     -------
@@ -56,8 +72,12 @@ def read_bvh(
     Raises
     ------
     FormatError
-        Naming the file, line, what was expected and what was found.
+        Naming the file, line, what was expected and what was found; also for a
+        ``unit_m`` out of range (a FormatError is a ValueError).
     """
+    if not MIN_UNIT_M <= unit_m <= MAX_UNIT_M:
+        raise FormatError(path, None, f"a BVH unit from {MIN_UNIT_M:g} to {MAX_UNIT_M:g} "
+                          "metres", quote(repr(unit_m)))
     text = read_text(path, "a BVH motion")
     return _BvhReader(str(path), text, unit_m).read()
 
@@ -84,18 +104,13 @@ class _BvhReader:
         for i, raw in enumerate(head):
             for tok in raw.replace("{", " { ").replace("}", " } ").split():
                 self.tokens.append((tok, i + 1))
-        try:
-            self.parse_hierarchy()
-        except RecursionError:  # a hostile file; real skeletons are tens of joints deep
-            line = self.tokens[min(self.k, len(self.tokens) - 1)][1]
-            raise self.err(line, "a joint hierarchy under 500 levels deep",
-                           "deeper nesting") from None
+        self.parse_hierarchy()
         if motion_line is None:
             last = self.tokens[-1][1] if self.tokens else None
             raise self.err(last, "a MOTION section", "the end of the file")
         if self.k < len(self.tokens):
             tok, line = self.tokens[self.k]
-            raise self.err(line, "MOTION after the hierarchy", tok)
+            raise self.err(line, "MOTION after the hierarchy", quote(tok))
         values, fps = self.parse_motion(lines, motion_line)
         return self.build(values, fps)
 
@@ -111,7 +126,7 @@ class _BvhReader:
     def expect(self, word: str) -> int:
         tok, line = self.take(f"'{word}'")
         if tok.upper() != word.upper():
-            raise self.err(line, f"'{word}'", tok)
+            raise self.err(line, f"'{word}'", quote(tok))
         return line
 
     def parse_hierarchy(self) -> None:
@@ -119,83 +134,105 @@ class _BvhReader:
             raise self.err(None, "a BVH file starting with HIERARCHY", "no content")
         tok, line = self.take("HIERARCHY")
         if tok.upper() != "HIERARCHY":
-            raise self.err(line, "HIERARCHY", tok)
+            raise self.err(line, "HIERARCHY", quote(tok))
         self.names: list[str] = []
+        self.name_set: set[str] = set()
         self.parents: list[int] = []
         self.offsets: list[np.ndarray] = []
         self.chans: list[tuple[str, ...]] = []
         self.ends: list[bool] = []
         tok, line = self.take("ROOT")
         if tok.upper() != "ROOT":
-            raise self.err(line, "ROOT", tok)
-        self.parse_joint(-1, line)
+            raise self.err(line, "ROOT", quote(tok))
+        # The joints being read, innermost last: [joint index, line of its name, has OFFSET].
+        # An explicit stack instead of recursion, so depth is bounded by MAX_DEPTH alone.
+        self.open: list[list] = []
+        self.open_joint(-1, line)
+        while self.open:
+            self.parse_item()
         if self.k < len(self.tokens) and self.tokens[self.k][0].upper() == "ROOT":
             raise self.err(self.tokens[self.k][1], "MOTION (one ROOT per file)", "a second ROOT")
 
-    def parse_joint(self, parent: int, line: int, end_site: bool = False) -> None:
+    def open_joint(self, parent: int, line: int, end_site: bool = False) -> None:
+        """Read a joint's name (or ``Site``) and ``{``, and push it on the open stack."""
+        if len(self.open) + 1 >= MAX_DEPTH:
+            raise self.err(line, f"a joint hierarchy under {MAX_DEPTH} levels deep",
+                           "deeper nesting")
         if end_site:
             site, sline = self.take("'Site' after 'End'")
             if site.upper() != "SITE":
-                raise self.err(sline, "'Site' after 'End'", site)
+                raise self.err(sline, "'Site' after 'End'", quote(site))
             base = self.names[parent] + "_end"
             name = base
             n = 1
-            while name in self.names:
+            while name in self.name_set:
                 n += 1
                 name = f"{base}{n}"
         else:
             name, nline = self.take("a joint name")
             if name in ("{", "}") or not _NAME_OK.match(name):
-                raise self.err(nline, "a joint name", name)
-            if name in self.names:
-                raise self.err(nline, "a unique joint name", f"'{name}' again")
-        index = len(self.names)
+                raise self.err(nline, "a joint name", quote(name))
+            if name in self.name_set:
+                raise self.err(nline, "a unique joint name", f"'{quote(name)}' again")
         self.names.append(name)
+        self.name_set.add(name)
         self.parents.append(parent)
         self.offsets.append(np.zeros(3))
         self.chans.append(())
         self.ends.append(end_site)
         self.expect("{")
-        have_offset = False
-        while True:
-            tok, tline = self.take("'}'")
-            key = tok.upper()
-            if key == "}":
-                break
-            if key == "OFFSET":
-                vals = []
-                for _ in range(3):
-                    t, vline = self.take("3 OFFSET numbers")
-                    vals.append(parse_float(t, self.path, vline, f"an OFFSET number for '{name}'"))
-                self.offsets[index] = np.array(vals)
-                have_offset = True
-            elif key == "CHANNELS" and not end_site:
-                t, cline = self.take("a channel count")
-                if not (t.isascii() and t.isdigit()) or not 0 <= int(t) <= 6:
-                    raise self.err(cline, "a channel count from 0 to 6", t)
-                chans = []
-                for _ in range(int(t)):
-                    c, chline = self.take("a channel name")
-                    mapped = _CHANNELS.get(c.lower())
-                    if mapped is None:
-                        raise self.err(chline, "a channel such as Xposition or Zrotation", c)
-                    if mapped in chans:
-                        raise self.err(chline, f"each channel once for '{name}'", c)
-                    chans.append(mapped)
-                self.chans[index] = tuple(chans)
-            elif key == "JOINT" and not end_site:
-                self.parse_joint(index, tline)
-            elif key == "END" and not end_site:
-                self.parse_joint(index, tline, end_site=True)
-            else:
-                raise self.err(tline, "OFFSET, CHANNELS, JOINT, End Site or '}'", tok)
-        if not have_offset:
-            raise self.err(line, f"an OFFSET for '{name}'", "none")
+        self.open.append([len(self.names) - 1, line, False])
+
+    def parse_item(self) -> None:
+        """Read one item of the innermost open joint: OFFSET, CHANNELS, a child or ``}``."""
+        top = self.open[-1]
+        index = top[0]
+        name = quote(self.names[index])
+        end_site = self.ends[index]
+        tok, tline = self.take("'}'")
+        key = tok.upper()
+        if key == "}":
+            if not top[2]:
+                raise self.err(top[1], f"an OFFSET for '{name}'", "none")
+            self.open.pop()
+        elif key == "OFFSET":
+            vals = []
+            for _ in range(3):
+                t, vline = self.take("3 OFFSET numbers")
+                vals.append(parse_float(t, self.path, vline, f"an OFFSET number for '{name}'"))
+            self.offsets[index] = np.array(vals)
+            top[2] = True
+        elif key == "CHANNELS" and not end_site:
+            t, cline = self.take("a channel count")
+            if not (t.isascii() and t.isdigit()) or len(t) > 1 or not 0 <= int(t) <= 6:
+                raise self.err(cline, "a channel count from 0 to 6", quote(t))
+            chans: list[str] = []
+            for _ in range(int(t)):
+                c, chline = self.take("a channel name")
+                mapped = _CHANNELS.get(c.lower())
+                if mapped is None:
+                    raise self.err(chline, "a channel such as Xposition or Zrotation", quote(c))
+                if mapped in chans:
+                    raise self.err(chline, f"each channel once for '{name}'", quote(c))
+                chans.append(mapped)
+            self.chans[index] = tuple(chans)
+        elif key == "JOINT" and not end_site:
+            self.open_joint(index, tline)
+        elif key == "END" and not end_site:
+            self.open_joint(index, tline, end_site=True)
+        else:
+            raise self.err(tline, "OFFSET, CHANNELS, JOINT, End Site or '}'", quote(tok))
 
     # -- motion --------------------------------------------------------------------------
     def parse_motion(self, lines: list[str], motion_line: int) -> tuple[np.ndarray, float]:
+        width = sum(len(c) for c in self.chans)
+        if width == 0:
+            # a frame line would be empty: nothing could say how many frames there are
+            raise self.err(motion_line + 1, "CHANNELS on at least one joint",
+                           "no channels in the hierarchy")
         i = motion_line + 1
         frames = None
+        frames_line = i
         frame_time = None
         while i < len(lines) and (frames is None or frame_time is None):
             s = lines[i].strip()
@@ -206,32 +243,39 @@ class _BvhReader:
             if low.startswith("frames:"):
                 t = s.split(":", 1)[1].strip()
                 if not (t.isascii() and t.isdigit()):
-                    raise self.err(i, "'Frames: N' with a whole number", s)
-                frames = int(t)
+                    raise self.err(i, "'Frames: N' with a whole number", quote(s))
+                frames = parse_int(t, self.path, i, "a frame count")
+                frames_line = i
             elif low.startswith("frame time:"):
                 t = s.split(":", 1)[1].strip()
                 frame_time = parse_float(t, self.path, i, "a Frame Time in seconds")
                 if frame_time <= 0:
-                    raise self.err(i, "a positive Frame Time", t)
+                    raise self.err(i, "a positive Frame Time", quote(t))
+                check_range(frame_time, 1.0 / MAX_FPS, 1.0 / MIN_FPS, self.path, i,
+                            "a Frame Time in seconds", t)
             else:
                 what = "'Frames: N'" if frames is None else "'Frame Time: T'"
-                raise self.err(i, what, s)
+                raise self.err(i, what, quote(s))
         if frames is None or frame_time is None:
             raise self.err(i, "'Frames:' and 'Frame Time:' after MOTION", "the end of the file")
-        width = sum(len(c) for c in self.chans)
+        joints = len(self.names)
+        if frames * joints > MAX_JOINT_FRAMES:
+            raise self.err(frames_line, f"at most {MAX_JOINT_FRAMES} frames × joints",
+                           f"{frames} frames × {joints} joints")
         body = lines[i:]
-        tokens = " ".join(body).split()
+        rows = [r for r in body if r.strip()]
         values = None
-        # (each line must hold one frame: counts that only add up are an error)
-        if len(tokens) == frames * width and all(
-            len(r.split()) == width for r in body if r.strip()
-        ):
+        # The fast path only for a file whose row count matches 'Frames:' and whose every
+        # line holds one frame (counts that only add up are an error); the slow path finds
+        # and names whatever is wrong, reading no more than the lines present.
+        if len(rows) == frames and all(len(r.split()) == width for r in rows):
             try:
-                values = np.array(tokens, dtype=np.float64).reshape(frames, width)
+                values = np.array(" ".join(rows).split(), dtype=np.float64).reshape(
+                    frames, width)
             except ValueError:
                 values = None
-            if values is not None and not np.all(np.isfinite(values)):
-                values = None
+            if values is not None and not np.all(np.abs(values) <= MAX_ABS_VALUE):
+                values = None  # (NaN fails the comparison too)
         if values is None:
             values = self.slow_motion(body, i, frames, width)
         return values, _snap_fps(1.0 / frame_time)

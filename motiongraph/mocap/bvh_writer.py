@@ -107,11 +107,22 @@ def bvh_text(
         head.append(f"{pad}  OFFSET " + " ".join(fmt(v / unit_m) for v in offset))
         head.append(f"{pad}}}")
 
-    def visit(j: int, depth: int) -> None:
+    # Depth first with an explicit stack, so a skeleton of any depth is written: an
+    # ("open", j, depth) item writes joint j's header and queues its children and then its
+    # ("close", j, depth) item, which writes a moving tip's End Site and the closing brace.
+    stack: list[tuple[str, int, int]] = [("open", 0, 0)]
+    while stack:
+        step, j, depth = stack.pop()
         pad = "  " * depth
+        if step == "close":
+            if sk.is_leaf_end_site(j):
+                # a tip that moves (an ASF 'l' stretch) needs channels: a joint ending here
+                end_site(np.zeros(3), pad + "  ")
+            head.append(f"{pad}}}")
+            continue
         if j not in listing:
             end_site(sk.offsets[j], pad)
-            return
+            continue
         head.append(f"{pad}{'ROOT' if j == 0 else 'JOINT'} {names[j]}")
         head.append(f"{pad}{{")
         head.append(f"{pad}  OFFSET " + " ".join(fmt(v / unit_m) for v in sk.offsets[j]))
@@ -128,14 +139,9 @@ def bvh_text(
         labels += [_AXIS_NAME[a] + "rotation" for a in listing[j]]
         blocks.append(angles[j])
         head.append(f"{pad}  CHANNELS {len(labels)} " + " ".join(labels))
-        for c in sk.children(j):
-            visit(c, depth + 1)
-        if sk.is_leaf_end_site(j):
-            # a tip that moves (an ASF 'l' stretch) needs channels: a joint ending here
-            end_site(np.zeros(3), pad + "  ")
-        head.append(f"{pad}}}")
+        stack.append(("close", j, depth))
+        stack.extend(("open", c, depth + 1) for c in reversed(sk.children(j)))
 
-    visit(0, 0)
     values = np.concatenate(blocks, axis=1)
     if not np.all(np.isfinite(values)):
         raise ValueError(f"{motion.name or 'motion'}: non-finite values cannot be written")
