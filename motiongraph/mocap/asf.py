@@ -437,6 +437,8 @@ def _assemble(p: _Parser) -> AsfFile:
     # order a recursive walk gives, with an explicit stack of (bone, parent joint, level).
     # The root is level 1; every joint, end sites included, must be under MAX_DEPTH.
     stack = [(kid, 0, 2) for kid in reversed(p.hierarchy.get("root", []))]
+    #: joint indices of the bones with each axis order
+    by_axis_order: dict[str, list[int]] = {}
     while stack:
         bone_name, parent_index, level = stack.pop()
         kids = p.hierarchy.get(bone_name, [])
@@ -455,7 +457,8 @@ def _assemble(p: _Parser) -> AsfFile:
         offsets.append(offset)
         channels.append(bone.dof)
         rot_orders.append("".join(d[1] for d in bone.dof if d.startswith("r")))
-        axes.append(quat.from_euler(bone.axis, bone.axis_order, deg))
+        axes.append(quat.identity())  # filled in below, one batch per axis order
+        by_axis_order.setdefault(bone.axis_order, []).append(index)
         ends.append(False)
         joint_bones.append(bone_name)
         stack.extend((kid, index, level + 1) for kid in reversed(kids))
@@ -473,13 +476,18 @@ def _assemble(p: _Parser) -> AsfFile:
             ends.append(True)
             joint_bones.append(None)
 
+    axes_array = np.array(axes)
+    for order, joints in by_axis_order.items():
+        # one call per order rather than per bone: the same numbers, in linear time
+        angles = np.array([p.bones[names[j]].axis for j in joints])
+        axes_array[joints] = quat.from_euler(angles, order, deg)
     skeleton = Skeleton(
         tuple(names),
         np.array(parents),
         np.array(offsets),
         tuple(channels),
         tuple(rot_orders),
-        np.array(axes),
+        axes_array,
         np.array(ends),
     )
     return AsfFile(

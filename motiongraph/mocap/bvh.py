@@ -20,6 +20,7 @@ give a rate within bounds and every number must be finite and bounded.
 
 from __future__ import annotations
 
+import bisect
 import os
 import re
 from pathlib import Path
@@ -87,11 +88,26 @@ class _BvhReader:
         self.path = path
         self.text = text
         self.unit = unit_m
-        self.tokens: list[tuple[str, int]] = []
+        #: the hierarchy's tokens; their line numbers are worked out only for a message
+        self.tokens: list[str] = []
+        self.head: list[str] = []
+        self.token_ends: list[int] | None = None
         self.k = 0
 
     def err(self, line: int | None, expected: str, found: str) -> FormatError:
         return FormatError(self.path, line, expected, found)
+
+    def line(self, k: int) -> int | None:
+        """1-based line of hierarchy token ``k`` (the last token's for k past the end)."""
+        if not self.tokens:
+            return None
+        if self.token_ends is None:
+            ends, total = [], 0
+            for raw in self.head:
+                total += len(raw.replace("{", " { ").replace("}", " } ").split())
+                ends.append(total)
+            self.token_ends = ends
+        return bisect.bisect_right(self.token_ends, min(k, len(self.tokens) - 1)) + 1
 
     def read(self) -> Motion:
         lines = self.text.split("\n")
@@ -100,68 +116,66 @@ class _BvhReader:
             if raw.strip().upper() == "MOTION":
                 motion_line = i
                 break
-        head = lines if motion_line is None else lines[:motion_line]
-        for i, raw in enumerate(head):
-            for tok in raw.replace("{", " { ").replace("}", " } ").split():
-                self.tokens.append((tok, i + 1))
+        self.head = lines if motion_line is None else lines[:motion_line]
+        # one split of the whole text: the same tokens as line by line, at C speed
+        self.tokens = "\n".join(self.head).replace("{", " { ").replace("}", " } ").split()
         self.parse_hierarchy()
         if motion_line is None:
-            last = self.tokens[-1][1] if self.tokens else None
-            raise self.err(last, "a MOTION section", "the end of the file")
+            raise self.err(self.line(len(self.tokens)), "a MOTION section", "the end of the file")
         if self.k < len(self.tokens):
-            tok, line = self.tokens[self.k]
-            raise self.err(line, "MOTION after the hierarchy", quote(tok))
+            raise self.err(self.line(self.k), "MOTION after the hierarchy",
+                           quote(self.tokens[self.k]))
         values, fps = self.parse_motion(lines, motion_line)
         return self.build(values, fps)
 
     # -- hierarchy -----------------------------------------------------------------------
     def take(self, expected: str) -> tuple[str, int]:
-        if self.k >= len(self.tokens):
-            last = self.tokens[-1][1] if self.tokens else None
-            raise self.err(last, expected, "the end of the hierarchy")
-        tok = self.tokens[self.k]
-        self.k += 1
-        return tok
+        """The next token and its index."""
+        k = self.k
+        if k >= len(self.tokens):
+            raise self.err(self.line(k), expected, "the end of the hierarchy")
+        self.k = k + 1
+        return self.tokens[k], k
 
-    def expect(self, word: str) -> int:
-        tok, line = self.take(f"'{word}'")
+    def expect(self, word: str) -> None:
+        tok, at = self.take(f"'{word}'")
         if tok.upper() != word.upper():
-            raise self.err(line, f"'{word}'", quote(tok))
-        return line
+            raise self.err(self.line(at), f"'{word}'", quote(tok))
 
     def parse_hierarchy(self) -> None:
         if not self.tokens:
             raise self.err(None, "a BVH file starting with HIERARCHY", "no content")
-        tok, line = self.take("HIERARCHY")
+        tok, at = self.take("HIERARCHY")
         if tok.upper() != "HIERARCHY":
-            raise self.err(line, "HIERARCHY", quote(tok))
+            raise self.err(self.line(at), "HIERARCHY", quote(tok))
         self.names: list[str] = []
         self.name_set: set[str] = set()
         self.parents: list[int] = []
         self.offsets: list[np.ndarray] = []
         self.chans: list[tuple[str, ...]] = []
         self.ends: list[bool] = []
-        tok, line = self.take("ROOT")
+        tok, at = self.take("ROOT")
         if tok.upper() != "ROOT":
-            raise self.err(line, "ROOT", quote(tok))
-        # The joints being read, innermost last: [joint index, line of its name, has OFFSET].
-        # An explicit stack instead of recursion, so depth is bounded by MAX_DEPTH alone.
+            raise self.err(self.line(at), "ROOT", quote(tok))
+        # The joints being read, innermost last: [joint index, token index of its keyword,
+        # has an OFFSET]. An explicit stack instead of recursion: depth is bounded by
+        # MAX_DEPTH alone.
         self.open: list[list] = []
-        self.open_joint(-1, line)
+        self.open_joint(-1, at)
         while self.open:
             self.parse_item()
-        if self.k < len(self.tokens) and self.tokens[self.k][0].upper() == "ROOT":
-            raise self.err(self.tokens[self.k][1], "MOTION (one ROOT per file)", "a second ROOT")
+        if self.k < len(self.tokens) and self.tokens[self.k].upper() == "ROOT":
+            raise self.err(self.line(self.k), "MOTION (one ROOT per file)", "a second ROOT")
 
-    def open_joint(self, parent: int, line: int, end_site: bool = False) -> None:
+    def open_joint(self, parent: int, at: int, end_site: bool = False) -> None:
         """Read a joint's name (or ``Site``) and ``{``, and push it on the open stack."""
         if len(self.open) + 1 >= MAX_DEPTH:
-            raise self.err(line, f"a joint hierarchy under {MAX_DEPTH} levels deep",
+            raise self.err(self.line(at), f"a joint hierarchy under {MAX_DEPTH} levels deep",
                            "deeper nesting")
         if end_site:
-            site, sline = self.take("'Site' after 'End'")
+            site, sat = self.take("'Site' after 'End'")
             if site.upper() != "SITE":
-                raise self.err(sline, "'Site' after 'End'", quote(site))
+                raise self.err(self.line(sat), "'Site' after 'End'", quote(site))
             base = self.names[parent] + "_end"
             name = base
             n = 1
@@ -169,11 +183,11 @@ class _BvhReader:
                 n += 1
                 name = f"{base}{n}"
         else:
-            name, nline = self.take("a joint name")
+            name, nat = self.take("a joint name")
             if name in ("{", "}") or not _NAME_OK.match(name):
-                raise self.err(nline, "a joint name", quote(name))
+                raise self.err(self.line(nat), "a joint name", quote(name))
             if name in self.name_set:
-                raise self.err(nline, "a unique joint name", f"'{quote(name)}' again")
+                raise self.err(self.line(nat), "a unique joint name", f"'{quote(name)}' again")
         self.names.append(name)
         self.name_set.add(name)
         self.parents.append(parent)
@@ -181,47 +195,60 @@ class _BvhReader:
         self.chans.append(())
         self.ends.append(end_site)
         self.expect("{")
-        self.open.append([len(self.names) - 1, line, False])
+        self.open.append([len(self.names) - 1, at, False])
 
     def parse_item(self) -> None:
         """Read one item of the innermost open joint: OFFSET, CHANNELS, a child or ``}``."""
         top = self.open[-1]
         index = top[0]
-        name = quote(self.names[index])
         end_site = self.ends[index]
-        tok, tline = self.take("'}'")
+        tok, at = self.take("'}'")
         key = tok.upper()
         if key == "}":
             if not top[2]:
-                raise self.err(top[1], f"an OFFSET for '{name}'", "none")
+                raise self.err(self.line(top[1]), f"an OFFSET for '{quote(self.names[index])}'",
+                               "none")
             self.open.pop()
         elif key == "OFFSET":
-            vals = []
-            for _ in range(3):
-                t, vline = self.take("3 OFFSET numbers")
-                vals.append(parse_float(t, self.path, vline, f"an OFFSET number for '{name}'"))
-            self.offsets[index] = np.array(vals)
+            self.offsets[index] = np.array([self.offset_number(index) for _ in range(3)])
             top[2] = True
         elif key == "CHANNELS" and not end_site:
-            t, cline = self.take("a channel count")
-            if not (t.isascii() and t.isdigit()) or len(t) > 1 or not 0 <= int(t) <= 6:
-                raise self.err(cline, "a channel count from 0 to 6", quote(t))
-            chans: list[str] = []
-            for _ in range(int(t)):
-                c, chline = self.take("a channel name")
-                mapped = _CHANNELS.get(c.lower())
-                if mapped is None:
-                    raise self.err(chline, "a channel such as Xposition or Zrotation", quote(c))
-                if mapped in chans:
-                    raise self.err(chline, f"each channel once for '{name}'", quote(c))
-                chans.append(mapped)
-            self.chans[index] = tuple(chans)
+            self.chans[index] = self.channel_list(index)
         elif key == "JOINT" and not end_site:
-            self.open_joint(index, tline)
+            self.open_joint(index, at)
         elif key == "END" and not end_site:
-            self.open_joint(index, tline, end_site=True)
+            self.open_joint(index, at, end_site=True)
         else:
-            raise self.err(tline, "OFFSET, CHANNELS, JOINT, End Site or '}'", quote(tok))
+            raise self.err(self.line(at), "OFFSET, CHANNELS, JOINT, End Site or '}'", quote(tok))
+
+    def offset_number(self, index: int) -> float:
+        t, at = self.take("3 OFFSET numbers")
+        try:
+            value = float(t)
+        except ValueError:
+            value = float("nan")
+        if -MAX_ABS_VALUE <= value <= MAX_ABS_VALUE:  # (NaN fails this too)
+            return value
+        # the checked conversion, for its message
+        what = f"an OFFSET number for '{quote(self.names[index])}'"
+        return parse_float(t, self.path, self.line(at), what)
+
+    def channel_list(self, index: int) -> tuple[str, ...]:
+        t, at = self.take("a channel count")
+        if not (t.isascii() and t.isdigit()) or len(t) > 1 or not 0 <= int(t) <= 6:
+            raise self.err(self.line(at), "a channel count from 0 to 6", quote(t))
+        chans: list[str] = []
+        for _ in range(int(t)):
+            c, cat = self.take("a channel name")
+            mapped = _CHANNELS.get(c.lower())
+            if mapped is None:
+                raise self.err(self.line(cat), "a channel such as Xposition or Zrotation",
+                               quote(c))
+            if mapped in chans:
+                raise self.err(self.line(cat),
+                               f"each channel once for '{quote(self.names[index])}'", quote(c))
+            chans.append(mapped)
+        return tuple(chans)
 
     # -- motion --------------------------------------------------------------------------
     def parse_motion(self, lines: list[str], motion_line: int) -> tuple[np.ndarray, float]:
