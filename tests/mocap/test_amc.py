@@ -214,3 +214,33 @@ def test_huge_frame_numbers_do_not_escape_as_overflow(tmp_path, turn_asf):
 def test_non_positive_fps_is_a_value_error(turn_asf):
     with pytest.raises(ValueError, match="fps must be positive"):
         read_amc(DATA / "turn.amc", turn_asf, fps=0)
+
+
+# -- nothing taken on trust -------------------------------------------------------------------
+def test_a_utf8_byte_order_mark_is_accepted(tmp_path, slide_asf):
+    plain = read_amc(write(tmp_path, SLIDE_AMC), slide_asf)
+    m = read_amc(write(tmp_path, b"\xef\xbb\xbf" + SLIDE_AMC.encode(), "bom.amc"), slide_asf)
+    np.testing.assert_array_equal(m.rotations, plain.rotations)
+
+
+@pytest.mark.parametrize("digits", [4100, 5000])
+def test_a_frame_number_of_thousands_of_digits_gives_a_short_message(tmp_path, slide_asf,
+                                                                     digits):
+    with pytest.raises(FormatError, match=rf":7: expected a frame number of at most 30 digits, "
+                       rf"found {digits} digits") as info:
+        read_amc(write(tmp_path, SLIDE_AMC.replace("\n2\n", "\n" + "2" * digits + "\n")),
+                 slide_asf)
+    assert len(str(info.value)) < 200
+
+
+@pytest.mark.parametrize("value,found", [("1e300", "1e300"), ("inf", "'inf'")])
+def test_huge_and_infinite_values_are_format_errors(tmp_path, slide_asf, value, found):
+    text = SLIDE_AMC.replace("lower 0 90 0.5", f"lower 0 {value} 0.5")
+    with pytest.raises(FormatError, match=rf"expected a number for bone 'lower'.*found {found}"):
+        read_amc(write(tmp_path, text), slide_asf)
+
+
+def test_an_fps_out_of_range_is_a_format_error(turn_asf):
+    with pytest.raises(FormatError, match=r"expected an AMC frame rate from 0\.001 to 10000 Hz, "
+                       r"found 1e\+300"):
+        read_amc(DATA / "turn.amc", turn_asf, fps=1e300)

@@ -216,3 +216,81 @@ def test_absurdly_deep_hierarchy_is_a_format_error_not_a_recursion_error(tmp_pat
     text += ":hierarchy\nbegin\nroot b0\n" + "".join(f"b{i} b{i + 1}\n" for i in range(n - 1))
     with pytest.raises(FormatError, match="hierarchy under 500 levels deep"):
         read_asf(write(tmp_path, text + "end\n"))
+
+
+# -- nothing taken on trust -------------------------------------------------------------------
+def chain_asf(bones: int) -> str:
+    """An ASF whose bones hang in one chain below the root."""
+    text = ":units\n length 1\n:root\n order TX TY TZ RX RY RZ\n:bonedata\n"
+    text += "".join(f"begin\nname b{i}\ndirection 0 1 0\nlength 1\nend\n" for i in range(bones))
+    text += ":hierarchy\nbegin\nroot b0\n" + "".join(f"b{i} b{i + 1}\n" for i in range(bones - 1))
+    return text + "end\n"
+
+
+def test_a_utf8_byte_order_mark_is_accepted(tmp_path):
+    plain = read_asf(write(tmp_path, SLIDE))
+    asf = read_asf(write(tmp_path, b"\xef\xbb\xbf" + SLIDE.encode(), "bom.asf"))
+    np.testing.assert_array_equal(asf.skeleton.offsets, plain.skeleton.offsets)
+
+
+def test_the_depth_limit_named_is_the_one_enforced(tmp_path):
+    # the root, 497 bones and the end site make 499 levels
+    assert read_asf(write(tmp_path, chain_asf(497))).skeleton.num_joints == 499
+    for bones in (498, 985):
+        with pytest.raises(FormatError, match=r"expected a bone hierarchy under 500 levels "
+                           r"deep, found deeper nesting"):
+            read_asf(write(tmp_path, chain_asf(bones)))
+
+
+def test_a_tiny_length_scale_is_a_format_error_not_an_infinite_unit(tmp_path):
+    text = SLIDE.replace(":units", ":units\n  length 5e-324", 1)
+    with pytest.raises(FormatError, match=r"expected a length unit \(0\.0254 / scale\) in "
+                       r"metres from 1e-06 to 1000, found 5e-324"):
+        read_asf(write(tmp_path, text))
+
+
+def test_a_length_unit_override_out_of_range_is_a_format_error(tmp_path):
+    with pytest.raises(FormatError, match=r"expected a length unit in metres from 1e-06 to "
+                       r"1000, found 1e\+300"):
+        read_asf(write(tmp_path, SLIDE), length_unit_m=1e300)
+
+
+def test_a_bone_id_of_thousands_of_digits_is_a_format_error(tmp_path):
+    text = chain_asf(2).replace("name b1", "id " + "7" * 5000 + "\nname b1")
+    with pytest.raises(FormatError, match=r":\d+: expected an integer bone id of at most 9 "
+                       r"digits, found 5000 digits"):
+        read_asf(write(tmp_path, text))
+
+
+@pytest.mark.parametrize("value,found", [("1e300", "1e300"), ("inf", "'inf'"),
+                                         ("nan", "'nan'")])
+def test_huge_and_non_finite_directions_are_format_errors(tmp_path, value, found):
+    text = chain_asf(2).replace("direction 0 1 0", f"direction 0 {value} 0", 1)
+    with pytest.raises(FormatError, match=r"expected a number for bone direction .*found "
+                       + found):
+        read_asf(write(tmp_path, text))
+
+
+def test_long_names_are_quoted_short_on_one_line(tmp_path):
+    text = chain_asf(2).replace("root b0", "root " + "q" * 5000)
+    with pytest.raises(FormatError) as info:
+        read_asf(write(tmp_path, text))
+    message = str(info.value)
+    assert "\n" not in message and len(message) < 200
+    assert "qqq...'" in message
+
+
+def test_a_hundred_thousand_sibling_bones_parse_in_linear_time(tmp_path):
+    import time
+
+    n = 100_000
+    text = ":root\n order TX TY TZ RX RY RZ\n:bonedata\n"
+    text += "".join(f"begin\nname b{i}\ndirection 0 1 0\nlength 1\ndof rx\nend\n"
+                    for i in range(n))
+    text += ":hierarchy\nbegin\nroot " + " ".join(f"b{i}" for i in range(n)) + "\nend\n"
+    path = write(tmp_path, text)
+    start = time.perf_counter()
+    asf = read_asf(path)
+    # a few seconds on an idle machine; the bound leaves room for a loaded one
+    assert time.perf_counter() - start < 90
+    assert asf.skeleton.num_joints == 2 * n + 1

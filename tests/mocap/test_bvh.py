@@ -190,3 +190,111 @@ def test_absurdly_deep_nesting_is_a_format_error_not_a_recursion_error(tmp_path)
     text += "}\n" * n + "MOTION\nFrames: 1\nFrame Time: 0.1\n" + " 0" * (n + 2) + "\n"
     with pytest.raises(FormatError, match="hierarchy under 500 levels deep"):
         read_bvh(write(tmp_path, text))
+
+
+# -- nothing taken on trust -------------------------------------------------------------------
+ONE_JOINT = ("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\n}\n"
+             "MOTION\nFrames: {frames}\nFrame Time: {time}\n{rows}")
+
+
+def one_joint(frames: str = "1", time: str = "0.01", rows: str = "1 2 3\n") -> str:
+    return ONE_JOINT.replace("{frames}", frames).replace("{time}", time).replace("{rows}", rows)
+
+
+def chain_bvh(levels: int) -> str:
+    """A BVH whose root and ``levels - 1`` nested joints make a chain ``levels`` deep."""
+    text = "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n"
+    for i in range(1, levels):
+        text += f"JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n"
+    text += "}\n" * levels
+    return text + "MOTION\nFrames: 1\nFrame Time: 0.01\n" + " ".join(["0"] * 3 * levels) + "\n"
+
+
+def test_a_utf8_byte_order_mark_is_accepted(tmp_path):
+    plain = read_bvh(write(tmp_path, one_joint()))
+    m = read_bvh(write(tmp_path, b"\xef\xbb\xbf" + one_joint().encode(), "bom.bvh"))
+    np.testing.assert_array_equal(m.root_positions, plain.root_positions)
+
+
+def test_a_huge_frame_claim_without_channels_fails_at_once(tmp_path):
+    text = ("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\n"
+            "MOTION\nFrames: 1000000000\nFrame Time: 0.01\n")
+    with pytest.raises(FormatError, match=r"clip\.bvh:7: expected CHANNELS on at least one "
+                       r"joint, found no channels in the hierarchy"):
+        read_bvh(write(tmp_path, text))
+
+
+def test_a_frame_count_of_thousands_of_digits_is_a_format_error(tmp_path):
+    with pytest.raises(FormatError, match=r":8: expected a frame count of at most 9 digits, "
+                       r"found 5000 digits"):
+        read_bvh(write(tmp_path, one_joint(frames="9" * 5000)))
+
+
+def test_a_frame_claim_beyond_the_size_bound_fails_before_reading_rows(tmp_path):
+    with pytest.raises(FormatError, match=r":8: expected at most 16777216 frames × joints, "
+                       r"found 999999999 frames × 1 joints"):
+        read_bvh(write(tmp_path, one_joint(frames="999999999")))
+
+
+def test_frames_must_match_the_frame_lines_present(tmp_path):
+    with pytest.raises(FormatError, match=r"expected 5 frames as 'Frames:' says, found 2"):
+        read_bvh(write(tmp_path, one_joint(frames="5", rows="1 2 3\n4 5 6\n")))
+    with pytest.raises(FormatError, match=r":11: expected 1 frames as 'Frames:' says, "
+                       r"found more data"):
+        read_bvh(write(tmp_path, one_joint(frames="1", rows="1 2 3\n4 5 6\n")))
+
+
+@pytest.mark.parametrize("time", ["5e-324", "1e-5", "2000", "5000"])
+def test_a_frame_time_out_of_range_is_a_format_error(tmp_path, time):
+    with pytest.raises(FormatError, match=r":9: expected a Frame Time in seconds from "
+                       r"0\.0001 to 1000, found " + time):
+        read_bvh(write(tmp_path, one_joint(time=time)))
+
+
+def test_huge_channel_values_and_offsets_are_format_errors(tmp_path):
+    with pytest.raises(FormatError, match=r":10: expected a channel value within ±1e\+09, "
+                       r"found 1e300"):
+        read_bvh(write(tmp_path, one_joint(rows="1 2 1e300\n")))
+    text = one_joint().replace("OFFSET 0 0 0", "OFFSET 0 -1e12 0")
+    with pytest.raises(FormatError, match=r":4: expected an OFFSET number for 'a' within "
+                       r"±1e\+09, found -1e12"):
+        read_bvh(write(tmp_path, text))
+
+
+def test_a_unit_out_of_range_is_a_format_error(tmp_path):
+    with pytest.raises(FormatError, match=r"expected a BVH unit from 1e-06 to 1000 metres, "
+                       r"found 1e\+300"):
+        read_bvh(write(tmp_path, one_joint()), unit_m=1e300)
+
+
+def test_the_depth_limit_named_is_the_one_enforced(tmp_path):
+    m = read_bvh(write(tmp_path, chain_bvh(499)))
+    assert m.skeleton.num_joints == 499
+    with pytest.raises(FormatError, match=r"expected a joint hierarchy under 500 levels deep, "
+                       r"found deeper nesting"):
+        read_bvh(write(tmp_path, chain_bvh(500)))
+
+
+def test_long_tokens_are_quoted_short_on_one_line(tmp_path):
+    text = one_joint().replace("ROOT a", "ROOT a\n" + "x" * 5000)
+    with pytest.raises(FormatError) as info:
+        read_bvh(write(tmp_path, text))
+    message = str(info.value)
+    assert "\n" not in message and len(message) < 200
+    assert message.endswith("x...")
+
+
+def test_a_hundred_thousand_sibling_joints_parse_in_linear_time(tmp_path):
+    import time
+
+    n = 100_000
+    joints = "JOINT j{}\n{{\nOFFSET 0 1 0\nCHANNELS 0\nEnd Site\n{{\nOFFSET 0 1 0\n}}\n}}\n"
+    text = ("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n"
+            + "".join(joints.format(i) for i in range(n))
+            + "}\nMOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0\n")
+    path = write(tmp_path, text)
+    start = time.perf_counter()
+    m = read_bvh(path)
+    # a few seconds on an idle machine; the bound leaves room for a loaded one
+    assert time.perf_counter() - start < 60
+    assert m.skeleton.num_joints == 2 * n + 1

@@ -1,13 +1,16 @@
 """Fuzzing the readers with mutated real files: the only exception allowed is FormatError.
 
 Each example takes a bundled file (or a small fixture), applies one to four mutations
-(truncation, byte flips, inserted or deleted bytes, tokens replaced by junk, lines deleted
-or repeated) and reads it. Hypothesis runs derandomized (a fixed sequence of examples) and
-without its example database, so every run tries the same inputs.
+(truncation, byte flips, inserted or deleted bytes, tokens replaced by junk, numbers replaced
+by huge, tiny, non-finite or thousand-digit ones, lines deleted or repeated, CRLF line
+endings, a byte-order mark) and reads it. Every error must be one line of bounded length.
+Hypothesis runs derandomized (a fixed sequence of examples) and without its example
+database, so every run tries the same inputs.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +35,9 @@ JUNK = [b"nan", b"NaN", b"inf", b"-inf", b"1e999", b"", b"-", b"--1", b"+", b"."
         b"ROOT", b"OFFSET", b"CHANNELS", b"MOTION", b"Frames:", b"Frame Time:", b":root",
         b":bonedata", b":hierarchy", b"dof", b"limits", b"l", b"tx", b"Xrotation", b"\r",
         b"\r\n", b"\n", b"\t", b"99999999999999999999999", b"-0", b"1e-320", b"7"]
+#: Replacements for numbers: out of every bound the readers set, and of any length.
+NUMBERS = [b"1e300", b"-1e300", b"5e-324", b"1e9", b"1000000001", b"nan", b"inf", b"-inf",
+           b"9" * 5000, b"1" * 4300, b"-" + b"8" * 400, b"0", b"0.0", b"1e-5", b"4294967296"]
 
 
 def _head_amc(frames: int) -> bytes:
@@ -61,7 +67,11 @@ _op = st.one_of(
     st.tuples(st.just("token"), st.floats(0, 1), st.sampled_from(JUNK)),
     st.tuples(st.just("drop_line"), st.floats(0, 1)),
     st.tuples(st.just("repeat_line"), st.floats(0, 1)),
+    st.tuples(st.just("number"), st.floats(0, 1), st.sampled_from(NUMBERS)),
+    st.tuples(st.just("crlf"), st.just(0.0)),
+    st.tuples(st.just("bom"), st.just(0.0)),
 )
+_NUMBER = re.compile(rb"-?[0-9]+(?:\.[0-9]*)?(?:[eE][-+]?[0-9]+)?")
 
 
 def mutate(data: bytes, ops: list[tuple]) -> bytes:
@@ -78,6 +88,15 @@ def mutate(data: bytes, ops: list[tuple]) -> bytes:
             data = data[:at] + op[2] + data[at:]
         elif kind == "delete":
             data = data[:at] + data[at + op[2] :]
+        elif kind == "number":
+            spans = [m.span() for m in _NUMBER.finditer(data)]
+            if spans:
+                lo, hi = spans[min(int(frac * len(spans)), len(spans) - 1)]
+                data = data[:lo] + op[2] + data[hi:]
+        elif kind == "crlf":
+            data = data.replace(b"\r\n", b"\n").replace(b"\n", b"\r\n")
+        elif kind == "bom":
+            data = b"\xef\xbb\xbf" + data
         elif kind == "token":
             tokens = data.split(b" ")
             tokens[min(int(frac * len(tokens)), len(tokens) - 1)] = op[2]
@@ -110,6 +129,16 @@ def slide_skeleton():
 
 def check_motion(m) -> None:
     assert np.all(np.isfinite(m.root_positions)) and np.all(np.isfinite(m.rotations))
+    assert m.translations is None or np.all(np.isfinite(m.translations))
+    assert np.isfinite(m.fps) and m.fps > 0
+
+
+def check_error(exc: FormatError, path: Path) -> None:
+    """One line, naming the file first, with what is quoted kept short."""
+    message = str(exc)
+    assert message.startswith(str(path))
+    assert "\n" not in message
+    assert len(message) < len(str(path)) + 300
 
 
 @SETTINGS
@@ -120,7 +149,7 @@ def test_mutated_asf_raises_only_format_error(scratch, source, ops):
     try:
         asf = read_asf(path)
     except FormatError as exc:
-        assert str(exc).startswith(str(path))
+        check_error(exc, path)
         return
     assert np.all(np.isfinite(asf.skeleton.offsets))
 
@@ -133,7 +162,7 @@ def test_mutated_amc_raises_only_format_error(scratch, skeleton, slide_skeleton,
     try:
         m = read_amc(path, skeleton if source == 0 else slide_skeleton)
     except FormatError as exc:
-        assert str(exc).startswith(str(path))
+        check_error(exc, path)
         return
     check_motion(m)
 
@@ -146,7 +175,7 @@ def test_mutated_bvh_raises_only_format_error(scratch, source, ops):
     try:
         m = read_bvh(path)
     except FormatError as exc:
-        assert str(exc).startswith(str(path))
+        check_error(exc, path)
         return
     check_motion(m)
 
@@ -160,4 +189,23 @@ def test_mutated_asf_under_an_amc_raises_only_format_error(scratch, ops):
         m = read_amc(DATA / "slide.amc", asf_path)
     except FormatError:
         return
+    check_motion(m)
+
+
+@SETTINGS
+@given(frames=st.one_of(st.integers(0, 12), st.sampled_from([10**7, 10**9, 10**5000])),
+       rows=st.integers(0, 8))
+def test_bvh_frame_counts_that_lie_are_format_errors(scratch, frames, rows):
+    path = scratch / "count.bvh"
+    head, body = SOURCES["bvh"][0].split(b"MOTION", 1)
+    lines = body.strip().split(b"\n")[2 : 2 + rows]
+    text = head + b"MOTION\nFrames: %d\nFrame Time: 0.00833333\n" % frames + b"\n".join(lines)
+    path.write_bytes(text)
+    try:
+        m = read_bvh(path)
+    except FormatError as exc:
+        check_error(exc, path)
+        assert frames != len(lines)
+        return
+    assert frames == len(lines) == m.num_frames
     check_motion(m)

@@ -270,3 +270,17 @@ def test_edited_rotations_are_not_written_from_stale_raw_numbers(tmp_path, bvh_1
     edited = replace(bvh_16_15, rotations=rot)  # raw still holds the old numbers
     write_bvh(tmp_path / "e.bvh", edited)
     assert max_error_cm(read_bvh(tmp_path / "e.bvh"), edited) < 1e-3
+
+
+def test_the_deepest_skeleton_the_reader_accepts_is_written_and_read_back(tmp_path):
+    levels = 499  # one under the readers' depth limit
+    names = [f"j{i}" for i in range(levels)]
+    offsets = np.tile([0.0, 0.01, 0.0], (levels, 1))
+    sk = make_skeleton(names, list(range(-1, levels - 1)), offsets)
+    rotations = quat.identity((2, levels))
+    motion = Motion(sk, np.zeros((2, 3)), rotations, 30.0)
+    path = tmp_path / "deep.bvh"
+    write_bvh(path, motion)
+    back = read_bvh(path)
+    assert back.skeleton.num_joints == levels
+    np.testing.assert_allclose(back.positions(), motion.positions(), atol=1e-6)
