@@ -193,19 +193,20 @@ def test_mutated_asf_under_an_amc_raises_only_format_error(scratch, ops):
 
 
 @SETTINGS
-@given(frames=st.one_of(st.integers(0, 12), st.sampled_from([10**7, 10**9, 10**5000])),
+@given(frames=st.one_of(st.integers(0, 12).map(lambda n: b"%d" % n),
+                        st.sampled_from([b"10000000", b"999999999", b"9" * 5000])),
        rows=st.integers(0, 8))
 def test_bvh_frame_counts_that_lie_are_format_errors(scratch, frames, rows):
     path = scratch / "count.bvh"
     head, body = SOURCES["bvh"][0].split(b"MOTION", 1)
     lines = body.strip().split(b"\n")[2 : 2 + rows]
-    text = head + b"MOTION\nFrames: %d\nFrame Time: 0.00833333\n" % frames + b"\n".join(lines)
+    text = head + b"MOTION\nFrames: " + frames + b"\nFrame Time: 0.00833333\n" + b"\n".join(lines)
     path.write_bytes(text)
     try:
         m = read_bvh(path)
     except FormatError as exc:
         check_error(exc, path)
-        assert frames != len(lines)
+        assert frames != b"%d" % len(lines)
         return
-    assert frames == len(lines) == m.num_frames
+    assert frames == b"%d" % len(lines) == b"%d" % m.num_frames
     check_motion(m)
