@@ -346,15 +346,17 @@ class _BvhReader:
             translations = np.broadcast_to(skeleton.offsets, (frames, n, 3)).copy()
         col = 0
         layout: list[tuple[int, str]] = []
+        # the rotation columns of all joints with one rotation order, for one batched call
+        groups: dict[str, tuple[list[int], list[int]]] = {}
         for j, ch in enumerate(self.chans):
             block = values[:, col : col + len(ch)]
+            rot_cols = [col + k for k, c in enumerate(ch) if c[0] == "r"]
+            if rot_cols:
+                js, cols = groups.setdefault(rot_orders[j], ([], []))
+                js.append(j)
+                cols.extend(rot_cols[::-1])  # applied last-to-first: reverse the listing
             col += len(ch)
             layout.extend((j, c) for c in ch)
-            rot_cols = [k for k, c in enumerate(ch) if c[0] == "r"]
-            if rot_cols:
-                # applied last-to-first: reverse the listed order
-                angles = block[:, rot_cols[::-1]]
-                rotations[:, j] = quat.from_euler(angles, rot_orders[j], degrees=True)
             for k, c in enumerate(ch):
                 if c[0] == "t":
                     axis = "xyz".index(c[1])
@@ -362,6 +364,9 @@ class _BvhReader:
                         root_pos[:, axis] = block[:, k] * self.unit
                     elif translations is not None:
                         translations[:, j, axis] = block[:, k] * self.unit
+        for order, (js, cols) in groups.items():
+            angles = values[:, cols].reshape(frames, len(js), len(order))
+            rotations[:, js] = quat.from_euler(angles, order, degrees=True)
         return Motion(
             skeleton=skeleton,
             root_positions=root_pos,
