@@ -14,7 +14,7 @@ several lines) an *internal* error.
 
 Usage::
 
-    python benchmarks/bench_fuzz.py [--seed 1] [--cases 30000] [--cli-cases 500]
+    python benchmarks/bench_fuzz.py [--seed 1] [--cases 30000] [--cli-cases 500] [--jobs 2]
 
 Further sections (for example graph-file tampering) are added by appending a function to
 :data:`SECTIONS`: it receives the parsed options and returns its :class:`Tally` rows.

@@ -1,4 +1,4 @@
-"""Acclaim AMC motion files: reading and writing.
+"""Acclaim AMC motion files: reading.
 
 An AMC file holds no frame rate; pass ``fps`` (CMU data is 120 Hz). Frames may be numbered
 from any start (consecutively), and bones may come in any order within a frame. Angles are

@@ -1,4 +1,4 @@
-"""Acclaim ASF skeleton files: reading and writing.
+"""Acclaim ASF skeleton files: reading.
 
 The whole format is read: ``:version``, ``:name``, ``:units`` (mass, length,
 ``angle deg|rad``), ``:documentation``, ``:root`` (order, axis, position, orientation),

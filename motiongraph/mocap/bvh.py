@@ -1,4 +1,4 @@
-"""BVH (Biovision Hierarchy) files: reading and writing.
+"""BVH (Biovision Hierarchy) files: reading.
 
 Read: HIERARCHY / MOTION, any channel order per joint, 3 or 6 (or any subset of the six)
 channels on any joint, End Sites, ``Frame Time``, CRLF line endings, and trailing blank lines
