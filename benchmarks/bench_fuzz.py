@@ -263,6 +263,7 @@ def worker() -> None:
     from motiongraph.mocap.bvh import read_bvh
 
     skeleton = read_asf(ASF_PATH)
+    print("ready", flush=True)  # cases are timed from here, not from interpreter start-up
     for line in sys.stdin:
         case = json.loads(line)
         path = case["path"]
@@ -301,6 +302,8 @@ class Worker:
             self.proc = subprocess.Popen(
                 [sys.executable, __file__, "--worker"], stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE, text=True, env=child_env())
+            assert self.proc.stdout is not None
+            self.proc.stdout.readline()  # "ready" (or EOF, seen as a crash on the case)
         assert self.proc.stdin is not None
         self.proc.stdin.write(json.dumps({"reader": reader, "path": str(path)}) + "\n")
         self.proc.stdin.flush()
