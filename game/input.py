@@ -29,6 +29,10 @@ ACTIONS = {
     "f": "follow",
     "f12": "screenshot",
 }
+#: The game keys that steer; the steering frame is latched while the set held stays the same.
+ARROW_KEYS = frozenset({"up", "down", "left", "right"})
+#: Game keys that act on their press alone: a tap shorter than a frame still reaches a tick.
+ONE_SHOT_KEYS = frozenset({"space"})
 #: A press shorter than this many pixels of travel is a click, not a drag.
 CLICK_SLOP_PX = 4
 
@@ -38,6 +42,8 @@ class InputState:
 
     def __init__(self) -> None:
         self.held: set[str] = set()
+        #: one-shot keys pressed since the last tick, held for that tick even if let go
+        self.tapped: set[str] = set()
         self.pending_click: tuple[int, int] | None = None
         self._press: tuple[int, int] | None = None
         self._moves: list[tuple[str, tuple[float, ...]]] = []
@@ -49,6 +55,8 @@ class InputState:
         if isinstance(ev, KeyEvent):
             if ev.key in KEYS:
                 (self.held.add if ev.down else self.held.discard)(ev.key)
+                if ev.down and ev.key in ONE_SHOT_KEYS:
+                    self.tapped.add(ev.key)
                 return None
             if ev.down:
                 return ACTIONS.get(ev.key)
@@ -79,5 +87,10 @@ class InputState:
         return moves
 
     def game_keys(self) -> frozenset[str]:
-        """The held keys the controller reads (:data:`motiongraph.runtime.controller.KEYS`)."""
-        return frozenset(self.held.intersection(KEYS))
+        """The keys the controller reads this tick (:data:`motiongraph.runtime.controller.KEYS`):
+        those held, and the :data:`ONE_SHOT_KEYS` pressed since the last call even if let go
+        since (a press and release between two ticks would otherwise never be seen). Call it
+        once per tick."""
+        keys = frozenset(self.held.union(self.tapped).intersection(KEYS))
+        self.tapped.clear()
+        return keys

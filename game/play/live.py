@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from game.input import InputState
+from game.input import ARROW_KEYS, InputState
 from motiongraph.runtime.controller import Command
 from motiongraph.sim.script import Event, Script
 
@@ -58,7 +58,7 @@ class ScriptRecorder:
         if command.click is not None:
             x, z = float(command.click[0]), float(command.click[1])
             self.events.append(Event(at, click=(x, z)))
-        steering = command.keys & {"up", "down", "left", "right"}
+        steering = command.keys & ARROW_KEYS
         if steering and cam_deg != self._last_camera:
             self.events.append(Event(at, camera=cam_deg))
             self._last_camera = cam_deg
@@ -70,6 +70,12 @@ class ScriptRecorder:
 
 class LiveInput:
     """Commands from the keyboard and mouse (a :class:`~motiongraph.sim.commands.CommandSource`).
+
+    The arrows steer relative to a steering frame that stands still while the same arrows
+    are held: the camera heading latched on the tick the set of held arrows last changed.
+    A follow camera swings behind the character as it turns, so steering by the camera of
+    every tick would chase itself (Down would spin in place, Left would circle). The
+    command carries the latched heading, so that is what ``--save-script`` records.
 
     Parameters
     ----------
@@ -91,16 +97,25 @@ class LiveInput:
         self.inputs = inputs
         self.pick_floor = pick_floor
         self.recorder = recorder
+        #: arrows held at the last tick, and the camera heading latched when they changed
+        self._arrows: frozenset[str] = frozenset()
+        self._frame = 0.0
 
     def command(self, t: float, camera_heading: float) -> Command:
-        """The held game keys, the click since the last tick, and ``camera_heading``."""
+        """The game keys, the click since the last tick, and the steering frame: while arrows
+        are held, ``camera_heading`` (radians) as it was when they were pressed."""
         click = None
         if self.inputs.pending_click is not None:
             click = self.pick_floor(*self.inputs.pending_click)
             self.inputs.pending_click = None
         if self.recorder is not None:
             click = self.recorder.exact_click(click)
-        command = Command(self.inputs.game_keys(), click, camera_heading)
+        keys = self.inputs.game_keys()
+        arrows = keys & ARROW_KEYS
+        if arrows != self._arrows:
+            self._arrows = arrows
+            self._frame = camera_heading
+        command = Command(keys, click, self._frame if arrows else camera_heading)
         if self.recorder is not None:
             self.recorder.record(t, command)
         return command

@@ -65,3 +65,45 @@ def test_a_recorded_live_run_replays_the_same_commands():
         assert a.keys == b.keys and a.click == b.click
         if a.keys & {"up", "down", "left", "right"}:
             assert a.camera_heading == b.camera_heading  # exact: the replay is tick for tick
+
+
+def test_a_space_tap_between_two_ticks_is_seen_by_the_next_tick_only():
+    inputs = InputState()
+    inputs.handle(KeyEvent("up", True), (640, 360))
+    inputs.handle(KeyEvent("space", True), (640, 360))
+    inputs.handle(KeyEvent("space", False), (640, 360))
+    assert inputs.game_keys() == {"up", "space"}
+    assert inputs.game_keys() == {"up"}
+
+
+def test_a_held_space_stays_held_after_its_press_tick():
+    inputs = InputState()
+    inputs.handle(KeyEvent("space", True), (640, 360))
+    assert inputs.game_keys() == {"space"}
+    assert inputs.game_keys() == {"space"}
+
+
+def test_the_steering_frame_stands_still_while_the_same_arrows_are_held():
+    inputs = InputState()
+    live = LiveInput(inputs, pick_floor=lambda px, py: None)
+    inputs.handle(KeyEvent("down", True), (640, 360))
+    first = live.command(0.0, 0.25)
+    swung = [live.command(i / 60, 0.25 + 0.05 * i).camera_heading for i in range(1, 30)]
+    assert first.camera_heading == 0.25
+    assert swung == [0.25] * 29  # the follow camera swings; the frame does not
+    inputs.handle(KeyEvent("left", True), (640, 360))
+    assert live.command(0.5, 1.0).camera_heading == 1.0  # a new set of arrows latches anew
+    assert live.command(0.6, 1.5).camera_heading == 1.0
+
+
+def test_the_recorder_saves_the_latched_steering_frame_once_per_change_of_arrows():
+    inputs = InputState()
+    rec = ScriptRecorder()
+    live = LiveInput(inputs, pick_floor=lambda px, py: None, recorder=rec)
+    live.command(0.0, math.radians(5.0))
+    inputs.handle(KeyEvent("down", True), (640, 360))
+    for tick in range(1, 20):
+        live.command(tick / 60, rec.exact_heading(math.radians(10.0 + tick)))
+    events = [e.as_json() for e in rec.script(1.0).events]
+    assert events == [{"t": round(1 / 60, 6), "key": "down", "down": True},
+                      {"t": round(1 / 60, 6), "camera_heading": 11.0}]

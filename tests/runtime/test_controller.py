@@ -228,3 +228,15 @@ def test_a_recorded_run_read_by_an_independent_bvh_reader_shows_the_logged_motio
     for x in records[done:]:
         assert math.hypot(x["root"][0], x["root"][2]) <= 0.5
         assert x["gait"] == "idle"
+
+
+def test_releasing_shift_walks_again_within_two_seconds(default_graph):
+    ctl = Controller(default_graph)
+    gaits = []
+    for i in range(round(9.0 * 60)):
+        keys = {"up", "shift"} if i < 6 * 60 else {"up"}
+        ctl.step(1 / 60, Command(frozenset(keys), None, 0.0))
+        gaits.append(ctl.log_record()["gait"])
+    assert "run" in gaits[: 6 * 60]
+    assert "walk" in gaits[6 * 60 : 8 * 60]
+    assert gaits[-1] == "walk"

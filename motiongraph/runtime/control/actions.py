@@ -1,5 +1,5 @@
-"""Routes to the graph's actions: its jump edges, and each node's quickest way to a jump and
-to a run edge. They depend only on the graph, so they are kept with it
+"""Routes to the graph's actions: its jump edges, and each node's quickest way to a jump, to a
+run edge and to a walk edge. They depend only on the graph, so they are kept with it
 (:meth:`MotionGraph.derived`) and shared by every controller on it."""
 
 from __future__ import annotations
@@ -19,14 +19,15 @@ class ActionRoutes:
     jump_edges : (E,) bool or None
         Jump edges: a jump is its flight, not the standing frames around it in the same
         clip (None: the graph has no jump label).
-    jump_hops, run_hops : (N,) int64 or None
-        For each node, the first edge of the quickest route to a jump edge and to a run
-        edge (-1: none; None: no such label).
+    jump_hops, run_hops, walk_hops : (N,) int64 or None
+        For each node, the first edge of the quickest route to a jump edge, to a run edge
+        and to a walk edge (-1: none; None: no such label).
     """
 
     jump_edges: np.ndarray | None
     jump_hops: np.ndarray | None
     run_hops: np.ndarray | None
+    walk_hops: np.ndarray | None
 
 
 def action_routes(graph: MotionGraph) -> ActionRoutes:
@@ -36,12 +37,13 @@ def action_routes(graph: MotionGraph) -> ActionRoutes:
 
 def _compute(graph: MotionGraph) -> ActionRoutes:
     a = graph.arrays
-    jump, run = graph.label_index("jump"), graph.label_index("run")
+    jump, run, walk = (graph.label_index(k) for k in ("jump", "run", "walk"))
     label = np.asarray(a["edge_label"])
     jump_edges = (label == jump) & flight_edges(a) if jump is not None else None
     jump_hops = label_routes(graph, jump_edges) if jump is not None else None
     run_hops = label_routes(graph, label == run) if run is not None else None
-    return ActionRoutes(jump_edges, jump_hops, run_hops)
+    walk_hops = label_routes(graph, label == walk) if walk is not None else None
+    return ActionRoutes(jump_edges, jump_hops, run_hops, walk_hops)
 
 
 def label_routes(graph: MotionGraph, goal: np.ndarray) -> np.ndarray:

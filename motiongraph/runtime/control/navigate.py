@@ -3,7 +3,8 @@
 Steering searches by branch-and-bound (:func:`motiongraph.runtime.search.steer_search`)
 toward the wanted heading every ``replan_interval_s``; going to a point plans by A* (see
 :mod:`motiongraph.runtime.control.planning`) and, while A* has only partial plans, seeks
-along the ray to the target; a jump or a run follows a precomputed route to its edges;
+along the ray to the target; a jump, a run, and walking again after a run follow a
+precomputed route to their edges;
 stopping follows the way into the standing loop and then loops in it.
 """
 
@@ -56,6 +57,7 @@ class Navigator:
         self.routes = routes
         self.clock = clock
         self._run = graph.label_index("run")
+        self._walk = graph.label_index("walk")
         #: when steering (or seeking) last searched, seconds
         self.last_search_t = -1e9
 
@@ -96,6 +98,13 @@ class Navigator:
             self.playhead.queue = follow(self.graph, self.routes.run_hops, node, self._run,
                                          p.max_route_edges)
             self.last_search_t = now
+        elif self._wants_walk_route():
+            node, _ = self.playhead.end_state()
+            self.playhead.queue = follow(self.graph, self.routes.walk_hops, node, self._walk,
+                                         p.max_route_edges)
+            self.last_search_t = now
+        elif self._walking_back():
+            pass  # steering would trade the route back to walking for more running
         elif due or settled or not queue:
             self.steer()
         if settled and not planning:
@@ -233,3 +242,24 @@ class Navigator:
         if a["edge_label"][self.playhead.segment.edge] == self._run:
             return False
         return not any(a["edge_label"][e] == self._run for e in self.playhead.queue)
+
+    def _wants_walk_route(self) -> bool:
+        """Shift is let go but the character runs on and no walk edge is planned: as for
+        :meth:`_wants_run_route`, the few run→walk transitions lie beyond steering's
+        horizon, so steering alone would keep running."""
+        if self.intent.running or self._walk is None or self._run is None:
+            return False
+        a = self._a
+        if a["edge_label"][self.playhead.segment.edge] != self._run:
+            return False
+        return not any(a["edge_label"][e] == self._walk for e in self.playhead.queue)
+
+    def _walking_back(self) -> bool:
+        """On the route back to walking: Shift is let go, a run (or the stop out of it)
+        plays and a walk edge is queued."""
+        if self.intent.running or self._walk is None or self._run is None:
+            return False
+        a = self._a
+        if a["edge_label"][self.playhead.segment.edge] == self._walk:
+            return False
+        return any(a["edge_label"][e] == self._walk for e in self.playhead.queue)
