@@ -10,7 +10,9 @@ Measures, with fixed seeds, and prints each figure against its target:
 - foot skate (cm/s while in contact) of the output against the source data, with and
   without foot locking;
 - the largest per-frame joint jump at transitions against inside source clips;
-- controller ms per tick (excluding search), search ms per decision, A* ms per plan.
+- controller ms per tick (excluding search), search ms per decision, A* ms per plan;
+- Space-to-takeoff (s from the press to the start of a jump's flight edge, the "jump"
+  event) from walking, running and standing, against the graph's own limit.
 
 Writes ``controller_eval.json`` and ``controller_eval.png`` (trajectories) into ``--out``.
 Usage: ``python benchmarks/bench_controller.py [graph.bin] [--clicks 100] [--out DIR]``.
@@ -33,6 +35,7 @@ from motiongraph.core.motion import Motion
 from motiongraph.runtime.assist import AssistParams
 from motiongraph.runtime.controller import Command, Controller, ControllerParams
 from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.idle import idle_routes
 from motiongraph.sim.pathfollow import follow_path
 from motiongraph.sim.quality import foot_skate, max_joint_jump
 
@@ -113,6 +116,53 @@ def turn_lower_bound(graph, turn_deg: float, trials: int, rng) -> list[float]:
                 heapq.heappush(heap, (t + dur[e], int(dst[e]), h + turn[e]))
         out.append(found)
     return out
+
+
+def takeoff(graph, approach: str, trials: int, rng) -> list[float]:
+    """Seconds from a Space press to the "jump" event (the flight edge starts), after 3 s of
+    walking (Up) or running (Up and Shift), or once standing (Up tapped and let go with
+    ``stop_on_release``); inf when no jump within 8 s."""
+    out = []
+    walk_edges = np.flatnonzero(graph.arrays["edge_label"] == graph.label_index("walk"))
+    params = ControllerParams(stop_on_release=approach == "stand")
+    keys = {"walk": {"up"}, "run": {"up", "shift"}, "stand": set()}[approach]
+    for _ in range(trials):
+        ctl = Controller(graph, params, start_edge=int(rng.choice(walk_edges)))
+        t = 0.0
+        warm = rng.uniform(2.5, 3.5)  # a random phase of the gait at the press
+        while t < warm:
+            held = keys if approach != "stand" else ({"up"} if t < 0.5 else set())
+            ctl.step(DT, Command(frozenset(held), None, 0.0))
+            t += DT
+        while approach == "stand" and not ctl.standing and t < 20.0:
+            ctl.step(DT, Command(frozenset(), None, 0.0))
+            t += DT
+        seen = len(ctl.events)
+        took, s = math.inf, 0.0
+        while s < 8.0:
+            ctl.step(DT, Command(frozenset(keys | ({"space"} if s < 0.1 else set())), None, 0.0))
+            s += DT
+            if any(name == "jump" for _, name in ctl.events[seen:]):
+                took = s
+                break
+        out.append(took)
+    return out
+
+
+def takeoff_lower_bound(graph, edges: np.ndarray) -> list[float]:
+    """The graph's own limit: for every edge in ``edges`` ((E,) bool), the least time from
+    its end to the start of a jump's flight edge (whole edges, by edge durations). A press lands
+    somewhere inside the edge playing, so Space-to-takeoff adds part of that edge."""
+    from motiongraph.runtime.control.actions import action_routes
+    from motiongraph.runtime.routes import quickest_routes
+
+    a = graph.arrays
+    src = np.asarray(a["edge_src"], dtype=np.int64)
+    dst = np.asarray(a["edge_dst"], dtype=np.int64)
+    goal = np.zeros(graph.num_nodes, dtype=bool)
+    goal[src[action_routes(graph).jump_edges]] = True
+    cost, _, _ = quickest_routes(src, dst, np.asarray(a["edge_duration"]), goal)
+    return cost[dst[edges]].tolist()
 
 
 def paths() -> dict[str, np.ndarray]:
@@ -279,6 +329,17 @@ def main(argv=None) -> int:
     res["cost"] = {"tick_ms_p50": pct(ticks, 50), "tick_ms_p99": pct(ticks, 99),
                    "search_ms_p50": pct(searches, 50), "search_ms_p99": pct(searches, 99)}
     res["quality"] = skate_and_jumps(graph, 60.0, rng)
+    labels = np.asarray(graph.arrays["edge_label"])
+    for approach, edges in (("walk", labels == graph.label_index("walk")),
+                            ("run", labels == graph.label_index("run")),
+                            ("stand", idle_routes(graph, graph.labels).edge)):
+        v = takeoff(graph, approach, args.trials, np.random.default_rng(7))
+        bound = takeoff_lower_bound(graph, edges)
+        res[f"takeoff from {approach}"] = {
+            "p50_s": pct(v, 50), "p95_s": pct(v, 95),
+            "never": int(sum(not np.isfinite(x) for x in v)),
+            "graph_limit_from_edge_end_p50_s": pct(bound, 50),
+            "graph_limit_from_edge_end_p95_s": pct(bound, 95)}
     res["seconds"] = time.time() - t0
     (out_dir / "controller_eval.json").write_text(json.dumps(res, indent=1, default=float))
     plot(trajectories, out_dir / "controller_eval.png")
@@ -358,6 +419,12 @@ def report(res: dict) -> None:
     line("largest joint jump at transitions vs inside clips (per graph frame)",
          f"{tj * 100:.1f} cm vs {q['source_max_jump_m'] * 100:.1f} cm", "≤ source",
          tj <= q["source_max_jump_m"])
+    for approach in ("walk", "run", "stand"):
+        r = res[f"takeoff from {approach}"]
+        line(f"Space to takeoff from {approach}ing",
+             f"p50 {r['p50_s']:.2f} s, p95 {r['p95_s']:.2f} s, never {r['never']}; graph limit "
+             f"from an edge's end p50 {r['graph_limit_from_edge_end_p50_s']:.2f} s, "
+             f"p95 {r['graph_limit_from_edge_end_p95_s']:.2f} s", "(reported)", True)
     k = res["cost"]
     line("controller tick excl. search", f"p50 {k['tick_ms_p50']:.2f} ms, "
          f"p99 {k['tick_ms_p99']:.2f} ms", "p99 ≤ 1 ms", k["tick_ms_p99"] <= 1.0)

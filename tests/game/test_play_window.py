@@ -284,3 +284,72 @@ def test_a_live_run_saved_with_save_script_replays_exactly(xvfb, default_graph_p
     assert n > 100
     for a, b in zip(recorded[:n], replay[:n], strict=True):
         assert a["edge"] == b["edge"] and a["root"] == b["root"] and a["heading"] == b["heading"]
+
+
+def _first_at(recs: list[dict], t: float) -> int:
+    """Index of the first record at or after simulated time ``t`` seconds."""
+    return next(i for i, r in enumerate(recs) if r["t"] >= t)
+
+
+def _wait_until(app: App, done, timeout: float = 120) -> list[dict]:
+    """Poll the log until ``done(records)``; the records then. The game runs slower than
+    the wall clock on a loaded machine, so the tests wait for simulated time, not wall."""
+    t0 = time.time()
+    while not done(recs := app.records()):
+        assert app.proc.poll() is None, "mgplay exited early"
+        assert time.time() - t0 < timeout, "mgplay does not get there"
+        time.sleep(0.1)
+    return recs
+
+
+def _sim_time_past(t: float):
+    return lambda recs: bool(recs) and recs[-1]["t"] >= t
+
+
+def test_releasing_shift_in_the_window_leaves_the_run_and_walks_again(app):
+    app.xdo("windowfocus", "--sync", app.wid)
+    app.xdo("keydown", "Up")
+    app.xdo("keydown", "shift")
+    recs = _wait_until(app, lambda recs: any(r["gait"] == "run" for r in recs))
+    recs = _wait_until(app, _sim_time_past(recs[-1]["t"] + 1.0))
+    released = recs[-1]["t"]
+    app.xdo("keyup", "shift")
+    recs = _wait_until(app, _sim_time_past(released + 4.0))
+    app.xdo("keyup", "Up")
+    i = _first_at(recs, released)
+    # walking as soon as the graph's run→walk transitions allow: at most 3.5 s on the
+    # bundled graph from the end of any run edge
+    later = [r["gait"] for r in recs[i:] if r["t"] <= released + 4.0]
+    assert "walk" in later, f"gaits within 4 s of letting Shift go: {set(later)}"
+    assert later[-1] != "run"
+    assert app.stop() == 0
+
+
+def test_holding_down_walks_toward_where_the_camera_was(app):
+    app.xdo("windowfocus", "--sync", app.wid)
+    b0 = len(app.records())
+    app.xdo("keydown", "Down")
+    recs = _wait_until(app, lambda recs: len(recs) > b0)
+    recs = _wait_until(app, _sim_time_past(recs[b0]["t"] + 5.0))
+    app.xdo("keyup", "Down")
+    cam = math.radians(recs[b0]["camera_heading"])
+    toward = -np.array([math.sin(cam), math.cos(cam)])
+    # the first seconds turn the character round; then it walks, not spinning in place:
+    # the last 2.5 s of the hold cover ground toward where the camera was at the press
+    half = _first_at(recs, recs[b0]["t"] + 2.5)
+    moved = np.array(recs[-1]["root"])[[0, 2]] - np.array(recs[half]["root"])[[0, 2]]
+    assert moved @ toward > 1.5, f"moved {moved}, toward the camera {toward}"
+    assert moved @ toward > 0.8 * np.linalg.norm(moved)
+    assert app.stop() == 0
+
+
+def test_a_space_tap_shorter_than_a_frame_jumps(app, default_graph):
+    from motiongraph.runtime.control.actions import action_routes
+
+    jump_edges = action_routes(default_graph).jump_edges
+    app.xdo("windowfocus", "--sync", app.wid)
+    before = len(app.records())
+    app.xdo("key", "space")  # press and release in one go, well within a frame
+    recs = _wait_until(app, lambda recs: len(recs) > before + 6 * 60)
+    assert any(jump_edges[r["edge"]] for r in recs[before:]), "no jump after a tap of Space"
+    assert app.stop() == 0
