@@ -49,7 +49,7 @@ TRAIL_TICKS = 240
 MIN_TIME_SCALE, MAX_TIME_SCALE = 0.125, 4.0
 
 HELP = [
-    ("Arrow keys", "steer (relative to the camera)"),
+    ("Arrow keys", "steer (relative to the camera at the press)"),
     ("Shift", "run"),
     ("Space", "jump"),
     ("Left click", "walk to that floor point"),

@@ -31,7 +31,9 @@ class Command:
     click : (x, z) or None
         A new floor target (metres), this tick only.
     camera_heading : float
-        Camera yaw, radians (the floor direction the camera looks along).
+        The steering frame the arrows are relative to, radians: the camera yaw (the floor
+        direction the camera looks along). The game latches it while the same arrows are
+        held, so that a follow camera swinging behind the character does not move it.
     """
 
     keys: frozenset[str] = frozenset()
