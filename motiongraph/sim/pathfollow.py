@@ -106,7 +106,7 @@ def follow_path(
         on, the motion is that walk turned frame by frame.
     """
     from motiongraph.runtime.search import SearchWeights, path_search
-    from motiongraph.sim.quality import path_error
+    from motiongraph.sim.quality import path_error, point_at_arc_length
 
     assist = AssistParams() if assist is None else assist
     a = graph.arrays
@@ -160,7 +160,7 @@ def follow_path(
                     break
                 if assist.rate_deg_s <= 0:
                     continue
-                ahead = _point_at(points, arc, travelled + lookahead_m)
+                ahead = point_at_arc_length(points, travelled + lookahead_m, arc)
                 wanted = math.atan2(ahead[0] - q[0], ahead[1] - q[1])
                 step = assist_on_edge(wanted, placed.headings, placed.roots, i, 0.0,
                                       float(adjust[0]), fps, 1.0 / fps, assist)
@@ -196,14 +196,6 @@ def follow_path(
     rms, mx = path_error(xz, points)
     return motion, {"rms_m": rms, "max_m": mx, "edges": len(edges), "walk": edges,
                     "seconds": motion.duration, "reached": bool(dist[cut] <= end_radius)}
-
-
-def _point_at(points: np.ndarray, arc: np.ndarray, s: float) -> np.ndarray:
-    """The polyline's point at arc length ``s`` (clamped to its ends), metres."""
-    s = min(max(s, 0.0), float(arc[-1]))
-    k = min(int(np.searchsorted(arc, s, side="right")) - 1, len(points) - 2)
-    u = (s - arc[k]) / max(arc[k + 1] - arc[k], 1e-12)
-    return points[k] + u * (points[k + 1] - points[k])
 
 
 def _at_end(q: np.ndarray, end: np.ndarray, travelled: float, length: float, radius: float) -> bool:

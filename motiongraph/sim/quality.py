@@ -1,4 +1,4 @@
-"""Quality metrics of motion (notes/algorithms.md §5), as plain functions over arrays.
+"""Quality metrics of motion, as plain functions over arrays.
 
 - :func:`foot_skate`: mean horizontal speed of a foot while it is planted, cm/s;
 - :func:`max_joint_jump`, :func:`max_joint_accel`: continuity, the largest per-frame joint
@@ -165,14 +165,22 @@ def path_error(char_xz: np.ndarray, path: np.ndarray) -> tuple[float, float]:
     return float(np.sqrt(np.mean(d * d))), float(np.max(d))
 
 
-def point_at_arc_length(path: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Points ``(..., 2)`` of a polyline ``(P, 2)`` at arc lengths ``s`` (metres, clamped)."""
+def point_at_arc_length(path: np.ndarray, s: np.ndarray | float,
+                        arc: np.ndarray | None = None) -> np.ndarray:
+    """Points ``(..., 2)`` of a polyline ``(P, 2)`` at arc lengths ``s`` (metres, clamped).
+
+    ``arc`` : (P,) optional, the polyline's arc length at each point (from 0), for a caller
+    that asks many times about one path.
+    """
     p = np.asarray(path, dtype=float)
     s = np.asarray(s, dtype=float)
     if p.shape[0] == 1:
         return np.broadcast_to(p[0], (*s.shape, 2)).copy()
-    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    if arc is None:
+        seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+    else:
+        cum = np.asarray(arc, dtype=float)
     s = np.clip(s, 0.0, cum[-1])
     return np.stack([np.interp(s, cum, p[:, 0]), np.interp(s, cum, p[:, 1])], axis=-1)
 
