@@ -452,6 +452,10 @@ def _what_is_it(first: bytes) -> str:
     for prefix, what in known.items():
         if first.startswith(prefix):
             return f", which looks like {what}"
+    clip = _mocap_kind(first)
+    if clip:
+        return (f", which looks like {clip}, not a graph: build a graph from clips with "
+                f"mgbuild, or look at the clip with mgview")
     try:
         text = first.decode("utf-8")
     except UnicodeDecodeError:
@@ -462,6 +466,18 @@ def _what_is_it(first: bytes) -> str:
             return ""
     if text and all(ch.isprintable() or ch in "\t\r\n" for ch in text):
         return ", which looks like a text file"
+    return ""
+
+
+def _mocap_kind(first: bytes) -> str:
+    """"a BVH clip" and the like when the first bytes are those of a mocap file, else ""."""
+    head = first.lstrip(b"\xef\xbb\xbf").lstrip()
+    if head.upper().startswith(b"HIERARCH"):
+        return "a BVH clip"
+    if head.startswith((b"# AST/ASF", b":version", b":name", b":units")):
+        return "an ASF skeleton"
+    if head.startswith((b":FULLY-SPECIFIED", b":DEGREES", b":RADIANS", b"#!OML:ASF")):
+        return "an AMC clip"
     return ""
 
 

@@ -73,7 +73,13 @@ def read_json_file(path: str | os.PathLike[str], what: str,
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ScriptError(f"{p}:{exc.lineno}: expected JSON, found {exc.msg}") from None
+        line = exc.doc.splitlines()[exc.lineno - 1] if exc.doc.strip() else ""
+        found = line[exc.colno - 1:][:40].strip()
+        raise ScriptError(
+            f"{p}:{exc.lineno}: expected JSON ({exc.msg.lower()} at column {exc.colno}), "
+            f"found {found!r}" if found else
+            f"{p}:{exc.lineno}: expected JSON ({exc.msg.lower()}), found the end of the file"
+        ) from None
     except (ValueError, RecursionError) as exc:
         # e.g. an integer of more digits than Python converts
         raise ScriptError(f"{p}: cannot read the {what}: {str(exc)[:80]}") from None

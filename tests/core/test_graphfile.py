@@ -268,10 +268,26 @@ def test_wrong_magic_is_not_a_graph_file(tmp_path):
 
 
 def test_text_file_is_reported_as_text(tmp_path):
-    path = tmp_path / "walk.bvh"
-    path.write_text("HIERARCHY\nROOT Hips\n{\n")
+    path = tmp_path / "notes.txt"
+    path.write_text("some notes about a walk\n")
     message = expect_error(path, "not a motiongraph graph file.*looks like a text file")
-    assert "HIERARCH" in message
+    assert "some not" in message
+
+
+@pytest.mark.parametrize("text, kind", [
+    ("HIERARCHY\nROOT Hips\n{\n", "a BVH clip"),
+    ("\ufeffHIERARCHY\nROOT Hips\n", "a BVH clip"),
+    ("# AST/ASF file generated using VICON BodyLanguage\n:version 1.10\n", "an ASF skeleton"),
+    (":version 1.10\n:name VICON\n", "an ASF skeleton"),
+    ("#!OML:ASF F:\\x.ASF\n:FULLY-SPECIFIED\n", "an AMC clip"),
+    (":FULLY-SPECIFIED\n:DEGREES\n1\n", "an AMC clip"),
+])
+def test_a_mocap_clip_given_as_a_graph_is_named_and_the_right_tool_suggested(tmp_path, text,
+                                                                                 kind):
+    path = tmp_path / "clip"
+    path.write_text(text, encoding="utf-8")
+    message = expect_error(path, f"looks like {kind}, not a graph")
+    assert "mgbuild" in message and "mgview" in message
 
 
 def test_npz_file_is_recognised(tmp_path):

@@ -66,3 +66,17 @@ def test_a_script_with_a_byte_order_mark_is_read(tmp_path):
     f = tmp_path / "bom.json"
     f.write_bytes(b'\xef\xbb\xbf{"duration": 2, "events": [{"t": 0, "key": "up"}]}')
     assert load_script(f).duration == 2.0
+
+
+@pytest.mark.parametrize("text, found", [
+    ("notjson\n", "found 'notjson'"),
+    ('{"points": [[0, 0],', "found the end of the file"),
+    ('{"duration": 5, oops}', "found 'oops}'"),
+])
+def test_malformed_json_says_what_was_found_where(tmp_path, text, found):
+    path = tmp_path / "bad.json"
+    path.write_text(text)
+    with pytest.raises(ScriptError, match="expected JSON") as info:
+        read_json_file(path, "script")
+    message = str(info.value)
+    assert found in message and str(path) in message and "\n" not in message
