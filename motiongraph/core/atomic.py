@@ -41,11 +41,10 @@ def _umask() -> int:
 
 
 def _name_target(exc: OSError, target: Path, tmp: str) -> OSError:
-    """``exc`` with the target as its file name when it names the temporary file or none
-    (``out.bvh: cannot write: No space left on device``, as the tools print it)."""
+    """``exc`` with the target as its file name when it names the temporary file or none."""
     if exc.filename not in (None, tmp):
         return exc
-    return OSError(exc.errno, f"cannot write: {exc.strerror or exc}", str(target))
+    return OSError(exc.errno, exc.strerror or str(exc), str(target))
 
 
 @contextlib.contextmanager
