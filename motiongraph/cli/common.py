@@ -11,6 +11,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import NoReturn
 
+from motiongraph.core.atomic import failed_write
 from motiongraph.core.errors import MotionGraphError
 
 #: Exit code for bad input (a malformed file, a bad option value).
@@ -96,6 +97,8 @@ def os_error_text(exc: OSError) -> str:
     temp = _TEMP_NAME.fullmatch(tail)
     if temp:
         return f"{os.path.join(head, temp['target'])}: cannot write: {reason}"
+    if failed_write(exc):
+        return f"{name}: cannot write: {reason}"
     return f"{name}: {reason}"
 
 

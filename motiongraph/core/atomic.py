@@ -40,11 +40,22 @@ def _umask() -> int:
     return mask
 
 
+def failed_write(exc: BaseException) -> bool:
+    """Whether ``exc`` is an atomic write's failure, reported on its target (so a tool can
+    say "cannot write" rather than only what the system said)."""
+    return bool(getattr(exc, "atomic_write_failed", False))
+
+
 def _name_target(exc: OSError, target: Path, tmp: str) -> OSError:
-    """``exc`` with the target as its file name when it names the temporary file or none."""
+    """``exc`` with the target as its file name when it names the temporary file or none.
+
+    The new error keeps the subclass the error number gives (``FileNotFoundError`` …) and is
+    marked for :func:`failed_write`."""
     if exc.filename not in (None, tmp):
         return exc
-    return OSError(exc.errno, exc.strerror or str(exc), str(target))
+    out = OSError(exc.errno, exc.strerror or str(exc), str(target))
+    out.atomic_write_failed = True
+    return out
 
 
 @contextlib.contextmanager
