@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -45,11 +44,9 @@ DT = 1.0 / 60.0
 def graph_path(arg: str | None) -> Path:
     if arg:
         return Path(arg)
-    out = Path("/tmp/motiongraph_bench_graph.bin")
-    if not out.exists():
-        subprocess.run([sys.executable, "-m", "motiongraph.cli.build", "-q", "-o", str(out)],
-                       check=True)
-    return out
+    from motiongraph.build.cache import default_graph  # built into the cache folder once
+
+    return default_graph()
 
 
 def pct(values, q):

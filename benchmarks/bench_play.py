@@ -1,7 +1,8 @@
 """mgplay's frame rate over a scripted 60 s run at 1280×720, offscreen (EGL) and in a real
 window under Xvfb: mean fps and p50/p99 frame time, against the target of ≥ 60 fps with
 p99 ≤ 20 ms on llvmpipe. The script walks, turns, runs and clicks, so the controller,
-search and planning all run as in play. Usage: ``python benchmarks/bench_play.py [graph]``.
+search and planning all run as in play. Usage: ``python benchmarks/bench_play.py [graph]``
+(default: the bundled default graph).
 """
 
 from __future__ import annotations
@@ -37,10 +38,12 @@ def run(graph: str, env: dict, tmp: Path, tag: str) -> dict:
 
 
 def main() -> int:
-    graph = sys.argv[1] if len(sys.argv) > 1 else "/tmp/motiongraph_bench_graph.bin"
-    if not Path(graph).exists():
-        subprocess.run([sys.executable, "-m", "motiongraph.cli.build", "-q", "-o", graph],
-                       check=True)
+    if len(sys.argv) > 1:
+        graph = sys.argv[1]
+    else:  # the default graph, built into the project's cache folder on first use
+        from motiongraph.build.cache import default_graph
+
+        graph = str(default_graph())
     rows = []
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)

@@ -42,7 +42,7 @@ from motiongraph.runtime.search import SearchWeights, steer_search
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("graph", nargs="?", default="/tmp/g30.bin", help="baked graph file")
+    parser.add_argument("graph", help="baked graph file (e.g. one built by mgbuild)")
     parser.add_argument("--steer-calls", type=int, default=500, help="steering calls")
     parser.add_argument("--targets", type=int, default=100, help="click-to-go targets")
     parser.add_argument(
