@@ -21,8 +21,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from motiongraph.runtime.control.actions import action_routes
-from motiongraph.runtime.control.intent import KEYS, Command, Intent
+from motiongraph.runtime.control.actions import action_routes, offered_actions
+from motiongraph.runtime.control.intent import ACTION_KEYS, KEYS, Command, Intent
 from motiongraph.runtime.control.mode import Mode, ModeStage
 from motiongraph.runtime.control.navigate import Navigator
 from motiongraph.runtime.control.params import ControllerParams
@@ -34,7 +34,7 @@ from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import idle_routes
 from motiongraph.runtime.playback import PlacedEdge, default_start_edge, start_transform
 
-__all__ = ["KEYS", "Command", "Controller", "ControllerParams", "Mode", "Pose"]
+__all__ = ["ACTION_KEYS", "KEYS", "Command", "Controller", "ControllerParams", "Mode", "Pose"]
 
 
 class Controller:
@@ -83,14 +83,18 @@ class Controller:
         cache = SegmentCache(graph, p.segment_cache_edges, switch=p.blend == "inertialize")
         self.playhead = Playhead(graph, start_edge, world, cache, self.tick)
         self.telemetry = Telemetry(graph, self.playhead.segment.roots[0], p.speed_smoothing_s)
+        #: the actions of the keys "1", "2", … (label names)
+        self.key_actions = offered_actions(graph, p.action_min_s)[: len(ACTION_KEYS)]
         self.intent = Intent(math.radians(heading_deg), p.input_halflife_s, p.settle_s,
-                             has_jump=self._jump is not None, has_run=self._run is not None)
+                             has_jump=self._jump is not None, has_run=self._run is not None,
+                             num_actions=len(self.key_actions))
         #: the standing loop and the routes into it (None: the graph cannot stand still)
         idle = idle_routes(graph, graph.labels)
         routes = action_routes(graph)
         self.scheduler = PlanScheduler(graph, p, self.playhead, idle, self.telemetry, clock)
         self.mode = ModeStage(self.playhead, self.scheduler, idle, routes, self.telemetry,
-                              p.stop_on_release, p.arrive_radius_m)
+                              p.stop_on_release, p.arrive_radius_m,
+                              tuple(graph.label_index(n) for n in self.key_actions))
         self.navigator = Navigator(graph, p, self.playhead, self.scheduler, self.mode,
                                    self.intent, self.telemetry, routes, clock)
         self.posing = Posing(graph, p)
@@ -138,13 +142,14 @@ class Controller:
 
     @property
     def actions(self) -> list[str]:
-        """Actions this graph supports (labels it has, as commands)."""
+        """Actions this graph supports (labels it has, as commands): walk, run (Shift) and
+        jump (Space) when it has them, then :attr:`key_actions` (keys "1", "2", …)."""
         out = ["walk"]
         if self._run is not None:
             out.append("run")
         if self._jump is not None:
             out.append("jump")
-        return out
+        return out + list(self.key_actions)
 
     @property
     def target(self) -> tuple[float, float] | None:
@@ -158,7 +163,8 @@ class Controller:
 
     @property
     def events(self) -> list[tuple[float, str]]:
-        """(time s, name) of "target", "arrived", "standing" and "jump", in order."""
+        """(time s, name) of "target", "arrived", "standing", "jump" and "action" (an action
+        key's action began), in order."""
         return self.telemetry.events
 
     @property

@@ -140,9 +140,10 @@ def steering_label_costs(
     """Label costs for interactive steering, m² per second of edge.
 
     Standing on the wanted ray costs no path error (the target advances only as far as the
-    character walks), so while the player wants to move, 'stop' edges need a price; 'jump'
-    edges likewise unless asked for; with ``run`` (Shift held) 'walk' edges are priced instead
-    of 'run' ones.
+    character walks), so while the player wants to move, 'stop' and 'stand' edges need a
+    price; 'jump' edges likewise unless asked for, and every other action (crouch, turn,
+    other, …: what is not walking or running), which has its own key; with ``run`` (Shift
+    held) 'walk' edges are priced instead of 'run' ones.
 
     Parameters
     ----------
@@ -157,11 +158,12 @@ def steering_label_costs(
     -------
     tuple of float, length L
     """
-    costs = {}
-    if not allow_stop:
-        costs["stop"] = cost
-    if not allow_jump:
-        costs["jump"] = cost
+    costs = {name: cost for name in labels if name not in ("walk", "run", "motion")}
+    if allow_stop:
+        costs.pop("stop", None)
+        costs.pop("stand", None)
+    if allow_jump:
+        costs.pop("jump", None)
     if run:
         costs["walk"] = cost
     return label_costs(labels, costs)

@@ -222,6 +222,12 @@ def test_label_costs_ignore_names_the_graph_does_not_have():
     assert label_costs(LABELS, {"jump": 5.0, "stop": 2.0}) == (0.0, 0.0, 2.0)
 
 
+def test_steering_prices_standing_and_every_action_but_walking_and_running():
+    labels = ["walk", "stand", "crouch", "turn", "other", "run", "jump"]
+    assert steering_label_costs(labels) == (0, 1, 1, 1, 1, 0, 1)
+    assert steering_label_costs(labels, allow_stop=True) == (0, 0, 1, 1, 1, 0, 1)
+
+
 def test_steering_label_costs_price_what_is_not_wanted():
     labels = ["jump", "stop", "walk", "run"]
     assert steering_label_costs(labels) == (1.0, 1.0, 0.0, 0.0)

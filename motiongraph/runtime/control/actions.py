@@ -1,10 +1,12 @@
 """Routes to the graph's actions: its jump edges, and each node's quickest way to a jump, to a
-run edge and to a walk edge. They depend only on the graph, so they are kept with it
-(:meth:`MotionGraph.derived`) and shared by every controller on it."""
+run edge, to a walk edge and to each of the graph's other actions (:func:`offered_actions`:
+labels such as crouch or sidestep with enough motion behind them). They depend only on the
+graph, so they are kept with it (:meth:`MotionGraph.derived`) and shared by every controller
+on it."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -28,6 +30,42 @@ class ActionRoutes:
     jump_hops: np.ndarray | None
     run_hops: np.ndarray | None
     walk_hops: np.ndarray | None
+    #: quickest routes to each other action's edges, by label index, filled on first use
+    _label_hops: dict[int, np.ndarray] = field(default_factory=dict, repr=False)
+
+    def hops_to(self, graph: MotionGraph, label: int) -> np.ndarray:
+        """(N,) for each node, the first edge of the quickest route to an edge of label
+        index ``label`` (-1: none), computed on first use."""
+        if label not in self._label_hops:
+            goal = np.asarray(graph.arrays["edge_label"]) == label
+            self._label_hops[label] = label_routes(graph, goal)
+        return self._label_hops[label]
+
+
+#: Labels that are locomotion or standing, steered or stood by their own keys (no action
+#: key): walking, running, jumping (Space) and standing or stopping (letting go).
+LOCOMOTION_LABELS = frozenset({"walk", "run", "jump", "stop", "stand", "idle", "motion"})
+
+
+def offered_actions(graph: MotionGraph, min_seconds: float) -> list[str]:
+    """The graph's actions beyond walk, run and jump, for the action keys "1", "2", …:
+    every other label (not standing, not "other") with at least ``min_seconds`` of edges,
+    in the graph's label order.
+
+    Parameters
+    ----------
+    graph : MotionGraph
+    min_seconds : float
+        Least total duration of a label's clip edges, seconds.
+    """
+    a = graph.arrays
+    label = np.asarray(a["edge_label"], dtype=np.int64)
+    clip = np.asarray(a["edge_kind"]) == 0
+    seconds = np.bincount(label[clip], weights=np.asarray(a["edge_duration"])[clip],
+                          minlength=len(graph.labels))
+    return [name for i, name in enumerate(graph.labels)
+            if name not in LOCOMOTION_LABELS and name != "other"
+            and seconds[i] >= min_seconds]
 
 
 def action_routes(graph: MotionGraph) -> ActionRoutes:

@@ -13,8 +13,12 @@ import numpy as np
 
 from motiongraph.core.spring import critical_spring
 
+#: Action keys: "1" asks for the graph's first action (:attr:`Controller.actions` after
+#: walk, run and jump), "2" the second, and so on.
+ACTION_KEYS = tuple(str(n) for n in range(1, 10))
+
 #: The keys a command may hold.
-KEYS = ("up", "down", "left", "right", "shift", "space")
+KEYS = ("up", "down", "left", "right", "shift", "space", *ACTION_KEYS)
 
 #: Arrow keys and the heading each asks for, degrees relative to the camera.
 _ARROWS = {"up": 0.0, "left": 90.0, "down": 180.0, "right": -90.0}
@@ -57,6 +61,10 @@ class Reading:
         The arrows asked for a heading last tick and no longer do.
     click : (x, z) or None
         A new floor target, metres.
+    action_pressed : int or None
+        An action key went down this tick: the action's index (0 for key "1").
+    action_held : int or None
+        The action whose key is held (the last one pressed, of those held), or None.
     """
 
     space_pressed: bool
@@ -64,6 +72,8 @@ class Reading:
     steering: bool
     released: bool
     click: tuple[float, float] | None
+    action_pressed: int | None = None
+    action_held: int | None = None
 
 
 class Intent:
@@ -80,14 +90,20 @@ class Intent:
     has_jump, has_run : bool
         Whether the graph can jump and run (Space and Shift are ignored, with one message
         each, when it cannot).
+    num_actions : int
+        How many action keys the graph answers ("1" … this; the others are ignored with
+        one message).
     """
 
     def __init__(self, heading: float, halflife_s: float, settle_s: float,
-                 has_jump: bool, has_run: bool) -> None:
+                 has_jump: bool, has_run: bool, num_actions: int = 0) -> None:
         self.halflife_s = halflife_s
         self.settle_s = settle_s
         self.has_jump = has_jump
         self.has_run = has_run
+        self.num_actions = num_actions
+        #: the action keys held, in the order they went down
+        self._action_order: list[int] = []
         #: heading the arrows ask for (or the last one asked for), radians
         self.hold_heading = heading
         #: (2,) spring-smoothed wanted velocity (unit when settled) and its rate, 1/s
@@ -141,7 +157,30 @@ class Intent:
             click = (float(command.click[0]), float(command.click[1]))
             self.pending = True
         arrows = bool(keys & _ARROWS.keys())
-        return Reading(space, arrows, steering, released, click), messages
+        pressed, held = self._read_actions(keys, messages)
+        return Reading(space, arrows, steering, released, click, pressed, held), messages
+
+    def _read_actions(self, keys: frozenset[str],
+                      messages: list[str]) -> tuple[int | None, int | None]:
+        """(pressed, held) action indices from the held action keys."""
+        down = [ACTION_KEYS.index(k) for k in ACTION_KEYS if k in keys]
+        pressed = None
+        for i in down:
+            if i in self._action_order:
+                continue
+            self._action_order.append(i)
+            if i < self.num_actions:
+                pressed = i
+            elif f"no-action-{i}" not in self._warned:
+                self._warned.add(f"no-action-{i}")
+                messages.append(
+                    f"this graph has {self.num_actions} action(s): key {i + 1} is ignored"
+                    if self.num_actions else
+                    f"this graph has no actions beyond walk, run and jump: key {i + 1} is "
+                    "ignored")
+        self._action_order = [i for i in self._action_order if i in down]
+        usable = [i for i in self._action_order if i < self.num_actions]
+        return pressed, (usable[-1] if usable else None)
 
     def smooth(self, dt: float) -> None:
         """Move the wanted velocity toward :attr:`hold_heading` by ``dt`` seconds."""

@@ -9,12 +9,16 @@ afterwards:
 - ``jump`` — a Space press whose jump edge has not been reached (JUMPING, or pending
   during GOING: a walk that passes a jump edge then takes it, and after arriving the
   character goes to jump).
+- ``action`` — an action key (ACTING): the quickest route into that action's edges, which
+  are played (and steered among) while the key is held; a tap is latched until the action
+  has played. Letting go sets ``returning``: the quickest route back to walking.
 - ``idle`` — stopping and standing: :attr:`Idle.STOPPING` on the way into the standing
   loop, :attr:`Idle.STOOD` once "standing" is announced. It can outlast a pending jump
   (the character stands again after it) and, when the keys are let go on the tick after a
   click made while they were held, run under a goal.
 
-A goal goes before a jump, and a jump before standing: :attr:`ModeStage.mode`.
+A goal goes before a jump, a jump before an action, and an action before standing:
+:attr:`ModeStage.mode`.
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ class Mode(enum.Enum):
     STEERING = "steering"  # walking (or running) where the arrow keys point
     GOING = "going"  # to a clicked floor point
     JUMPING = "jumping"  # on the way to a jump edge, for a Space press
+    ACTING = "acting"  # on the way into, or playing, an action's edges (its key held)
     STOPPING = "stopping"  # on the way into the standing loop
     STANDING = "standing"  # in the standing loop ("standing" announced)
 
@@ -69,6 +74,28 @@ class JumpRequest:
     stand_after: bool
 
 
+@dataclass
+class ActionRequest:
+    """An action key's request.
+
+    Attributes
+    ----------
+    index : int
+        The action (0 for key "1").
+    label : int
+        Its label index in the graph.
+    held : bool
+        The key is still held.
+    reached : bool
+        One of the action's edges has started.
+    """
+
+    index: int
+    label: int
+    held: bool = True
+    reached: bool = False
+
+
 class ModeStage:
     """Holds the mode and makes its transitions.
 
@@ -85,11 +112,13 @@ class ModeStage:
         Receives the events "target", "arrived", "standing" and "jump".
     stop_on_release : bool
     arrive_radius_m : float
+    action_labels : sequence of int
+        Label index of each action key's action (key "1" first).
     """
 
     def __init__(self, playhead: Playhead, scheduler: PlanScheduler, idle: IdleRoutes | None,
                  routes: ActionRoutes, telemetry: Telemetry, stop_on_release: bool,
-                 arrive_radius_m: float) -> None:
+                 arrive_radius_m: float, action_labels: tuple[int, ...] = ()) -> None:
         self.playhead = playhead
         self.scheduler = scheduler
         self.idle_routes = idle
@@ -97,17 +126,26 @@ class ModeStage:
         self.telemetry = telemetry
         self.stop_on_release = stop_on_release
         self.arrive_radius_m = arrive_radius_m
+        self.action_labels = tuple(action_labels)
+        graph = playhead.graph
+        self._locomotion = {graph.label_index(n) for n in ("walk", "run")} - {None}
         self.goal: Goal | None = None
         self.jump: JumpRequest | None = None
+        self.action: ActionRequest | None = None
+        #: an action was let go and walking has not started again yet
+        self.returning = False
         self.idle = Idle.OFF
 
     @property
     def mode(self) -> Mode:
-        """The mode: a goal goes before a jump, a jump before standing."""
+        """The mode: a goal goes before a jump, a jump before an action, an action
+        before standing."""
         if self.goal is not None:
             return Mode.GOING
         if self.jump is not None:
             return Mode.JUMPING
+        if self.action is not None:
+            return Mode.ACTING
         if self.idle is Idle.STOOD:
             return Mode.STANDING
         if self.idle is Idle.STOPPING:
@@ -134,12 +172,14 @@ class ModeStage:
                 or (self.stop_on_release and not reading.arrows_held)))
             self.idle = Idle.OFF
             self.playhead.queue.clear()
+        self._on_action_keys(reading)
         if reading.steering:
             self.goal = None
             if self.idle is not Idle.OFF:
                 self.idle = Idle.OFF
                 self.playhead.queue.clear()
-        elif reading.released and self.stop_on_release and self.idle_routes is not None:
+        elif (reading.released and self.stop_on_release and self.idle_routes is not None
+              and self.action is None):
             self.stand()
         if reading.click is not None:
             self.goal = Goal(reading.click)
@@ -147,6 +187,28 @@ class ModeStage:
             self.idle = Idle.OFF
             self.playhead.queue.clear()
             self.telemetry.event(now, "target")
+
+    def _on_action_keys(self, reading: Reading) -> None:
+        """An action key pressed starts its action (and drops a goal or a stop); letting
+        it go ends the action once it has played, and walking resumes."""
+        if reading.action_pressed is not None:
+            i = reading.action_pressed
+            self.action = ActionRequest(i, self.action_labels[i])
+            self.returning = False
+            self.goal = None
+            self.idle = Idle.OFF
+            self.playhead.queue.clear()
+        act = self.action
+        if act is not None and act.held and reading.action_held != act.index:
+            act.held = False
+            if act.reached:
+                self.end_action()
+
+    def end_action(self) -> None:
+        """The action is over: walk again by the quickest route."""
+        self.action = None
+        self.returning = True
+        self.playhead.queue.clear()
 
     def stand(self) -> None:
         """Stop and stand: take the quickest way into the standing loop, then idle in it
@@ -160,6 +222,13 @@ class ModeStage:
     def on_edge_started(self, segment: PlacedEdge, steering: bool, now: float) -> None:
         """A new edge plays: a jump edge fulfils a pending jump ("jump"), and the character
         then stands if the jump asked for it and nothing else is wanted."""
+        act = self.action
+        label = int(self.playhead.graph.arrays["edge_label"][segment.edge])
+        if act is not None and not act.reached and label == act.label:
+            act.reached = True
+            self.telemetry.event(now, "action")
+        if self.returning and label in self._locomotion:
+            self.returning = False
         if self.jump is not None and self.routes.jump_edges[segment.edge]:
             stand_after = self.jump.stand_after
             self.jump = None

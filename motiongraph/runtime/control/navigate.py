@@ -4,8 +4,10 @@ Steering searches by branch-and-bound (:func:`motiongraph.runtime.search.steer_s
 toward the wanted heading every ``replan_interval_s``; going to a point plans by A* (see
 :mod:`motiongraph.runtime.control.planning`) and, while A* has only partial plans, seeks
 along the ray to the target; a jump, a run, and walking again after a run follow a
-precomputed route to their edges;
-stopping follows the way into the standing loop and then loops in it.
+precomputed route to their edges; an action key follows the quickest route to its action's
+edges and then steers among them while held (a tap plays the action to its end), and walking
+resumes by the quickest route when it is let go; stopping follows the way into the standing
+loop and then loops in it.
 """
 
 from __future__ import annotations
@@ -62,10 +64,11 @@ class Navigator:
         self.last_search_t = -1e9
 
     def wanted_heading(self) -> float | None:
-        """Wanted heading (radians) while steering, else None."""
-        if self.mode.mode is not Mode.STEERING:
-            return None
-        return self.intent.wanted_heading()
+        """Wanted heading (radians) while steering (or steering an action), else None."""
+        mode = self.mode.mode
+        if mode is Mode.STEERING or (mode is Mode.ACTING and self.intent.steering):
+            return self.intent.wanted_heading()
+        return None
 
     # -- each tick -------------------------------------------------------------------------
     def decide(self) -> None:
@@ -91,6 +94,8 @@ class Navigator:
         elif mode is Mode.JUMPING:
             if not queue:
                 self._route_to_jump()
+        elif mode is Mode.ACTING:
+            self._act(due or settled or not queue)
         elif mode in (Mode.STOPPING, Mode.STANDING):
             pass  # the queue holds the way into the standing loop; next_edge loops in it
         elif self._wants_run_route():
@@ -103,6 +108,8 @@ class Navigator:
             self.playhead.queue = follow(self.graph, self.routes.walk_hops, node, self._walk,
                                          p.max_route_edges)
             self.last_search_t = now
+        elif self.mode.returning:
+            self._return_to_walking()
         elif self._walking_back():
             pass  # steering would trade the route back to walking for more running
         elif due or settled or not queue:
@@ -130,13 +137,18 @@ class Navigator:
                 self.plan(urgent=True)
             elif now_mode is Mode.JUMPING:
                 self._route_to_jump()
+            elif now_mode is Mode.ACTING:
+                self._act(True)
             elif now_mode in (Mode.STOPPING, Mode.STANDING):
                 e = self._idle_edge(node)
                 if e is not None:
                     return e
                 ph.queue = mode.idle_routes.route(np.asarray(a["edge_dst"]), node)
-            else:
-                self.steer()
+            if not ph.queue and mode.mode is Mode.STEERING:
+                if mode.returning:
+                    self._return_to_walking()
+                if not ph.queue:
+                    self.steer()
         if ph.queue and int(a["edge_src"][ph.queue[0]]) == node:
             return ph.queue.pop(0)
         # never freeze: any exit will do (every node has one after pruning)
@@ -145,21 +157,27 @@ class Navigator:
         return int(clip[0] if clip else out[0])
 
     # -- searches --------------------------------------------------------------------------
-    def _weights(self) -> search.SearchWeights:
+    def _weights(self, action: int | None = None) -> search.SearchWeights:
         p = self.params
+        if action is None:
+            label_cost = search.steering_label_costs(self.graph.labels, run=self.intent.running,
+                                                     cost=p.steer_label_cost)
+        else:  # every label but the action's is priced
+            label_cost = tuple(0.0 if i == action else p.steer_label_cost
+                               for i in range(len(self.graph.labels)))
         return search.SearchWeights(
             transition_weight=p.transition_weight,
-            label_cost=search.steering_label_costs(self.graph.labels, run=self.intent.running,
-                                                   cost=p.steer_label_cost),
+            label_cost=label_cost,
             horizon_s=p.horizon_s,
             budget_s=p.search_budget_s,
             max_expansions=p.max_expansions,
             heading_weight=p.heading_weight,
         )
 
-    def steer(self) -> None:
+    def steer(self, action: int | None = None) -> None:
         """Branch-and-bound toward the wanted heading from where the edge playing ends,
-        keeping the queued walk if nothing better is found."""
+        keeping the queued walk if nothing better is found; ``action``: a label index whose
+        edges are the only ones not priced."""
         node, pose = self.playhead.end_state()
         wanted = self.wanted_heading()
         t0 = time.perf_counter()
@@ -168,7 +186,7 @@ class Navigator:
         incumbent = queue if queued else ()
         result = search.steer_search(
             self.graph, node, pose, wanted if wanted is not None else pose[0],
-            weights=self._weights(), clock=self.clock, incumbent=incumbent,
+            weights=self._weights(action), clock=self.clock, incumbent=incumbent,
         )
         self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
         self.last_search_t = self.playhead.tick.now
@@ -222,6 +240,50 @@ class Navigator:
         node, _ = self.playhead.end_state()
         self.playhead.queue = follow(self.graph, self.routes.jump_hops, node,
                                      self.routes.jump_edges, self.params.max_route_edges)
+
+    def _act(self, search_due: bool) -> None:
+        """ACTING: follow the quickest route into the action's edges; once there, steer
+        among them while the key is held, or play the action on to its end after a tap."""
+        act = self.mode.action
+        a, ph = self._a, self.playhead
+        label = act.label
+        on = int(a["edge_label"][ph.segment.edge]) == label
+        queued = any(int(a["edge_label"][e]) == label for e in ph.queue)
+        if not act.reached or not (on or queued):
+            if not queued:
+                node, _ = ph.end_state()
+                ph.queue = follow(self.graph, self.routes.hops_to(self.graph, label), node,
+                                  label, self.params.max_route_edges)
+                self.last_search_t = ph.tick.now
+            return
+        if not act.held:
+            # after a tap: the action's own clip goes on while it lasts, then walking
+            if not ph.queue:
+                node, _ = ph.end_state()
+                go_on = [int(e) for e in self.graph.out_edges(node)
+                         if a["edge_kind"][e] == CLIP and int(a["edge_label"][e]) == label]
+                if go_on:
+                    ph.queue = go_on[:1]
+                else:
+                    self.mode.end_action()
+            return
+        if search_due:
+            self.steer(action=label)
+
+    def _return_to_walking(self) -> None:
+        """After an action: the quickest route back to a walk edge (a run edge with Shift
+        held); the mode stage ends ``returning`` when one starts."""
+        label, hops = ((self._run, self.routes.run_hops) if self.intent.running
+                       else (self._walk, self.routes.walk_hops))
+        if label is None:
+            self.mode.returning = False
+            return
+        a, ph = self._a, self.playhead
+        if any(int(a["edge_label"][e]) == label for e in ph.queue):
+            return
+        node, _ = ph.end_state()
+        ph.queue = follow(self.graph, hops, node, label, self.params.max_route_edges)
+        self.last_search_t = ph.tick.now
 
     def _idle_edge(self, node: int) -> int | None:
         """The edge to stand on from a node of the standing loop: the clip goes on where

@@ -50,6 +50,10 @@ class ControllerParams:
     steer_label_cost : float
         Steering's price of an unwanted label (stop and jump edges unless asked for, walk
         edges while Shift is held, else run), m² per second of edge.
+    action_min_s : float
+        A label becomes an action key's action (see
+        :func:`motiongraph.runtime.control.actions.offered_actions`) with at least this
+        many seconds of clip edges, seconds.
     plan_transition_weight : float
         A*'s price of a transition, seconds per metre of RMS transition cost.
     plan_label_cost_s : float
@@ -135,6 +139,7 @@ class ControllerParams:
     horizon_s: float = 1.0
     transition_weight: float = 0.1
     steer_label_cost: float = 1.0
+    action_min_s: float = 1.0
     plan_transition_weight: float = 1.0
     plan_label_cost_s: float = 1.0
     max_expansions: int = 200_000
