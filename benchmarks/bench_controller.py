@@ -12,7 +12,10 @@ Measures, with fixed seeds, and prints each figure against its target:
 - the largest per-frame joint jump at transitions against inside source clips;
 - controller ms per tick (excluding search), search ms per decision, A* ms per plan;
 - Space-to-takeoff (s from the press to the start of a jump's flight edge, the "jump"
-  event) from walking, running and standing, against the graph's own limit.
+  event) from walking, running and standing, against the graph's own limit;
+- action-key latency: for each action key the graph offers (labels beyond walk, run and
+  jump), seconds from pressing it while walking to the action's first edge (the "action"
+  event), target p50 ≤ 2 s, and seconds from letting it go to walking again.
 
 Writes ``controller_eval.json`` and ``controller_eval.png`` (trajectories) into ``--out``.
 Usage: ``python benchmarks/bench_controller.py [graph.bin] [--clicks 100] [--out DIR]``.
@@ -144,6 +147,40 @@ def takeoff(graph, approach: str, trials: int, rng) -> list[float]:
                 break
         out.append(took)
     return out
+
+
+def action_latency(graph, key: int, trials: int, rng) -> tuple[list[float], list[float]]:
+    """Seconds from pressing action key ``key`` (1-based) after 2.5-3.5 s of walking (Up) to
+    the "action" event, inf when none within 8 s; and seconds from letting it go (after
+    3 s of the action) to a walk edge playing, inf when none within 8 s."""
+    walk = graph.label_index("walk")
+    walk_edges = np.flatnonzero(graph.arrays["edge_label"] == walk)
+    press, back = [], []
+    for _ in range(trials):
+        ctl = Controller(graph, start_edge=int(rng.choice(walk_edges)))
+        t, warm = 0.0, rng.uniform(2.5, 3.5)
+        while t < warm:
+            ctl.step(DT, Command(frozenset({"up"}), None, 0.0))
+            t += DT
+        seen = len(ctl.events)
+        took, s = math.inf, 0.0
+        while s < 8.0:
+            ctl.step(DT, Command(frozenset({"up", str(key)}), None, 0.0))
+            s += DT
+            if not math.isfinite(took) and any(n == "action" for _, n in ctl.events[seen:]):
+                took = s
+            if s - took >= 3.0:
+                break
+        press.append(took)
+        again, s = math.inf, 0.0
+        while math.isfinite(took) and s < 8.0:
+            ctl.step(DT, Command(frozenset({"up"}), None, 0.0))
+            s += DT
+            if graph.arrays["edge_label"][ctl.playhead.segment.edge] == walk:
+                again = s
+                break
+        back.append(again)
+    return press, back
 
 
 def takeoff_lower_bound(graph, edges: np.ndarray) -> list[float]:
@@ -337,6 +374,12 @@ def main(argv=None) -> int:
             "never": int(sum(not np.isfinite(x) for x in v)),
             "graph_limit_from_edge_end_p50_s": pct(bound, 50),
             "graph_limit_from_edge_end_p95_s": pct(bound, 95)}
+    for i, name in enumerate(Controller(graph).key_actions):
+        v, back = action_latency(graph, i + 1, args.trials, np.random.default_rng(11 + i))
+        res[f"action {name}"] = {"key": str(i + 1), "p50_s": pct(v, 50), "p95_s": pct(v, 95),
+                                 "never": int(sum(not np.isfinite(x) for x in v)),
+                                 "walk_again_p50_s": pct(back, 50),
+                                 "walk_again_p95_s": pct(back, 95)}
     res["seconds"] = time.time() - t0
     (out_dir / "controller_eval.json").write_text(json.dumps(res, indent=1, default=float))
     plot(trajectories, out_dir / "controller_eval.png")
@@ -422,6 +465,12 @@ def report(res: dict) -> None:
              f"p50 {r['p50_s']:.2f} s, p95 {r['p95_s']:.2f} s, never {r['never']}; graph limit "
              f"from an edge's end p50 {r['graph_limit_from_edge_end_p50_s']:.2f} s, "
              f"p95 {r['graph_limit_from_edge_end_p95_s']:.2f} s", "(reported)", True)
+    for key in [k for k in res if k.startswith("action ")]:
+        r = res[key]
+        line(f"key {r['key']} to {key[7:]} while walking",
+             f"p50 {r['p50_s']:.2f} s, p95 {r['p95_s']:.2f} s, never {r['never']}; walking "
+             f"again p50 {r['walk_again_p50_s']:.2f} s, p95 {r['walk_again_p95_s']:.2f} s",
+             "p50 ≤ 2 s", r["p50_s"] <= 2.0)
     k = res["cost"]
     line("controller tick excl. search", f"p50 {k['tick_ms_p50']:.2f} ms, "
          f"p99 {k['tick_ms_p99']:.2f} ms", "p99 ≤ 1 ms", k["tick_ms_p99"] <= 1.0)
