@@ -16,8 +16,16 @@ Usage::
 
     python benchmarks/bench_fuzz.py [--seed 1] [--cases 30000] [--cli-cases 500] [--jobs 2]
 
-Further sections (for example graph-file tampering) are added by appending a function to
-:data:`SECTIONS`: it receives the parsed options and returns its :class:`Tally` rows.
+The graph section tampers with the content of a real graph file (the bundled set, built
+once into the project's cache folder) and writes it back with a *valid* checksum, as a buggy
+or hostile tool would: indices moved out of range, lengths zeroed or negated, rates and
+windows set to 0, 1e300 or NaN, arrays shortened, metadata keys dropped or given other
+types. Each case is loaded by ``MotionGraph.load`` in a worker; a graph it accepts is then
+driven by a ``Controller`` for 2 simulated seconds (walking, then a click), so a graph that
+loads but makes the runtime fail or loop counts as an *internal* error or a *hang*.
+
+Further sections are added by appending a function to :data:`SECTIONS`: it receives the
+parsed options and returns its :class:`Tally` rows.
 """
 
 from __future__ import annotations
@@ -291,8 +299,9 @@ def worker() -> None:
 class Worker:
     """A worker subprocess with at most one case in flight; restarted after a hang or crash."""
 
-    def __init__(self, timeout: float) -> None:
+    def __init__(self, timeout: float, mode: str = "--worker") -> None:
         self.timeout = timeout
+        self.mode = mode
         self.proc: subprocess.Popen | None = None
         self.case: tuple[int, str] | None = None  # (case number, reader) in flight
         self.deadline = 0.0
@@ -300,7 +309,7 @@ class Worker:
     def send(self, k: int, reader: str, path: Path) -> None:
         if self.proc is None or self.proc.poll() is not None:
             self.proc = subprocess.Popen(
-                [sys.executable, __file__, "--worker"], stdin=subprocess.PIPE,
+                [sys.executable, __file__, self.mode], stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE, text=True, env=child_env())
             assert self.proc.stdout is not None
             self.proc.stdout.readline()  # "ready" (or EOF, seen as a crash on the case)
@@ -442,8 +451,142 @@ def cli_section(args: argparse.Namespace) -> list[Tally]:
     return list(tallies.values())
 
 
+# -- graph tampering section ------------------------------------------------------------------
+
+
+def graph_worker() -> None:
+    """Load tampered graph files named on stdin and drive what loads; one JSON answer each."""
+    limit_memory()
+    import numpy as np
+
+    from motiongraph.core.errors import GraphFileError
+    from motiongraph.runtime.controller import Command, Controller
+    from motiongraph.runtime.graph import MotionGraph
+
+    print("ready", flush=True)
+    for line in sys.stdin:
+        path = json.loads(line)["path"]
+        try:
+            graph = MotionGraph.load(path)
+            ctl = Controller(graph)  # the wall clock: search budgets hold as in the game
+            for i in range(120):
+                click = (1.0, 3.0) if i == 60 else None
+                pose = ctl.step(1 / 60, Command(frozenset({"up"} if i < 60 else ()), click))
+            finite = bool(np.all(np.isfinite(pose.positions)))
+            answer = ("accepted", "") if finite else ("internal", "non-finite pose")
+        except GraphFileError as exc:
+            text = str(exc)
+            one_line = "\n" not in text and len(text) < len(path) + 300
+            answer = ("clean", "") if one_line else ("internal", f"long message: {text[:200]}")
+        except MemoryError:
+            answer = ("memory", "MemoryError")
+        except Exception as exc:  # counted, not raised
+            answer = ("internal", f"{type(exc).__name__}: {exc}")
+        print(json.dumps({"outcome": answer[0], "detail": answer[1][:300]}), flush=True)
+
+
+#: Values a tampered number may take.
+_BAD_NUMBERS = (0, -1, 1, 2**31, -(2**40), 1e300, -1e300, float("nan"), float("inf"), 1e-300)
+
+
+def tamper(rng: random.Random, arrays: dict, meta: dict) -> str:
+    """Change ``arrays`` and ``meta`` (in place) the way a buggy writer would; the change, in
+    words."""
+    import numpy as np
+
+    kind = rng.choice(("value", "value", "scale", "shorten", "shuffle", "meta", "meta-type",
+                       "meta-drop", "zero"))
+    name = rng.choice(sorted(arrays))
+    arr = np.array(arrays[name])
+    if kind in ("value", "zero") and arr.size:
+        flat = arr.reshape(-1)
+        count = 1 if kind == "value" else flat.size
+        idx = [rng.randrange(flat.size) for _ in range(count)] if kind == "value" else \
+            slice(None)
+        v = rng.choice(_BAD_NUMBERS) if kind == "value" else 0
+        if flat.dtype == bool:
+            flat[idx] = bool(v == v and v)
+        elif np.issubdtype(flat.dtype, np.integer):
+            info = np.iinfo(flat.dtype)
+            iv = int(v) if v == v and abs(v) < 2**62 else info.max
+            flat[idx] = min(max(iv, info.min), info.max)
+        else:
+            with np.errstate(over="ignore"):
+                flat[idx] = v
+        arrays[name] = flat.reshape(arr.shape)
+        return f"{kind} {name}"
+    if kind == "scale" and arr.size and np.issubdtype(arr.dtype, np.number):
+        factor = rng.choice((2, 10, -1, 1000))
+        info = np.iinfo(arr.dtype) if np.issubdtype(arr.dtype, np.integer) else None
+        scaled = arr.astype(np.float64) * factor
+        if info is not None:
+            scaled = np.clip(scaled, info.min, info.max)
+        arrays[name] = scaled.astype(arr.dtype)
+        return f"scale {name} by {factor}"
+    if kind == "shorten" and arr.ndim and arr.shape[0] > 1:
+        arrays[name] = arr[: rng.randrange(arr.shape[0])]
+        return f"shorten {name}"
+    if kind == "shuffle" and arr.ndim and arr.shape[0] > 1:
+        arrays[name] = arr[np.random.default_rng(rng.randrange(2**32)).permutation(arr.shape[0])]
+        return f"shuffle {name}"
+    key = rng.choice(sorted(meta))
+    if kind == "meta-drop":
+        del meta[key]
+        return f"drop meta {key}"
+    if kind == "meta-type":
+        meta[key] = rng.choice((None, "x", [], {}, True, 7))
+        return f"meta {key} of another type"
+    if isinstance(meta[key], (int, float)) and not isinstance(meta[key], bool):
+        meta[key] = rng.choice(_BAD_NUMBERS)
+    elif isinstance(meta[key], list) and meta[key]:
+        meta[key] = meta[key][: rng.randrange(len(meta[key]))]
+    elif isinstance(meta[key], dict) and meta[key]:
+        sub = rng.choice(sorted(meta[key]))
+        meta[key] = dict(meta[key]) | {sub: rng.choice((None, -1, 1e300, "x", []))}
+    else:
+        meta[key] = rng.choice(_BAD_NUMBERS)
+    return f"meta {key}"
+
+
+def graph_section(args: argparse.Namespace) -> list[Tally]:
+    if args.graph_cases <= 0:
+        return []
+    import numpy as np
+
+    from motiongraph.build.cache import default_graph
+    from motiongraph.core.graphfile import read_graph_file, write_graph_file
+
+    base = read_graph_file(default_graph(), mmap=False)
+    base_meta = {k: v for k, v in base.meta.items() if k != "format_version"}
+    rng = random.Random(args.seed + 2)
+    tally = Tally("graph files (CRC valid)", "MotionGraph.load + 2 s of play")
+    worker = Worker(args.timeout, "--graph-worker")
+    with tempfile.TemporaryDirectory(prefix="mgfuzz_graph_") as tmp:
+        for k in range(args.graph_cases):
+            arrays = {n: np.array(a) for n, a in base.arrays.items()}
+            meta = json.loads(json.dumps(base_meta))
+            what = "; ".join(tamper(rng, arrays, meta) for _ in range(rng.randint(1, 3)))
+            path = Path(tmp) / f"case{k % 4}.bin"
+            try:
+                write_graph_file(path, arrays, meta)
+            except (ValueError, TypeError) as exc:  # the writer itself refused the content
+                tally.add("clean", f"case {k}: writer refused: {exc}")
+                continue
+            worker.send(k, "graph", path)
+            assert worker.proc is not None and worker.proc.stdout is not None
+            select.select([worker.proc.stdout], [], [], args.timeout)
+            outcome, detail = worker.receive()
+            tally.add(outcome, f"case {k} ({what}): {detail}")
+            if args.progress and (k + 1) % 50 == 0:
+                print(f"  graph cases: {k + 1}/{args.graph_cases}", file=sys.stderr,
+                      flush=True)
+    worker.stop()
+    return [tally]
+
+
 #: The benchmark's sections, run in order; append a function to add one.
-SECTIONS: list[Callable[[argparse.Namespace], list[Tally]]] = [reader_section, cli_section]
+SECTIONS: list[Callable[[argparse.Namespace], list[Tally]]] = [reader_section, cli_section,
+                                                                graph_section]
 
 
 def report(tallies: list[Tally], seconds: float, args: argparse.Namespace) -> str:
@@ -478,10 +621,15 @@ def main() -> None:
                    help="seconds after which an mgconvert run is killed")
     p.add_argument("--jobs", type=int, default=2, help="reader API worker processes")
     p.add_argument("--progress", action="store_true", help="progress lines on stderr")
+    p.add_argument("--graph-cases", type=int, default=500, help="tampered graph files")
     p.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--graph-worker", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.worker:
         worker()
+        return
+    if args.graph_worker:
+        graph_worker()
         return
     start = time.perf_counter()
     tallies = [t for section in SECTIONS for t in section(args)]
