@@ -66,9 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=fps, help="resample to this frame rate (Hz)")
     p.add_argument("--scale", type=bounded_float(*SCALE_RANGE), default=1.0,
                    help="multiply all lengths and positions by this factor (default 1)")
-    p.add_argument("--amc-fps", type=fps, default=CMU_FPS,
-                   help=f"frame rate of an AMC input, which does not store one "
-                   f"(default {CMU_FPS:g}, CMU's)")
+    p.add_argument("--amc-fps", type=fps, default=None,
+                   help="frame rate of an AMC input (default: the rate its '# motiongraph: "
+                   f"fps' header comment records, else {CMU_FPS:g}, CMU's)")
     p.add_argument("--bvh-unit-m", type=bounded_float(*BVH_UNIT_RANGE_M, "metres"),
                    default=conventions.BVH_DEFAULT_UNIT_M,
                    help="metres per BVH length unit, for BVH input and output "

@@ -1,6 +1,9 @@
 """Acclaim AMC motion files: reading.
 
-An AMC file holds no frame rate; pass ``fps`` (CMU data is 120 Hz). Frames may be numbered
+The format holds no frame rate. motiongraph's writer records one in a header comment,
+``# motiongraph: fps 30`` (a comment to every other reader); :func:`read_amc` reads it back
+when present. An explicit ``fps`` overrides it, and without either the rate is CMU's 120 Hz.
+Frames may be numbered
 from any start (consecutively), and bones may come in any order within a frame. Angles are
 ``:DEGREES`` or ``:RADIANS`` (default: the ASF's ``:units angle``).
 
@@ -33,12 +36,16 @@ from motiongraph.mocap.textio import parse_float, parse_int, quote, read_text
 CMU_FPS = 120.0
 #: A frame number: ASCII digits, optionally negative ("--5" and "²" are not numbers).
 _INT = re.compile(r"-?[0-9]+")
+#: The header comment that records a clip's frame rate (written by
+#: :mod:`motiongraph.mocap.amc_writer`): ``# motiongraph: fps 30``.
+FPS_COMMENT = "# motiongraph: fps"
+_FPS_COMMENT = re.compile(r"#\s*motiongraph:\s*fps\b(.*)", re.IGNORECASE)
 
 
 def read_amc(
     path: str | os.PathLike[str],
     asf: AsfFile | str | os.PathLike[str],
-    fps: float = CMU_FPS,
+    fps: float | None = None,
 ) -> Motion:
     """Read an AMC file against its skeleton.
 
@@ -48,9 +55,10 @@ def read_amc(
         The ``.amc`` file.
     asf : AsfFile or path-like
         The skeleton it was recorded with.
-    fps : float
-        Frame rate in Hz (the format does not store one), from
-        :data:`~motiongraph.mocap.limits.MIN_FPS` to ``MAX_FPS``.
+    fps : float, optional
+        Frame rate in Hz, from :data:`~motiongraph.mocap.limits.MIN_FPS` to ``MAX_FPS``.
+        It overrides the file's ``# motiongraph: fps`` header comment. Default: that
+        comment's rate, else :data:`CMU_FPS` (120 Hz).
 
     Returns
     -------
@@ -61,15 +69,15 @@ def read_amc(
     ------
     FormatError
         Naming the file, line, what was expected and what was found; also for an ``fps``
-        out of range (a FormatError is a ValueError).
+        out of range, given or in the header comment (a FormatError is a ValueError).
     ValueError
         For an ``fps`` that is not positive.
     """
     if not isinstance(asf, AsfFile):
         asf = read_asf(asf)
-    if not fps > 0:
+    if fps is not None and not fps > 0:
         raise ValueError(f"fps must be positive, got {fps}")
-    if not MIN_FPS <= fps <= MAX_FPS:
+    if fps is not None and not MIN_FPS <= fps <= MAX_FPS:
         raise FormatError(path, None, f"an AMC frame rate from {MIN_FPS:g} to {MAX_FPS:g} Hz",
                           quote(repr(fps)))
     text = read_text(path, "an AMC motion")
@@ -77,7 +85,7 @@ def read_amc(
 
 
 class _AmcReader:
-    def __init__(self, path: str, text: str, asf: AsfFile, fps: float) -> None:
+    def __init__(self, path: str, text: str, asf: AsfFile, fps: float | None) -> None:
         self.path = path
         self.text = text
         self.asf = asf
@@ -100,9 +108,15 @@ class _AmcReader:
         lines = self.text.split("\n")
         degrees = self.asf.angle_unit == "deg"
         body_start = None
+        file_fps: float | None = None
         for i, raw in enumerate(lines):
             s = raw.strip()
-            if not s or s.startswith("#"):
+            if s.startswith("#"):
+                comment = _FPS_COMMENT.match(s)
+                if comment is not None and file_fps is None:
+                    file_fps = self._comment_fps(i + 1, comment.group(1).strip())
+                continue
+            if not s:
                 continue
             if s.startswith(":"):
                 key = s.split()[0].upper()
@@ -122,10 +136,24 @@ class _AmcReader:
         first = lines[body_start].split()
         if len(first) != 1 or not _INT.fullmatch(first[0]):
             raise self.err(body_start + 1, "a frame number", quote(lines[body_start].strip()))
+        if self.fps is None:
+            self.fps = CMU_FPS if file_fps is None else file_fps
         values = self._fast(lines, body_start)
         if values is None:
             values = self._slow(lines, body_start)
         return self._motion(values, degrees)
+
+    def _comment_fps(self, line: int, text: str) -> float:
+        """The rate of a ``# motiongraph: fps RATE`` header comment, checked."""
+        expected = (f"a frame rate from {MIN_FPS:g} to {MAX_FPS:g} Hz after "
+                    f"'{FPS_COMMENT}'")
+        words = text.split()
+        if len(words) != 1:
+            raise self.err(line, expected, quote(text or "nothing"))
+        rate = parse_float(words[0], self.path, line, expected)
+        if not MIN_FPS <= rate <= MAX_FPS:
+            raise self.err(line, expected, quote(words[0]))
+        return rate
 
     # A regular file (same bone order in every frame) parses as one token array.
     def _fast(self, lines: list[str], start: int) -> np.ndarray | None:

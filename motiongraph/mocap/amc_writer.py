@@ -4,6 +4,16 @@ The skeleton is mapped to ASF bones by :func:`motiongraph.mocap.asf_writer.plan_
 is a frame number (from 1) and one line per bone with dofs, values in the ``dof`` order:
 translations in ASF length units, angles in degrees (``:DEGREES``).
 
+The format stores no frame rate, so the header records the clip's in a comment that other
+readers skip, after the ``#!OML:ASF`` line::
+
+    #!OML:ASF walk.asf
+    # motiongraph: fps 30
+    :FULLY-SPECIFIED
+    :DEGREES
+
+:func:`motiongraph.mocap.amc.read_amc` reads it back (an explicit rate overrides it).
+
 Values
 ------
 Rotation dofs: for a joint with axis C, the file holds the Euler angles of C⁻¹ · q · C in
@@ -29,6 +39,7 @@ import numpy as np
 from motiongraph.core import quat
 from motiongraph.core.atomic import atomic_open
 from motiongraph.core.motion import Motion
+from motiongraph.mocap.amc import FPS_COMMENT
 from motiongraph.mocap.asf import AsfFile
 from motiongraph.mocap.asf_writer import AsfPlan, asf_text, length_unit_for, plan_asf
 from motiongraph.mocap.channel_values import (
@@ -145,10 +156,16 @@ def amc_text(motion: Motion, plan: AsfPlan, precision: int = 6, asf_name: str = 
         Digits after the decimal point (trailing zeros dropped).
     asf_name : str
         Skeleton file named in the ``#!OML:ASF`` header comment.
+
+    The header's ``# motiongraph: fps RATE`` comment holds ``motion.fps`` exactly (the
+    shortest decimal that reads back as the same float: 30 is ``30``, 1 / 0.0333 s is
+    ``30.03003003003003``).
     """
     lines, values = amc_values(motion, plan)
     rows = format_rows(values, precision)
-    out = [f"#!OML:ASF {asf_name}" if asf_name else "#!OML:ASF", ":FULLY-SPECIFIED", ":DEGREES"]
+    rate = np.format_float_positional(float(motion.fps), trim="-")
+    out = [f"#!OML:ASF {asf_name}" if asf_name else "#!OML:ASF", f"{FPS_COMMENT} {rate}",
+           ":FULLY-SPECIFIED", ":DEGREES"]
     for frame, row in enumerate(rows, start=1):
         out.append(str(frame))
         k = 0

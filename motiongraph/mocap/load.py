@@ -8,7 +8,7 @@ from pathlib import Path
 from motiongraph.core import conventions
 from motiongraph.core.errors import FormatError
 from motiongraph.core.motion import Motion
-from motiongraph.mocap.amc import CMU_FPS, read_amc
+from motiongraph.mocap.amc import read_amc
 from motiongraph.mocap.asf import AsfFile, asf_path_for, read_asf
 from motiongraph.mocap.bvh import read_bvh
 
@@ -31,8 +31,9 @@ def load_motion(
     asf : AsfFile or path-like, optional
         The skeleton for an AMC file. Default: the one ``.asf`` file beside it.
     fps : float, optional
-        Frame rate of an AMC file (default 120 Hz, CMU's). Ignored for BVH, which
-        states its own.
+        Frame rate of an AMC file, overriding the rate its ``# motiongraph: fps`` header
+        comment records (default: that comment's rate, else 120 Hz, CMU's). Ignored for
+        BVH, which states its own.
     bvh_unit_m : float
         Metres per BVH length unit.
     asf_unit_m : float, optional
@@ -58,5 +59,5 @@ def load_motion(
             asf = found
         if not isinstance(asf, AsfFile):
             asf = read_asf(asf, length_unit_m=asf_unit_m)
-        return read_amc(p, asf, fps=fps or CMU_FPS)
+        return read_amc(p, asf, fps=fps)
     raise FormatError(p, None, "a .amc or .bvh motion file", f"'{p.suffix or 'no extension'}'")

@@ -49,7 +49,7 @@ def test_parser_needs_an_output():
     with pytest.raises(SystemExit):
         build_parser().parse_args(["in.bvh"])
     args = build_parser().parse_args(["a.asf", "b.amc", "-o", "c.bvh", "--fps", "30"])
-    assert args.inputs == ["a.asf", "b.amc"] and args.fps == 30.0 and args.amc_fps == 120.0
+    assert args.inputs == ["a.asf", "b.amc"] and args.fps == 30.0 and args.amc_fps is None
 
 
 def test_asf_and_amc_to_bvh(tmp_path, capsys, take):
