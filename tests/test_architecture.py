@@ -51,6 +51,16 @@ def test_mocap_and_build_never_import_the_runtime():
     assert _offences("build", ("motiongraph.runtime", "motiongraph.sim", "motiongraph.cli")) == []
 
 
+@pytest.mark.parametrize("folder", ["core", "mocap", "runtime"])
+def test_retargeting_is_above_core_mocap_and_runtime(folder):
+    assert _offences(folder, ("motiongraph.retarget",)) == []
+
+
+def test_retargeting_needs_only_core_and_mocap():
+    assert _offences("retarget", ("motiongraph.runtime", "motiongraph.build", "motiongraph.sim",
+                                  "motiongraph.cli")) == []
+
+
 def test_sim_drives_the_runtime_without_the_build_side():
     assert _offences("sim", ("motiongraph.build", "motiongraph.mocap", "motiongraph.cli")) == []
 

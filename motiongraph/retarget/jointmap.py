@@ -25,6 +25,7 @@ needs one for every joint with rotation channels. What is missing is named in th
 from __future__ import annotations
 
 import os
+import re
 import sys
 from dataclasses import dataclass
 from importlib import resources
@@ -113,7 +114,9 @@ def read_joint_map(path: str | os.PathLike[str]) -> JointMap:
     except FileNotFoundError:
         raise FormatError(p, None, "a joint map (.toml)", "no such file") from None
     except tomllib.TOMLDecodeError as exc:
-        line = getattr(exc, "lineno", None)
+        # the line is an attribute from Python 3.14, and in the message before
+        at = re.search(r"\(at line (\d+)", str(exc))
+        line = getattr(exc, "lineno", None) or (int(at.group(1)) if at else None)
         raise FormatError(p, line, "valid TOML", str(exc).split(" (at line")[0]) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise FormatError(p, None, "a readable joint map", str(exc)) from None
