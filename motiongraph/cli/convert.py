@@ -9,9 +9,14 @@ Examples
     mgconvert walk.bvh -o walk.amc                # writes walk.amc and walk.asf
     mgconvert walk.bvh -o walk30.bvh --fps 30     # resample (slerp) to 30 Hz
     mgconvert walk.bvh -o walk_m.bvh --scale 0.01 # lengths × 0.01 (cm numbers to m numbers)
+    mgconvert 127_03.amc -o 127_03_on16.amc --skeleton 16.asf   # retarget onto subject 16
+    mgconvert rig.bvh -o rig_on16.bvh --skeleton 16.asf --joint-map rig.toml
 
 The output format follows the output's extension; an ``.amc`` output gets its ``.asf``
-beside it (unless that is the input skeleton itself, which is kept). Outputs are written
+beside it (unless that is the input skeleton itself, or the ``--skeleton`` file, which is
+kept). ``--skeleton FILE`` retargets the clip onto that skeleton first (an ``.asf``, or a
+``.bvh`` whose hierarchy is used; see :mod:`motiongraph.retarget`), ``--joint-map`` says
+which clip joint drives which target joint. Outputs are written
 atomically: on any error no output file is left. Malformed input exits with status 2 and
 one line on stderr.
 """
@@ -29,11 +34,15 @@ from motiongraph.core import conventions
 from motiongraph.core.errors import FormatError, MotionGraphError
 from motiongraph.core.motion import Motion, RawChannels
 from motiongraph.core.resample import resample
+from motiongraph.core.skeleton import Skeleton
 from motiongraph.mocap.amc import CMU_FPS, read_amc
 from motiongraph.mocap.amc_writer import write_amc
 from motiongraph.mocap.asf import AsfFile, asf_path_for, read_asf
 from motiongraph.mocap.bvh import read_bvh
 from motiongraph.mocap.bvh_writer import write_bvh
+from motiongraph.mocap.load import read_skeleton
+from motiongraph.retarget import read_joint_map, retarget
+from motiongraph.retarget.choose import keeps_local_rotations
 
 PROG = "mgconvert"
 
@@ -73,6 +82,13 @@ def build_parser() -> argparse.ArgumentParser:
                    default=conventions.BVH_DEFAULT_UNIT_M,
                    help="metres per BVH length unit, for BVH input and output "
                    "(default 0.01: centimetres)")
+    p.add_argument("--skeleton", metavar="FILE",
+                   help="retarget the clip onto this skeleton: an .asf, or a .bvh whose "
+                   "hierarchy is used")
+    p.add_argument("--joint-map", metavar="MAP.toml",
+                   help="with --skeleton: which clip joint drives which target joint "
+                   "([joints] table, target = \"clip joint\"; default: same names and the "
+                   "shipped humanoid map)")
     p.add_argument("--precision", type=bounded_int(0, 15), default=6,
                    help="digits after the decimal point in the output (default 6)")
     return p
@@ -145,7 +161,17 @@ def convert(args: argparse.Namespace) -> str:
     if not out.parent.is_dir():
         raise UsageError(f"{out}: expected an existing folder for the output, "
                          f"found no folder '{out.parent}'")
+    if args.joint_map is not None and args.skeleton is None:
+        raise UsageError(f"{args.joint_map}: a joint map needs --skeleton (the target)")
     motion, asf, _ = _load(args)
+    onto = ""
+    if args.skeleton is not None:
+        source = motion.skeleton
+        motion, asf = _retarget(motion, args)
+        onto = f", retargeted onto {Path(args.skeleton).name}"
+        if kind == ".amc" and not keeps_local_rotations(source, motion.skeleton,
+                                                        _joint_map(args)):
+            motion = replace(motion, skeleton=full_rotation_dofs(motion.skeleton))
     motion = scale_motion(motion, args.scale)
     if args.fps is not None:
         motion = resample(motion, args.fps)
@@ -159,7 +185,40 @@ def convert(args: argparse.Namespace) -> str:
     return (
         f"{PROG}: wrote {' and '.join(str(p) for p in written)}: {motion.num_frames} frames "
         f"at {motion.fps:g} fps ({motion.duration:.3f} s), {motion.skeleton.num_joints} joints"
+        f"{onto}"
     )
+
+
+def _retarget(motion: Motion, args: argparse.Namespace) -> tuple[Motion, AsfFile | None]:
+    """The clip on the ``--skeleton`` file's skeleton, and that file's ASF (None for a BVH)."""
+    path = Path(args.skeleton)
+    target_asf = read_asf(path) if path.suffix.lower() == ".asf" else None
+    target = (target_asf.skeleton if target_asf is not None
+              else read_skeleton(path, bvh_unit_m=args.bvh_unit_m))
+    return retarget(motion, target, _joint_map(args), target_label=path.name), target_asf
+
+
+def _joint_map(args: argparse.Namespace):
+    return None if args.joint_map is None else read_joint_map(args.joint_map)
+
+
+def full_rotation_dofs(skeleton: Skeleton) -> Skeleton:
+    """The skeleton with ``rx ry rz`` on every joint that rotates about fewer axes.
+
+    A clip retargeted across rest poses turns its joints about any axis; an AMC written with
+    the target's own dofs (CMU's knee has ``rx`` only) would drop the other turns, so its
+    ASF gets all three.
+    """
+    channels, orders = [], []
+    for chans, order in zip(skeleton.channels, skeleton.rot_orders, strict=True):
+        rots = [c for c in chans if c[0] == "r"]
+        if rots and len(rots) < 3:
+            chans = (*(c for c in chans if c[0] != "r"), "rx", "ry", "rz")
+            order = "xyz"
+        channels.append(tuple(chans))
+        orders.append(order)
+    return Skeleton(skeleton.names, skeleton.parents, skeleton.offsets, tuple(channels),
+                    tuple(orders), skeleton.axes, skeleton.end_sites)
 
 
 def _write(
@@ -176,6 +235,9 @@ def _write(
             if args.scale != 1.0:
                 raise UsageError(f"{asf_out}: the scaled skeleton would overwrite the input "
                                  "skeleton; choose another output name")
+            if motion.skeleton.channels != asf.skeleton.channels:
+                raise UsageError(f"{asf_out}: the retargeted clip turns bones about axes this "
+                                 "skeleton has no dof for; choose another output name")
             asf_out = None
         write_amc(out, motion, asf_out, precision=args.precision, source_asf=asf)
         if asf_out is not None:

@@ -25,6 +25,15 @@ from motiongraph.retarget.transfer import transfer
 Method = Literal["auto", "proportion", "transfer"]
 
 
+def keeps_local_rotations(source: Skeleton, target: Skeleton, joint_map: JointMap | None = None,
+                          method: Method = "auto") -> bool:
+    """Whether :func:`retarget` keeps the clip's local rotations (same topology, no map) or
+    transfers world rotations. Transferred rotations turn about any axis, also about axes
+    a target bone has no rotation channel for."""
+    return method == "proportion" or (
+        method == "auto" and joint_map is None and same_topology(source, target))
+
+
 def retarget(
     motion: Motion,
     target: Skeleton,
@@ -79,9 +88,7 @@ def retarget(
     label = motion.name or "the clip"
     corr = correspond(source, target, joint_map, source_label=label, target_label=target_label)
     s = ground.leg_ratio(source, target, corr)
-    keep_local = method == "proportion" or (
-        method == "auto" and joint_map is None and same_topology(source, target))
-    if keep_local:
+    if keeps_local_rotations(source, target, joint_map, method):
         rotations = proportion_rotations(motion)
         root_path = motion.root_positions
     else:

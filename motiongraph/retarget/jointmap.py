@@ -247,11 +247,13 @@ def correspond(
                   if any(ch[0] == "r" for ch in target.channels[t])]
     missing = [label for label, t in needed if source_of[t] < 0]
     if missing:
-        what = "the humanoid joints" if recognised else "the rotating joints"
+        what = "humanoid" if recognised else "rotating"
+        # the names go in "expected": FormatError shortens what it found
         raise FormatError(
             source_label, None,
-            f"a joint for each of {what} of {target_label} ({MAP_HINT})",
-            f"none for {', '.join(missing)}",
+            f"a joint for each {what} joint of {target_label} ({MAP_HINT}); none matches "
+            f"{', '.join(missing)}",
+            f"{len(missing)} unmatched",
         ) from None
     canonical = canon_t if recognised else {}
     return Correspondence(source_of, canonical)

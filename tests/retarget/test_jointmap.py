@@ -108,16 +108,16 @@ def test_unmatched_required_joints_are_named(renamed, cmu):
     names = [{"LeftLeg": "LeftShin", "RightForeArm": "RightLowerArm"}.get(n, n)
              for n in sk.names]
     odd = make_skeleton(names, sk.parents, sk.offsets)
-    with pytest.raises(FormatError, match=r"clip\.bvh: expected a joint for each of the "
-                       r"humanoid joints of 16\.asf \(give a joint map: --joint-map "
-                       r"MAP\.toml\), found none for ltibia, rradius"):
+    with pytest.raises(FormatError, match=r"clip\.bvh: expected a joint for each humanoid "
+                       r"joint of 16\.asf \(give a joint map: --joint-map MAP\.toml\); none "
+                       r"matches ltibia, rradius, found 2 unmatched"):
         correspond(odd, cmu.skeleton, source_label="clip.bvh", target_label="16.asf")
 
 
 def test_other_topologies_without_a_humanoid_target_name_the_rotating_joints():
     a = make_skeleton(["base", "arm", "hand"], [-1, 0, 1], np.eye(3))
     b = make_skeleton(["pelvis", "limb", "tip"], [-1, 0, 1], np.eye(3))
-    with pytest.raises(FormatError, match="found none for pelvis, limb, tip"):
+    with pytest.raises(FormatError, match="none matches pelvis, limb, tip, found 3 unmatched"):
         correspond(a, b)
     c = make_skeleton(["base", "arm", "hand"], [-1, 0, 1], 2 * np.eye(3))
     assert correspond(a, c).source_of.tolist() == [0, 1, 2]
