@@ -14,7 +14,6 @@ from typing import Literal
 
 import numpy as np
 
-from motiongraph.core.fk import forward_kinematics
 from motiongraph.core.motion import Motion
 from motiongraph.core.skeleton import Skeleton
 from motiongraph.retarget import ground
@@ -94,13 +93,13 @@ def retarget(
     else:
         rotations, root_path = transfer(motion, target, corr)
     root = ground.scale_root_path(np.asarray(root_path, dtype=np.float64), s)
-    pos, _ = forward_kinematics(skeleton=target, root_positions=root, rotations=rotations)
     t_feet = [corr.canonical[c] for c in ground.FEET if c in corr.canonical]
-    height = ground.floor_height(pos, ground.foot_joints(target, t_feet))
+    height = ground.lowest_height(target, root, rotations, ground.foot_joints(target, t_feet))
     if floor_height is None:
         s_feet = [int(corr.source_of[t]) for t in t_feet]
-        src_pos, _ = forward_kinematics(motion)
-        floor_height = s * ground.floor_height(src_pos, ground.foot_joints(source, s_feet))
+        floor_height = s * ground.lowest_height(source, motion.root_positions, motion.rotations,
+                                                ground.foot_joints(source, s_feet),
+                                                motion.translations)
     root[:, 1] += floor_height - height
     return Motion(skeleton=target, root_positions=root, rotations=rotations, fps=motion.fps,
                   name=motion.name)

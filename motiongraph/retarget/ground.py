@@ -84,6 +84,38 @@ def scale_root_path(root_positions: np.ndarray, s: float) -> np.ndarray:
     return centre + s * (root_positions - centre)
 
 
+def lowest_height(skeleton: Skeleton, root_positions: np.ndarray, rotations: np.ndarray,
+                  joints: np.ndarray, translations: np.ndarray | None = None) -> float:
+    """The lowest height (metres) any of ``joints`` reaches, by forward kinematics of only
+    those joints and their ancestors (the legs are a third of a CMU skeleton).
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    root_positions : (F, 3) metres
+    rotations : (F, J, 4) local rotations
+    joints : (K,) joint indices
+    translations : (F, J, 3) metres, optional per-frame local offsets
+    """
+    keep = np.zeros(skeleton.num_joints, dtype=bool)
+    keep[np.asarray(joints, dtype=np.int64)] = True
+    for j in range(skeleton.num_joints - 1, 0, -1):  # children come after parents
+        keep[skeleton.parents[j]] |= keep[j]
+    idx = np.flatnonzero(keep)
+    new = np.full(skeleton.num_joints, -1, dtype=np.int64)
+    new[idx] = np.arange(len(idx))
+    sub = Skeleton(
+        tuple(skeleton.names[j] for j in idx), np.where(idx == 0, -1, new[skeleton.parents[idx]]),
+        skeleton.offsets[idx], tuple(skeleton.channels[j] for j in idx),
+        tuple(skeleton.rot_orders[j] for j in idx), skeleton.axes[idx], skeleton.end_sites[idx],
+    )
+    pos, _ = forward_kinematics(skeleton=sub, root_positions=root_positions,
+                                rotations=rotations[:, idx],
+                                translations=None if translations is None
+                                else translations[:, idx])
+    return float(pos[:, new[np.asarray(joints, dtype=np.int64)], 1].min())
+
+
 def floor_height(positions: np.ndarray, feet: np.ndarray) -> float:
     """The lowest height (metres) any of the ``feet`` joints reaches over the clip.
 
