@@ -1,7 +1,9 @@
 """Baking: a built graph turned into the named arrays and metadata of a graph file.
 
 Only frames that some kept edge plays are stored. :class:`motiongraph.runtime.graph.MotionGraph`
-reads them back.
+reads them back. Labels are stored per frame (``frame_label``) and per edge (``edge_label``);
+``clip_label`` and each clip's metadata ``label`` give the label of most of the clip's frames,
+and ``labels_from`` says whether it came from the manifest or from the motion.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from motiongraph.build.autolabel import AUTO
 from motiongraph.build.clipset import ClipSet
 from motiongraph.build.structure import GraphStructure, Transitions, edge_search_data, facing
 from motiongraph.core.contacts import foot_contacts, leg_chains
@@ -64,14 +67,15 @@ def bake(
         clips.positions, clips.starts, clips.stops, clips.fps, chains[:, 3]
     )
     labels = list(clips.labels)
-    clip_label = np.array([labels.index(lb) for lb in clips.clip_labels], dtype=np.int16)
-    # edge label: the clip it plays, or for a transition the clip it arrives in
-    arrive_frame = np.where(
+    clip_label = clips.clip_main_label()
+    # edge label: the frames a clip edge plays (one label: structure puts a node at every
+    # label change), or for a transition the frame it arrives in
+    label_frame = np.where(
         graph.edge_kind == CLIP,
-        graph.edge_frame + graph.edge_length,
+        graph.edge_frame,
         transitions.dst[np.maximum(graph.edge_transition, 0)] + window,
     )
-    edge_label = clip_label[frame_clip[arrive_frame]]
+    edge_label = clips.frame_labels[label_frame]
     order = np.argsort(graph.edge_src, kind="stable")
     ptr = np.searchsorted(graph.edge_src[order], np.arange(graph.num_nodes + 1))
     edge_t = graph.edge_transition.copy()
@@ -89,6 +93,7 @@ def bake(
         "frame_clip": frame_clip[keep].astype(np.int32),
         "frame_source": clips.source_frame(keep).astype(np.float64),
         "frame_contact": contacts[keep],
+        "frame_label": clips.frame_labels[keep],
         "clip_label": clip_label,
         "node_frame": remap[graph.node_frame],
         "node_edge_ptr": ptr.astype(np.int64),
@@ -121,7 +126,8 @@ def bake(
         "clips": [
             {
                 "name": clips.clip_names[c],
-                "label": clips.clip_labels[c],
+                "label": labels[int(clip_label[c])],
+                "labels_from": "motion" if clips.clip_labels[c] == AUTO else "manifest",
                 "source": Path(clips.source_paths[c]).name,
                 "sha256": clips.source_sha256[c],
                 "source_first": int(clips.source_first[c]),

@@ -1,7 +1,9 @@
 """A set of clips on one skeleton at one frame rate: the frame table a graph is built on.
 
 All clips are concatenated into one table with per-clip start and stop indices
-(a struct of arrays; see :mod:`motiongraph.core.conventions`).
+(a struct of arrays; see :mod:`motiongraph.core.conventions`). Every frame carries a label:
+the manifest's label of its clip, or, for clips labelled ``"auto"``, the label found in
+its motion (:mod:`motiongraph.build.autolabel`).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from motiongraph.build.autolabel import AUTO, LABELS, LabelParams, auto_labels
 from motiongraph.build.manifest import ClipSpec
 from motiongraph.core.errors import BuildError, FormatError
 from motiongraph.core.fk import forward_kinematics
@@ -41,6 +44,11 @@ class ClipSet:
         Clip c is frames ``starts[c]`` … ``stops[c] - 1``.
     clip_names : tuple of str, (C,)
     clip_labels : tuple of str, (C,)
+        What each clip's spec said: a label for all its frames, or ``"auto"``.
+    frame_labels : (F,) int16
+        Label of every frame, an index into ``label_names``.
+    label_names : tuple of str, (L,)
+        The labels that some frame has, in first-seen order.
     source_paths : tuple of str, (C,)
     source_sha256 : tuple of str, (C,)
     source_first : (C,) int64
@@ -58,6 +66,8 @@ class ClipSet:
     stops: np.ndarray
     clip_names: tuple[str, ...]
     clip_labels: tuple[str, ...]
+    frame_labels: np.ndarray
+    label_names: tuple[str, ...]
     source_paths: tuple[str, ...]
     source_sha256: tuple[str, ...]
     source_first: np.ndarray
@@ -70,8 +80,20 @@ class ClipSet:
 
     @property
     def labels(self) -> tuple[str, ...]:
-        """Distinct labels in first-seen order."""
-        return tuple(dict.fromkeys(self.clip_labels))
+        """Distinct frame labels in first-seen order (``label_names``)."""
+        return self.label_names
+
+    def frame_label_names(self) -> np.ndarray:
+        """(F,) str label of every frame."""
+        return np.array(self.label_names)[self.frame_labels]
+
+    def clip_main_label(self) -> np.ndarray:
+        """(C,) int16 the label of most of each clip's frames (the first such on a tie)."""
+        out = np.empty(len(self.clip_names), dtype=np.int16)
+        for c, (a, b) in enumerate(zip(self.starts, self.stops, strict=True)):
+            counts = np.bincount(self.frame_labels[a:b], minlength=len(self.label_names))
+            out[c] = int(np.argmax(counts))
+        return out
 
     def frame_clip(self) -> np.ndarray:
         """(F,) clip index of every frame."""
@@ -93,8 +115,10 @@ def load_clipset(
     fps: float,
     min_frames: int = 2,
     progress: Callable[[int, int], None] | None = None,
+    *,
+    label_params: LabelParams | None = None,
 ) -> ClipSet:
-    """Load, trim and resample clips, then pose them.
+    """Load, trim and resample clips, then pose them and label their frames.
 
     Parameters
     ----------
@@ -105,11 +129,14 @@ def load_clipset(
         Clips shorter than this after trimming and resampling are an error (the
         transition window length).
     progress : callable(done, total), optional
+    label_params : LabelParams, optional
+        Bands of the automatic labels, for clips labelled ``"auto"``.
 
     Raises
     ------
     BuildError
-        Clips on different skeletons, or a clip too short for the window.
+        Clips on different skeletons, a clip too short for the window, or clips to label
+        from their motion on a skeleton without two legs.
     FormatError
         Unreadable clips.
     """
@@ -167,19 +194,67 @@ def load_clipset(
     root = np.concatenate(roots)
     rot = np.concatenate(rots)
     positions, _ = forward_kinematics(skeleton=skeleton, root_positions=root, rotations=rot)
+    starts_a = np.array(starts, dtype=np.int64)
+    stops_a = np.array(stops, dtype=np.int64)
+    frame_labels, label_names = _frame_labels(
+        labels, positions, rot[:, 0], starts_a, stops_a, float(fps), skeleton, label_params
+    )
     return ClipSet(
         skeleton=skeleton,
         fps=float(fps),
         root_positions=root,
         rotations=rot,
         positions=positions,
-        starts=np.array(starts, dtype=np.int64),
-        stops=np.array(stops, dtype=np.int64),
+        starts=starts_a,
+        stops=stops_a,
         clip_names=tuple(names),
         clip_labels=tuple(labels),
+        frame_labels=frame_labels,
+        label_names=label_names,
         source_paths=tuple(paths),
         source_sha256=tuple(shas),
         source_first=np.array(firsts, dtype=np.int64),
         source_fps=np.array(src_fps, dtype=np.float64),
     )
 
+
+
+def _frame_labels(
+    clip_labels: Sequence[str],
+    positions: np.ndarray,
+    root_rotations: np.ndarray,
+    starts: np.ndarray,
+    stops: np.ndarray,
+    fps: float,
+    skeleton: Skeleton,
+    params: LabelParams | None,
+) -> tuple[np.ndarray, tuple[str, ...]]:
+    """(F,) int16 frame labels and their names: a clip's own label on all its frames, and
+    for ``"auto"`` clips the labels found in the motion (:func:`auto_labels`)."""
+    auto = [c for c, lab in enumerate(clip_labels) if lab == AUTO]
+    found = np.zeros(0, dtype=np.int8)
+    if auto:
+        try:
+            found = auto_labels(
+                positions, root_rotations, starts[auto], stops[auto], fps, skeleton, params
+            )
+        except ValueError as exc:
+            raise BuildError(
+                f"cannot label the clips from their motion: {exc}; give each clip a label "
+                "in a manifest"
+            ) from None
+    names: dict[str, int] = {}
+    out = np.empty(positions.shape[0], dtype=np.int16)
+    for c, lab in enumerate(clip_labels):
+        a, b = int(starts[c]), int(stops[c])
+        if lab != AUTO:
+            out[a:b] = names.setdefault(lab, len(names))
+            continue
+        seq = found[a:b]
+        # labels in the order they first appear in the clip
+        first = np.unique(seq, return_index=True)[1]
+        remap = np.zeros(len(LABELS), dtype=np.int16)
+        for k in seq[np.sort(first)]:
+            remap[k] = names.setdefault(LABELS[int(k)], len(names))
+        out[a:b] = remap[seq]
+    return out, tuple(names)

@@ -10,6 +10,12 @@ A manifest is a TOML file::
     label = "walk"
     first = 8                   # optional: 1-based first and last frame kept, inclusive
     last = 461
+
+    [[clip]]
+    file = "cmu16/16_08.amc"    # no label, or label = "auto": labelled from its motion
+                                # (motiongraph.build.autolabel), segment by segment
+
+A label names the whole clip: every frame of it gets that label.
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from motiongraph.build.autolabel import AUTO
 from motiongraph.core.errors import FormatError
 
 if sys.version_info >= (3, 11):
@@ -40,7 +47,8 @@ class ClipSpec:
     path : Path
         The AMC or BVH file.
     label : str
-        Behaviour label (walk, run, jump, stop, …); ``"motion"`` when unknown.
+        Behaviour label of every frame (walk, run, jump, stop, …), or ``"auto"``
+        (:data:`motiongraph.build.autolabel.AUTO`): each frame labelled from the motion.
     first, last : int or None
         1-based inclusive frame range to keep (None: from the start / to the end).
     asf : Path or None
@@ -50,7 +58,7 @@ class ClipSpec:
     """
 
     path: Path
-    label: str = "motion"
+    label: str = AUTO
     first: int | None = None
     last: int | None = None
     asf: Path | None = None
@@ -116,7 +124,7 @@ def read_manifest(
         if not isinstance(entry, dict) or not isinstance(entry.get("file"), str):
             raise FormatError(p, None, f"file = \"...\" in {where}", repr(entry)[:60])
         file = _member(p, base, entry["file"], (".amc", ".bvh"), where, allow_outside)
-        label = entry.get("label", "motion")
+        label = entry.get("label", AUTO)
         if not isinstance(label, str) or not label:
             raise FormatError(p, None, f"label = \"NAME\" in {where}", repr(label))
         first, last = entry.get("first"), entry.get("last")

@@ -15,8 +15,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from motiongraph import __version__
+from motiongraph.build.autolabel import AUTO
 from motiongraph.build.bake import bake
 from motiongraph.build.clipset import ClipSet, load_clipset
 from motiongraph.build.manifest import ClipSpec
@@ -135,24 +138,39 @@ def _run(
 def summarise(
     clips: ClipSet, search: TransitionSearch, full: GraphStructure, graph: GraphStructure
 ) -> dict[str, Any]:
-    """Counts for the summary and ``mginfo``: frames in and kept, nodes, edges, labels."""
+    """Counts for the summary and ``mginfo``: frames in and kept, nodes, edges, labels.
+
+    ``labels`` maps each label to ``clips`` (clips with frames of it) and ``clips_kept``
+    (those with a kept node), ``frames`` and ``frames_kept`` (frames of it that kept clip
+    edges play), ``seconds`` and ``seconds_kept`` (the same at the graph's rate),
+    ``reachable`` (some kept edge has it) and ``from_walk`` (an edge of it can be reached
+    from a walking edge of the pruned graph; None when there is no walking).
+    """
     frame_clip = clips.frame_clip()
     played = np.zeros(clips.num_frames, dtype=bool)
     for f0, n, kind in zip(graph.edge_frame, graph.edge_length, graph.edge_kind, strict=True):
         if kind == CLIP:
             played[f0 : f0 + n] = True
+    edge_label = _edge_labels(clips, search, graph)
+    from_walk = _reached_from(graph, edge_label == clips.labels.index("walk")) if (
+        "walk" in clips.labels) else None
     labels: dict[str, Any] = {}
     node_clip = frame_clip[graph.node_frame]
-    for lab in clips.labels:
-        clip_ids = [c for c, lb in enumerate(clips.clip_labels) if lb == lab]
-        in_label = np.isin(frame_clip, clip_ids)
-        kept_clips = sorted({int(c) for c in node_clip if c in clip_ids})
+    node_label = clips.frame_labels[graph.node_frame]
+    for k, lab in enumerate(clips.labels):
+        in_label = clips.frame_labels == k
+        clip_ids = np.unique(frame_clip[in_label])
+        kept_clips = np.unique(node_clip[np.isin(node_clip, clip_ids) & (node_label == k)])
+        has_edges = edge_label == k
         labels[lab] = {
             "clips": len(clip_ids),
             "clips_kept": len(kept_clips),
             "frames": int(in_label.sum()),
             "frames_kept": int((played & in_label).sum()),
-            "reachable": bool(kept_clips),
+            "seconds": float(in_label.sum() / clips.fps),
+            "seconds_kept": float((played & in_label).sum() / clips.fps),
+            "reachable": bool(has_edges.any()),
+            "from_walk": None if from_walk is None else bool(np.any(from_walk & has_edges)),
         }
     count, _ = strongly_connected(graph.num_nodes, graph.edge_src, graph.edge_dst)
     n_trans = int(np.sum(graph.edge_kind != CLIP))
@@ -178,6 +196,30 @@ def summarise(
     }
 
 
+def _edge_labels(clips: ClipSet, search: TransitionSearch, graph: GraphStructure) -> np.ndarray:
+    """(E,) label index of each edge, as :func:`motiongraph.build.bake.bake` stores it."""
+    label_frame = np.where(
+        graph.edge_kind == CLIP,
+        graph.edge_frame,
+        search.transitions.dst[np.maximum(graph.edge_transition, 0)] + search.window,
+    )
+    return clips.frame_labels[label_frame]
+
+
+def _reached_from(graph: GraphStructure, start_edges: np.ndarray) -> np.ndarray:
+    """(E,) bool: edges that can be played after one of ``start_edges`` (those included)."""
+    if not start_edges.any():
+        return np.zeros(graph.num_edges, dtype=bool)
+    adj = csr_matrix(
+        (np.ones(graph.num_edges, dtype=np.int8), (graph.edge_src, graph.edge_dst)),
+        shape=(graph.num_nodes, graph.num_nodes),
+    )
+    seeds = np.unique(graph.edge_dst[start_edges])
+    hops = dijkstra(adj, indices=seeds, unweighted=True, min_only=True)
+    reached = np.isfinite(hops)
+    return start_edges | reached[graph.edge_src]
+
+
 def specs_from_paths(
     paths: Sequence[str | os.PathLike[str]],
     asf: str | os.PathLike[str] | None,
@@ -185,6 +227,9 @@ def specs_from_paths(
     allow_outside: bool = False,
 ) -> list[ClipSpec]:
     """Clip specs from files, folders (their .amc and .bvh files) and manifests (.toml).
+
+    Clips given as files or folders are labelled from their motion (label ``"auto"``,
+    :mod:`motiongraph.build.autolabel`); a manifest gives its own labels.
 
     ``allow_outside`` lets manifests name files outside their own folder
     (:func:`motiongraph.build.manifest.read_manifest`).
@@ -227,13 +272,5 @@ def specs_from_paths(
                         f, None, "a skeleton for this AMC file (give it with --asf SKEL.asf)",
                         "no single .asf file beside it",
                     )
-            out.append(ClipSpec(path=f, label=_guess_label(f.stem), asf=skel, fps=fps))
+            out.append(ClipSpec(path=f, label=AUTO, asf=skel, fps=fps))
     return out
-
-
-def _guess_label(stem: str) -> str:
-    s = stem.lower()
-    for lab in ("walk", "run", "jump", "stop", "idle"):
-        if lab in s:
-            return lab
-    return "motion"

@@ -1,7 +1,8 @@
 """The motion graph: nodes at transition endpoints, edges for clip runs and transitions.
 
 Built offline from a :class:`~motiongraph.build.clipset.ClipSet` and a list of transitions
-(:mod:`motiongraph.build.transitions`), pruned to its largest strongly connected component, and
+(:mod:`motiongraph.build.transitions`), with a node wherever a clip's label changes,
+pruned to its largest strongly connected component, and
 annotated with what search needs without forward kinematics.
 
 Frames and edges
@@ -105,7 +106,11 @@ class GraphStructure:
 
 
 def build_structure(clips: ClipSet, transitions: Transitions, window: int) -> GraphStructure:
-    """Nodes at transition endpoints and clip ends; clip edges and transition edges.
+    """Nodes at transition endpoints, clip ends and label changes; clip edges and
+    transition edges.
+
+    A node sits on each frame where the label changes inside a clip, so every clip edge
+    plays frames of one label.
 
     Parameters
     ----------
@@ -119,7 +124,9 @@ def build_structure(clips: ClipSet, transitions: Transitions, window: int) -> Gr
     frame_clip = clips.frame_clip()
     arrive = transitions.dst + window
     nodes = np.unique(
-        np.concatenate([clips.starts, clips.stops - 1, transitions.src, arrive])
+        np.concatenate(
+            [clips.starts, clips.stops - 1, transitions.src, arrive, label_changes(clips)]
+        )
     )
     node_of = {int(f): n for n, f in enumerate(nodes)}
     src, dst, kind, first, length, tindex, cost = [], [], [], [], [], [], []
@@ -152,6 +159,15 @@ def build_structure(clips: ClipSet, transitions: Transitions, window: int) -> Gr
         edge_transition=np.array(tindex, dtype=np.int64),
         edge_cost=np.array(cost, dtype=np.float64),
     )
+
+
+def label_changes(clips: ClipSet) -> np.ndarray:
+    """(K,) int64 frames whose label differs from the previous frame's in the same clip."""
+    lab = clips.frame_labels
+    change = np.zeros(clips.num_frames, dtype=bool)
+    change[1:] = lab[1:] != lab[:-1]
+    change[clips.starts] = False
+    return np.flatnonzero(change).astype(np.int64)
 
 
 def strongly_connected(num_nodes: int, src: np.ndarray, dst: np.ndarray) -> tuple[int, np.ndarray]:

@@ -95,6 +95,17 @@ def joint_weights(clips: ClipSet, params: TransitionParams) -> np.ndarray:
     return w
 
 
+def window_labels(clips: ClipSet, feats: WindowFeatures) -> np.ndarray:
+    """(W,) str label of each window: the label of its first frame.
+
+    A transition from window A_i starts playing A's frame i, so A's label there is what
+    it leaves; a transition into window B_j arrives within a window of B's start, so B's
+    first frame's label is what it enters (a label segment lasts at least 0.5 s,
+    :mod:`motiongraph.build.autolabel`, longer than a window).
+    """
+    return clips.frame_label_names()[feats.window_start]
+
+
 @dataclass(frozen=True, eq=False)
 class TransitionSearch:
     """The result of :func:`find_transitions`, with figures for the summary and report."""
@@ -140,9 +151,9 @@ def find_transitions(
         feats, 40000, rng=0, diag_band=band, return_pairs=True
     )
     sample = np.sqrt(np.maximum(d, 0) / wt)
-    labels = np.array(clips.clip_labels)
-    sample_la = labels[feats.window_clip[sa]]
-    sample_lb = labels[feats.window_clip[sb]]
+    labels = window_labels(clips, feats)
+    sample_la = labels[sa]
+    sample_lb = labels[sb]
     if params.threshold_m is not None:
         thr_m = float(params.threshold_m)
     else:
@@ -169,8 +180,8 @@ def find_transitions(
     ok = feats.window_start[minima["b"]] + k < clip_stop
     minima = minima[ok]
     cost = np.sqrt(np.maximum(minima["d"], 0.0) / wt)
-    la = labels[feats.window_clip[minima["a"]]]
-    lb = labels[feats.window_clip[minima["b"]]]
+    la = labels[minima["a"]]
+    lb = labels[minima["b"]]
     limit = np.full(len(minima), thr_m)
     for lab, value in label_thr.items():
         limit[(la == lab) & (lb == lab)] = value
@@ -210,12 +221,13 @@ def _bridges(
     cost: np.ndarray,
     per_pair: int,
 ) -> np.ndarray:
-    """(M,) mask of the best ``per_pair`` minima for each ordered pair of different labels,
-    from distinct (source clip, destination clip) pairs so that they spread over the data."""
-    labels = np.array(clips.clip_labels)
+    """(M,) mask of the best ``per_pair`` minima for each ordered pair of different labels
+    (of the windows' frames, :func:`window_labels`), from distinct (source clip,
+    destination clip) pairs so that they spread over the data."""
+    labels = window_labels(clips, feats)
     ca = feats.window_clip[minima["a"]]
     cb = feats.window_clip[minima["b"]]
-    la, lb = labels[ca], labels[cb]
+    la, lb = labels[minima["a"]], labels[minima["b"]]
     mask = np.zeros(len(minima), dtype=bool)
     for a in clips.labels:
         for b in clips.labels:

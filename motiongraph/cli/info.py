@@ -6,9 +6,13 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 from motiongraph.cli.common import ToolParser, run_cli
 from motiongraph.core.atomic import check_output_path
+
+if TYPE_CHECKING:
+    from motiongraph.runtime.graph import MotionGraph
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -34,8 +38,9 @@ def graph_summary(path: str, graphml: str | None = None) -> dict:
     Returns
     -------
     dict
-        The counts and build metadata of the file, and ``label_reachability`` (see
-        :func:`motiongraph.cli.nx_graph.label_reachability`).
+        The counts and build metadata of the file, ``label_reachability`` (see
+        :func:`motiongraph.cli.nx_graph.label_reachability`) and ``label_seconds`` (see
+        :func:`label_seconds`).
     """
     from motiongraph.cli.nx_graph import label_reachability, to_networkx, write_graphml
     from motiongraph.runtime.graph import MotionGraph
@@ -67,7 +72,54 @@ def graph_summary(path: str, graphml: str | None = None) -> dict:
         "build_params": g.meta["build_params"],
         "sources": [{"file": c["source"], "sha256": c["sha256"]} for c in g.meta["clips"]],
         "label_reachability": label_reachability(nxg, g.labels),
+        "label_seconds": label_seconds(g),
     }
+
+
+def label_seconds(graph: MotionGraph) -> dict[str, dict[str, Any]]:
+    """Each label's seconds of data and whether walking leads to it.
+
+    Parameters
+    ----------
+    graph : MotionGraph
+
+    Returns
+    -------
+    dict of label to dict
+        ``seconds``: frames of the label in the clips the graph was built from, seconds;
+        ``seconds_kept``: those that kept clip edges play; ``edges``: edges with the
+        label; ``from_walk``: whether one of those edges can be played after a walking edge
+        (True for walking itself when it has edges; None when the graph has no walking).
+        Graphs written before per-label seconds were recorded give them from the frame
+        counts.
+    """
+    import numpy as np
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    a = graph.arrays
+    label = np.asarray(a["edge_label"], dtype=np.int64)
+    walk = graph.label_index("walk")
+    reached = None
+    if walk is not None and np.any(label == walk):
+        n = graph.num_nodes
+        adj = csr_matrix((np.ones(graph.num_edges, dtype=np.int8), (a["edge_src"], a["edge_dst"])),
+                         shape=(n, n))
+        seeds = np.unique(a["edge_dst"][label == walk])
+        hops = dijkstra(adj, indices=seeds, unweighted=True, min_only=True)
+        reached = (label == walk) | np.isfinite(hops)[a["edge_src"]]
+    stats = graph.meta["stats"]["labels"]
+    out: dict[str, dict[str, Any]] = {}
+    for k, lab in enumerate(graph.labels):
+        s = stats.get(lab, {})
+        mine = label == k
+        out[lab] = {
+            "seconds": float(s.get("seconds", s.get("frames", 0) / graph.fps)),
+            "seconds_kept": float(s.get("seconds_kept", s.get("frames_kept", 0) / graph.fps)),
+            "edges": int(mine.sum()),
+            "from_walk": None if reached is None else bool(np.any(reached & mine)),
+        }
+    return out
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -80,9 +132,13 @@ def _main(argv: Sequence[str] | None) -> int:
     print(f"  {info['nodes']} nodes, {info['edges']} edges, {info['transitions']} transitions; "
           f"strongly connected: {'yes' if info['strongly_connected'] else 'no'}")
     print(f"  frames: {info['frames']} in, {info['frames_kept']} kept, from {info['clips']} clips")
-    for lab, d in info["labels"].items():
-        print(f"  {lab:>6}: {d['clips_kept']}/{d['clips']} clips, {d['frames_kept']} frames, "
-              f"{'reachable' if d['reachable'] else 'not reachable'}")
+    for lab, d in info["label_seconds"].items():
+        counts = info["labels"].get(lab, {})
+        walk = {True: "reachable from walking", False: "NOT reachable from walking",
+                None: "no walking to reach it from"}[d["from_walk"]]
+        print(f"  {lab:>6}: {d['seconds_kept']:6.1f} s kept of {d['seconds']:6.1f} s, "
+              f"{counts.get('clips_kept', 0)}/{counts.get('clips', 0)} clips, {d['edges']} edges, "
+              f"{walk}")
     n_nodes = info["nodes"]
     for lab, r in info["label_reachability"].items():
         every = ", ".join(r["reached_from_labels"]) or "none"

@@ -5,7 +5,9 @@ Shared by the build side, which writes graph files, and the runtime, which reads
 :data:`ARRAYS` names every array once, with its dtype and its shape in terms of the graph's
 sizes (:class:`GraphDims`); :func:`check_graph` checks a set of arrays and metadata against it
 and then checks what they say (indices in range, edges sorted by source, positive lengths and
-durations, sane rate and window, finite numbers, metadata that agrees with the arrays). Every
+durations, sane rate and window, finite numbers, each edge's label that of the frames it
+plays or arrives in, metadata that agrees with the arrays). :func:`upgrade_arrays` completes
+the arrays of files written before an array was added. Every
 failure is one :class:`~motiongraph.core.errors.GraphFileError` line naming the file, what was
 expected and what was found.
 """
@@ -48,6 +50,7 @@ ARRAYS: dict[str, tuple[str, tuple[str | int, ...]]] = {
     "frame_clip": ("<i4", ("F",)),
     "frame_source": ("<f8", ("F",)),
     "frame_contact": ("|b1", ("F", 2)),
+    "frame_label": ("<i2", ("F",)),
     # C clips
     "clip_label": ("<i2", ("C",)),
     # N nodes
@@ -93,8 +96,14 @@ META: dict[str, type | tuple[type, ...]] = {
 }
 #: Keys of ``meta["skeleton"]``: one list entry per joint each.
 META_SKELETON = ("names", "channels", "rot_orders")
-#: Keys of each ``meta["clips"]`` entry (``mginfo`` lists the sources).
+#: Keys of each ``meta["clips"]`` entry (``mginfo`` lists the sources). Graphs with labels
+#: found in the motion also say where each clip's labels came from: ``labels_from`` is
+#: one of :data:`LABELS_FROM` (older files lack it: "manifest").
 META_CLIP = ("name", "label", "source", "sha256")
+LABELS_FROM = ("manifest", "motion")
+
+#: Arrays that files written before them lack, and how :func:`upgrade_arrays` makes them.
+ADDED_ARRAYS = ("frame_label",)
 #: Keys of ``meta["stats"]`` that ``mginfo`` reports.
 META_STATS = ("frames", "frames_kept", "clips", "transitions", "labels", "strongly_connected",
               "every_node_has_exit", "threshold_m")
@@ -158,6 +167,34 @@ def check_graph(
     dims = _check_shapes(arrays, path)
     _check_content(arrays, meta, dims, path)
     return dims
+
+
+def upgrade_arrays(arrays: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The arrays of a graph written before :data:`ADDED_ARRAYS` existed, completed.
+
+    ``frame_label`` of such a graph is its clip's label (labels were per clip then).
+    Arrays already present, and ones that cannot be derived (their sources missing or
+    malformed, which :func:`check_graph` then reports), are left as they are.
+
+    Parameters
+    ----------
+    arrays : mapping of str to ndarray
+
+    Returns
+    -------
+    dict of str to ndarray
+        A new dict; the input arrays are not copied.
+    """
+    out = dict(arrays)
+    if "frame_label" not in out and "clip_label" in out and "frame_clip" in out:
+        clip_label = np.asarray(out["clip_label"])
+        frame_clip = np.asarray(out["frame_clip"])
+        if (clip_label.ndim == 1 and frame_clip.ndim == 1 and len(clip_label)
+                and np.issubdtype(frame_clip.dtype, np.integer)
+                and (len(frame_clip) == 0 or (frame_clip.min() >= 0
+                                              and frame_clip.max() < len(clip_label)))):
+            out["frame_label"] = clip_label[frame_clip].astype("<i2")
+    return out
 
 
 def _fail(path: str, detail: str) -> GraphFileError:
@@ -286,6 +323,7 @@ def _check_edges(
         raise _fail(path, f"edge_duration[{bad}] should be > 0 s, found {float(dur[bad])}")
     _in_range(path, "edge_kind", kind, CLIP, TRANSITION + 1, "edge kind")
     _in_range(path, "edge_label", a["edge_label"], 0, num_labels, "label")
+    _in_range(path, "frame_label", a["frame_label"], 0, num_labels, "label")
     is_t = kind == TRANSITION
     if (trans[~is_t] != -1).any():
         bad = _first(~is_t & (trans != -1))
@@ -317,6 +355,26 @@ def _check_edges(
     if not np.array_equal(node_frame[a["edge_dst"]], arrive):
         bad = _first(node_frame[a["edge_dst"]] != arrive)
         raise _fail(path, f"edge {bad} should arrive at the frame of its destination node")
+    # a clip edge plays frames of one label, a transition takes the label it arrives in
+    label_frame = np.where(is_t, arrive, f0)
+    if not np.array_equal(a["edge_label"], a["frame_label"][label_frame]):
+        bad = _first(a["edge_label"] != a["frame_label"][label_frame])
+        which = "the frame it arrives in" if is_t[bad] else "its first frame"
+        raise _fail(path, f"edge_label[{bad}] = {int(a['edge_label'][bad])} should be the label "
+                          f"of {which} ({int(a['frame_label'][label_frame[bad]])})")
+    clip_edge = ~is_t
+    inner = np.flatnonzero(clip_edge & (length > 1))
+    if len(inner):
+        # every frame a clip edge plays has its label: label changes only at nodes
+        starts_at = np.zeros(d.F + 1, dtype=np.int64)
+        change = np.zeros(d.F, dtype=np.int64)
+        change[1:] = a["frame_label"][1:] != a["frame_label"][:-1]
+        starts_at[1:] = np.cumsum(change)
+        # changes strictly inside (f0, f0 + n): frames f0+1 … f0+n-1
+        inside = starts_at[f0[inner] + length[inner]] - starts_at[f0[inner] + 1]
+        if (inside > 0).any():
+            bad = int(inner[_first(inside > 0)])
+            raise _fail(path, f"clip edge {bad} plays frames of more than one label")
     for name in ("edge_cost", "trans_cost"):
         if len(a[name]) and a[name].min() < 0:
             bad = _first(a[name] < 0)
@@ -334,6 +392,9 @@ def _check_clips_and_skeleton(
     for c, clip in enumerate(clips):
         if not isinstance(clip, dict) or any(k not in clip for k in META_CLIP):
             raise _fail(path, f"metadata clips[{c}] should have {', '.join(META_CLIP)}")
+        if clip.get("labels_from", "manifest") not in LABELS_FROM:
+            raise _fail(path, f"metadata clips[{c}] labels_from should be one of "
+                              f"{', '.join(LABELS_FROM)}, found {clip['labels_from']!r:.40}")
         if clip["label"] != labels[int(a["clip_label"][c])]:
             raise _fail(path, f"metadata clips[{c}] label {clip['label']!r} disagrees with "
                               f"clip_label ({labels[int(a['clip_label'][c])]!r})")

@@ -17,7 +17,7 @@ import numpy as np
 
 from motiongraph.core.errors import GraphFileError
 from motiongraph.core.graphfile import read_graph_file
-from motiongraph.core.graphschema import GraphDims, check_graph
+from motiongraph.core.graphschema import GraphDims, check_graph, upgrade_arrays
 from motiongraph.core.skeleton import Skeleton
 
 T = TypeVar("T")
@@ -87,7 +87,8 @@ class MotionGraph:
         cls, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], path: str = ""
     ) -> MotionGraph:
         """Check arrays and metadata (as :func:`motiongraph.build.bake.bake` returns them)
-        and wrap them; the arrays are made read-only.
+        and wrap them; the arrays are made read-only. Arrays that older graphs lack are
+        derived first (:func:`motiongraph.core.graphschema.upgrade_arrays`).
 
         Raises
         ------
@@ -95,6 +96,7 @@ class MotionGraph:
             The first defect :func:`motiongraph.core.graphschema.check_graph` finds, or a
             skeleton the arrays and metadata do not make.
         """
+        arrays = upgrade_arrays(arrays)
         dims = check_graph(arrays, meta, path)
         sk_meta = meta["skeleton"]
         try:
