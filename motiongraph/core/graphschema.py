@@ -5,8 +5,8 @@ Shared by the build side, which writes graph files, and the runtime, which reads
 :data:`ARRAYS` names every array once, with its dtype and its shape in terms of the graph's
 sizes (:class:`GraphDims`); :func:`check_graph` checks a set of arrays and metadata against it
 and then checks what they say (indices in range, edges sorted by source, positive lengths and
-durations, sane rate and window, finite numbers, each edge's label that of the frames it
-plays or arrives in, metadata that agrees with the arrays). :func:`upgrade_arrays` completes
+durations, sane rate and window, finite numbers, labels in range and one label along each
+clip edge, metadata that agrees with the arrays). :func:`upgrade_arrays` completes
 the arrays of files written before an array was added. Every
 failure is one :class:`~motiongraph.core.errors.GraphFileError` line naming the file, what was
 expected and what was found.
@@ -173,8 +173,8 @@ def upgrade_arrays(arrays: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     """The arrays of a graph written before :data:`ADDED_ARRAYS` existed, completed.
 
     ``frame_label`` of such a graph is its clip's label (labels were per clip then).
-    Arrays already present, and ones that cannot be derived (their sources missing or
-    malformed, which :func:`check_graph` then reports), are left as they are.
+    Arrays already present are kept; ones that cannot be derived (their sources missing
+    or of the wrong rank, which :func:`check_graph` then reports) stay missing.
 
     Parameters
     ----------
@@ -190,10 +190,10 @@ def upgrade_arrays(arrays: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         clip_label = np.asarray(out["clip_label"])
         frame_clip = np.asarray(out["frame_clip"])
         if (clip_label.ndim == 1 and frame_clip.ndim == 1 and len(clip_label)
-                and np.issubdtype(frame_clip.dtype, np.integer)
-                and (len(frame_clip) == 0 or (frame_clip.min() >= 0
-                                              and frame_clip.max() < len(clip_label)))):
-            out["frame_label"] = clip_label[frame_clip].astype("<i2")
+                and np.issubdtype(frame_clip.dtype, np.integer)):
+            # an out-of-range frame_clip is clipped here and reported by check_graph
+            index = np.clip(frame_clip, 0, len(clip_label) - 1)
+            out["frame_label"] = clip_label[index].astype("<i2")
     return out
 
 
@@ -355,13 +355,9 @@ def _check_edges(
     if not np.array_equal(node_frame[a["edge_dst"]], arrive):
         bad = _first(node_frame[a["edge_dst"]] != arrive)
         raise _fail(path, f"edge {bad} should arrive at the frame of its destination node")
-    # a clip edge plays frames of one label, a transition takes the label it arrives in
-    label_frame = np.where(is_t, arrive, f0)
-    if not np.array_equal(a["edge_label"], a["frame_label"][label_frame]):
-        bad = _first(a["edge_label"] != a["frame_label"][label_frame])
-        which = "the frame it arrives in" if is_t[bad] else "its first frame"
-        raise _fail(path, f"edge_label[{bad}] = {int(a['edge_label'][bad])} should be the label "
-                          f"of {which} ({int(a['frame_label'][label_frame[bad]])})")
+    # edge_label is not checked against frame_label: a graph may weigh an edge under
+    # another label than its frames' (hand-made graphs do); but the frames a clip edge
+    # plays share one label, since the build puts a node at every label change
     clip_edge = ~is_t
     inner = np.flatnonzero(clip_edge & (length > 1))
     if len(inner):
