@@ -13,15 +13,18 @@ Per-frame features, smoothed over about half a second (:func:`motion_features`):
 - **activity**: the mean speed of the joints relative to the root, in the root's heading
   frame, m/s (arms and legs moving while the root stays put: boxing, dance).
 
-The floor of a clip is the 2nd percentile of its lowest foot point; so a clip on a raised
-floor or a skeleton with its root not at the floor reads the same.
+The floor under each frame is the 5th percentile of the lowest foot point over the
+``floor_window_s`` around it, so a clip on a raised floor, on steps or on uneven ground
+(CMU subject 03) reads the same as one on the ground.
 
 Rules (:func:`label_frames`), first match wins, each band with hysteresis (a state is
 entered past one threshold and left past another, so that a value between them keeps the
 state it had):
 
 1. ``jump``: a flight longer than ``jump_flight_s`` (a running stride's flight lasts about
-   0.1 s) or one that lifts the root above ``jump_rise`` of standing height; the segment is
+   0.1 s) or one that lifts the root above ``jump_rise`` of standing height, in which the
+   root falls as a thrown body does (a parabola fitted to its height accelerates down by at
+   least ``jump_fall_m_s2``; feet held up while the body is supported do not); the segment is
    the flight widened to the wind-up before it and the landing after it (the frames around
    it where the root is away from its usual height, at most ``jump_reach_s`` each side),
    so that a route into a jump starts where the body prepares to take off;
@@ -51,7 +54,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import binary_closing, uniform_filter1d
+from scipy.ndimage import binary_closing, percentile_filter, uniform_filter1d
 
 from motiongraph.core import quat
 from motiongraph.core.contacts import leg_chains
@@ -76,6 +79,8 @@ class LabelParams:
         Features are averaged over this many seconds around each frame.
     flight_clearance_m : float
         A foot is off the ground when all its points are this far above the floor.
+    floor_window_s : float
+        The floor under a frame is found over this many seconds around it.
     move_enter_m_s, move_exit_m_s : float
         Root speed that starts and ends moving (walking or running).
     run_enter_m_s, run_exit_m_s : float
@@ -87,6 +92,8 @@ class LabelParams:
         A flight at least this long is a jump.
     jump_rise : float
         A flight that lifts the root above this fraction of standing height is a jump.
+    jump_fall_m_s2 : float
+        A jump's flight accelerates the root down by at least this, m/s² (half of g).
     jump_reach_s : float
         A jump segment reaches at most this far before the takeoff and after the landing.
     jump_settle : float
@@ -106,6 +113,7 @@ class LabelParams:
 
     smooth_s: float = 0.5
     flight_clearance_m: float = 0.05
+    floor_window_s: float = 2.0
     move_enter_m_s: float = 0.5
     move_exit_m_s: float = 0.3
     run_enter_m_s: float = 2.0
@@ -114,6 +122,7 @@ class LabelParams:
     run_flight_fraction: float = 0.1
     jump_flight_s: float = 0.25
     jump_rise: float = 1.2
+    jump_fall_m_s2: float = 4.9
     jump_reach_s: float = 0.8
     jump_settle: float = 0.03
     crouch_enter: float = 0.85
@@ -146,6 +155,8 @@ class MotionFeatures:
         Smoothed mean joint speed relative to the root, in its heading frame, m/s.
     raw_height : (F,) float64
         ``height`` before smoothing (jump extents follow it frame by frame).
+    root_y : (F,) float64
+        Root height above the floor under the frame, metres (not smoothed).
     """
 
     speed: np.ndarray
@@ -155,6 +166,7 @@ class MotionFeatures:
     yaw_rate: np.ndarray
     activity: np.ndarray
     raw_height: np.ndarray
+    root_y: np.ndarray
 
 
 def foot_points(skeleton: Skeleton) -> np.ndarray:
@@ -222,7 +234,7 @@ def motion_features(
     f = positions.shape[0]
     root = positions[:, 0]
     out = {k: np.zeros(f) for k in ("speed", "height", "flight_fraction", "yaw_rate",
-                                     "activity", "raw_height")}
+                                     "activity", "raw_height", "root_y")}
     flight = np.zeros(f, dtype=bool)
     size = _window(p.smooth_s, fps)
     # the joints in the root's heading frame: x' = cos h x - sin h z, z' = sin h x + cos h z
@@ -237,9 +249,12 @@ def motion_features(
         if b <= a:
             continue
         lowest = positions[a:b][:, feet, 1].min(axis=2)  # (n, 2) each foot's lowest point
-        floor = float(np.percentile(lowest.min(axis=1), 2.0))
-        flight[a:b] = (lowest - floor > p.flight_clearance_m).all(axis=1)
-        height = (root[a:b, 1] - floor) / stand_height_m
+        floor = percentile_filter(
+            lowest.min(axis=1), 5.0, size=_window(p.floor_window_s, fps), mode="nearest"
+        )
+        flight[a:b] = (lowest - floor[:, None] > p.flight_clearance_m).all(axis=1)
+        out["root_y"][a:b] = root[a:b, 1] - floor
+        height = out["root_y"][a:b] / stand_height_m
         if b - a >= 2:
             vel = np.gradient(root[a:b][:, [0, 2]], axis=0) * fps
             yaw_rate = np.gradient(np.unwrap(heading[a:b])) * fps
@@ -311,6 +326,32 @@ def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
 
 
+def flight_fall(root_y: np.ndarray, r0: np.ndarray, r1: np.ndarray, fps: float) -> np.ndarray:
+    """Downward acceleration of the root through each flight, m/s².
+
+    A least-squares parabola y = c₀ + c₁ t + c₂ t² through the root heights of frames
+    ``r0[i]`` … ``r1[i] - 1``; the acceleration is -2 c₂ (about 9.8 for a thrown body).
+    Flights of fewer than three frames get 0 (no parabola to fit).
+
+    Parameters
+    ----------
+    root_y : (n,) float, metres
+    r0, r1 : (R,) int
+        Flight starts and stops.
+    fps : float
+
+    Returns
+    -------
+    (R,) float64
+    """
+    out = np.zeros(len(r0))
+    for i, (s, e) in enumerate(zip(r0, r1, strict=True)):
+        if e - s >= 3:
+            t = np.arange(e - s) / fps
+            out[i] = -2.0 * np.polynomial.polynomial.polyfit(t, root_y[s:e], 2)[2]
+    return out
+
+
 def jump_mask(
     features: MotionFeatures,
     starts: np.ndarray,
@@ -321,10 +362,10 @@ def jump_mask(
     """(F,) bool: frames of jumps, from the wind-up before the takeoff to the landing.
 
     A flight of at least ``jump_flight_s``, or one whose root rises above ``jump_rise``,
-    is a jump. It is widened to the surrounding frames where the root is more than
-    ``jump_settle`` away from the clip's median height (the dip before the takeoff and
-    the absorption after the landing; gaps of under 0.15 s between them are closed), at
-    most ``jump_reach_s`` each side.
+    is a jump if the root falls through it (:func:`flight_fall`). It is widened to the
+    surrounding frames where the root is more than ``jump_settle`` away from the clip's
+    median height (the dip before the takeoff and the absorption after the landing; gaps
+    of under 0.15 s between them are closed), at most ``jump_reach_s`` each side.
     """
     p = params or LabelParams()
     out = np.zeros(features.flight.shape[0], dtype=bool)
@@ -338,7 +379,9 @@ def jump_mask(
         if len(r0) == 0:
             continue
         peak = np.array([h[s:e].max() for s, e in zip(r0, r1, strict=True)])
-        jumps = ((r1 - r0) >= p.jump_flight_s * fps) | (peak > p.jump_rise)
+        fall = flight_fall(features.root_y[a:b], r0, r1, fps)
+        jumps = (((r1 - r0) >= p.jump_flight_s * fps) | (peak > p.jump_rise)) & (
+            fall >= p.jump_fall_m_s2)
         if not jumps.any():
             continue
         usual = float(np.median(h[~fl])) if (~fl).any() else float(np.median(h))
