@@ -20,10 +20,13 @@ from motiongraph.build.manifest import ClipSpec
 from motiongraph.core.errors import BuildError, FormatError
 from motiongraph.core.fk import forward_kinematics
 from motiongraph.core.graphfile import file_sha256
+from motiongraph.core.motion import Motion
 from motiongraph.core.resample import resample
 from motiongraph.core.skeleton import Skeleton
 from motiongraph.mocap.asf import AsfFile, read_asf
 from motiongraph.mocap.load import load_motion
+from motiongraph.retarget import JointMap, retarget
+from motiongraph.retarget.ground import lowest_height
 
 log = logging.getLogger(__name__)
 
@@ -117,6 +120,9 @@ def load_clipset(
     progress: Callable[[int, int], None] | None = None,
     *,
     label_params: LabelParams | None = None,
+    target: Skeleton | None = None,
+    target_name: str = "",
+    joint_map: JointMap | None = None,
 ) -> ClipSet:
     """Load, trim and resample clips, then pose them and label their frames.
 
@@ -131,23 +137,30 @@ def load_clipset(
     progress : callable(done, total), optional
     label_params : LabelParams, optional
         Bands of the automatic labels, for clips labelled ``"auto"``.
+    target : Skeleton, optional
+        The skeleton of the graph; default: the first clip's. Clips on other skeletons are
+        retargeted onto it (:func:`motiongraph.retarget.retarget`), their lowest foot
+        joint put at the floor height of the clips already on it (see
+        :func:`_onto_target`).
+    target_name : str
+        How messages name the target (its file name; default: the first clip's).
+    joint_map : JointMap, optional
+        Which clip joint drives which target joint, for clips on skeletons with other
+        names (default: identical names, then the shipped humanoid map).
 
     Raises
     ------
     BuildError
-        Clips on different skeletons, a clip too short for the window, or clips to label
-        from their motion on a skeleton without two legs.
+        A clip too short for the window, or clips to label from their motion on a
+        skeleton without two legs.
     FormatError
-        Unreadable clips.
+        Unreadable clips, or a clip that cannot be retargeted (its joints that the target
+        needs and the map does not give are named).
     """
     if not specs:
         raise BuildError("no clips to build from: give AMC/BVH files, folders or a manifest")
     asf_cache: dict[Path, AsfFile] = {}
-    skeleton: Skeleton | None = None
-    first_name = ""
-    roots, rots, starts, stops = [], [], [], []
-    names, labels, paths, shas, firsts, src_fps = [], [], [], [], [], []
-    total = 0
+    loaded: list[tuple[ClipSpec, Motion, int, float]] = []
     for k, spec in enumerate(specs):
         asf = None
         if spec.path.suffix.lower() == ".amc" and spec.asf is not None:
@@ -163,20 +176,25 @@ def load_clipset(
             raise FormatError(spec.path, None, f"a trim inside its {n} frames", f"first = {first}")
         source_rate = motion.fps
         motion = resample(motion.slice(first - 1, last), fps)
-        if skeleton is None:
-            skeleton = motion.skeleton
-            first_name = spec.path.name
-        elif not skeleton.same_structure(motion.skeleton):
-            raise BuildError(
-                f"{spec.path}: its skeleton differs from that of {first_name}; "
-                "build one graph per skeleton (retarget the clips first)"
-            )
         if motion.num_frames < min_frames:
             raise BuildError(
                 f"{spec.path}: {motion.num_frames} frames at {fps:g} Hz after trimming, shorter "
                 f"than the transition window of {min_frames} frames; drop the clip or use a "
                 "shorter --window"
             )
+        loaded.append((spec, motion, first, source_rate))
+        if progress is not None:
+            progress(k + 1, len(specs))
+    if target is None:
+        target = loaded[0][1].skeleton
+        target_name = target_name or f"the skeleton of {loaded[0][0].path.name}"
+    motions = _onto_target([m for _, m, _, _ in loaded], target, joint_map,
+                           target_name or "the target skeleton")
+    skeleton = target
+    roots, rots, starts, stops = [], [], [], []
+    names, labels, paths, shas, firsts, src_fps = [], [], [], [], [], []
+    total = 0
+    for (spec, _, first, source_rate), motion in zip(loaded, motions, strict=True):
         roots.append(motion.root_positions)
         rots.append(motion.rotations)
         starts.append(total)
@@ -188,8 +206,6 @@ def load_clipset(
         shas.append(file_sha256(spec.path))
         firsts.append(first)
         src_fps.append(source_rate)
-        if progress is not None:
-            progress(k + 1, len(specs))
     assert skeleton is not None  # specs is non-empty
     root = np.concatenate(roots)
     rot = np.concatenate(rots)
@@ -217,6 +233,43 @@ def load_clipset(
         source_fps=np.array(src_fps, dtype=np.float64),
     )
 
+
+
+def _onto_target(motions: list[Motion], target: Skeleton, joint_map: JointMap | None,
+                 target_name: str) -> list[Motion]:
+    """The clips on ``target``: those already on it unchanged, the others retargeted.
+
+    One floor for all: a retargeted clip's lowest foot joint goes to the median of the
+    lowest foot-joint heights of the clips already on the target (each clip's own minimum
+    over its frames), so that every clip stands on the same floor; when none is on it,
+    each keeps its own floor in proportion (:mod:`motiongraph.retarget.ground`).
+    """
+    native = [m.skeleton.same_structure(target) for m in motions]
+    if all(native):
+        return motions
+    floor = None
+    feet = _foot_joints(target)
+    mins = [lowest_height(target, m.root_positions, m.rotations, feet, m.translations)
+            for m, own in zip(motions, native, strict=True) if own]
+    if mins:
+        floor = float(np.median(mins))
+    out = []
+    for m, own in zip(motions, native, strict=True):
+        if own:
+            out.append(m)
+        else:
+            log.info("retargeting %s onto %s", m.name, target_name)
+            out.append(retarget(m, target, joint_map, floor_height=floor,
+                                target_label=target_name))
+    return out
+
+
+def _foot_joints(skeleton: Skeleton) -> np.ndarray:
+    """Joints of both feet (ankle, toes and their end sites) of a skeleton with two legs."""
+    from motiongraph.core.contacts import leg_chains
+
+    chains = leg_chains(skeleton)
+    return np.unique(np.asarray(chains)[:, 2:]).astype(np.int64)
 
 
 def _frame_labels(

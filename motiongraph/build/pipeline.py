@@ -29,6 +29,8 @@ from motiongraph.build.transitions import TransitionParams, TransitionSearch, fi
 from motiongraph.core.errors import BuildError
 from motiongraph.core.graphfile import write_graph_file
 from motiongraph.core.graphschema import CLIP
+from motiongraph.core.skeleton import Skeleton
+from motiongraph.retarget import JointMap
 
 log = logging.getLogger(__name__)
 
@@ -75,8 +77,21 @@ def build(
     params: BuildParams,
     output: str | os.PathLike[str] | None,
     progress: ProgressFactory | None = None,
+    *,
+    target: Target | None = None,
 ) -> BuildResult:
     """Build a motion graph from clips and write it to ``output`` (atomically).
+
+    Parameters
+    ----------
+    specs : sequence of ClipSpec
+    params : BuildParams
+    output : path or None
+        The graph file (None: build without writing).
+    progress : ProgressFactory, optional
+    target : Target, optional
+        The skeleton to retarget every clip onto, and a joint map; default: the first
+        clip's skeleton, names matched as they are or by the shipped humanoid map.
 
     Raises
     ------
@@ -85,12 +100,31 @@ def build(
         build is writing ``output`` (:func:`motiongraph.build.target.claim_target`, which
         removes temp files of killed builds of ``output`` first).
     """
+    target = target or Target()
     if output is None:
-        return _run(specs, params, None, progress)
+        return _run(specs, params, None, progress, target)
     with claim_target(output) as removed:
         for tmp in removed:
             log.warning("removed %s, left by a build of %s that was killed", tmp.name, output)
-        return _run(specs, params, output, progress)
+        return _run(specs, params, output, progress, target)
+
+
+@dataclass(frozen=True)
+class Target:
+    """Where the clips go: a skeleton (None: the first clip's) and a joint map (None:
+    identical names, then the shipped humanoid map; see :mod:`motiongraph.retarget`).
+
+    Attributes
+    ----------
+    skeleton : Skeleton or None
+    name : str
+        The skeleton's file name, for messages.
+    joint_map : JointMap or None
+    """
+
+    skeleton: Skeleton | None = None
+    name: str = ""
+    joint_map: JointMap | None = None
 
 
 def _run(
@@ -98,12 +132,15 @@ def _run(
     params: BuildParams,
     output: str | os.PathLike[str] | None,
     progress: ProgressFactory | None,
+    target: Target,
 ) -> BuildResult:
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     k = params.transitions.window_frames(params.fps)
     step = progress("load clips", len(specs)) if progress else None
-    clips = load_clipset(specs, params.fps, min_frames=k + 1, progress=step)
+    clips = load_clipset(specs, params.fps, min_frames=k + 1, progress=step,
+                         target=target.skeleton, target_name=target.name,
+                         joint_map=target.joint_map)
     timings["load"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()

@@ -51,6 +51,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("-o", "--output", default="graph.bin", help="graph file (default graph.bin)")
     p.add_argument("--asf", help="skeleton for AMC clips (default: the .asf beside them)")
+    p.add_argument("--skeleton", metavar="FILE",
+                   help="retarget every clip onto this skeleton (an .asf, or a .bvh whose "
+                        "hierarchy is used); default: the first clip's skeleton. Clips on "
+                        "other skeletons are always retargeted onto the graph's")
+    p.add_argument("--joint-map", metavar="MAP.toml",
+                   help="which clip joint drives which skeleton joint, for rigs with other "
+                        "joint names (default: same names, then the shipped humanoid map)")
     p.add_argument("--amc-fps", type=bounded_float(*CLIP_FPS_RANGE_HZ, "Hz"), default=None,
                    help="rate of AMC clips (default 120)")
     p.add_argument("--fps", type=bounded_float(*GRAPH_FPS_RANGE_HZ, "Hz"), default=30.0,
@@ -127,10 +134,11 @@ def _main(argv: Sequence[str] | None) -> int:
         raise BuildError(f"{out}: is a folder; give a file name with -o, e.g. -o {out}/graph.bin")
     if not out.parent.exists():
         raise BuildError(f"{out}: the folder {out.parent} does not exist")
+    target = _target(args)
     bars = ProgressBars(not args.quiet)
     t0 = time.perf_counter()
     try:
-        result = build(specs, params, out, progress=bars)
+        result = build(specs, params, out, progress=bars, target=target)
     finally:
         bars.close()
     total = time.perf_counter() - t0
@@ -142,6 +150,19 @@ def _main(argv: Sequence[str] | None) -> int:
         result.timings["report"] = time.perf_counter() - t1
     print(format_summary(result, out, total))
     return 0
+
+
+def _target(args: argparse.Namespace):
+    """The build's :class:`~motiongraph.build.pipeline.Target` from --skeleton and
+    --joint-map (read now, so a bad file fails before the build)."""
+    from motiongraph.build.pipeline import Target
+    from motiongraph.mocap.load import read_skeleton
+    from motiongraph.retarget import read_joint_map
+
+    skeleton = read_skeleton(args.skeleton) if args.skeleton else None
+    joint_map = read_joint_map(args.joint_map) if args.joint_map else None
+    name = Path(args.skeleton).name if args.skeleton else ""
+    return Target(skeleton, name, joint_map)
 
 
 def format_summary(result, out: Path, total: float) -> str:
