@@ -215,6 +215,9 @@ def load_clipset(
     frame_labels, label_names = _frame_labels(
         labels, positions, rot[:, 0], starts_a, stops_a, float(fps), skeleton, label_params
     )
+    frame_labels, label_names = _apply_segments(
+        frame_labels, label_names, [sp for sp, _, _, _ in loaded], starts_a, stops_a,
+        np.array(firsts, dtype=np.float64), np.array(src_fps) / float(fps))
     return ClipSet(
         skeleton=skeleton,
         fps=float(fps),
@@ -270,6 +273,31 @@ def _foot_joints(skeleton: Skeleton) -> np.ndarray:
 
     chains = leg_chains(skeleton)
     return np.unique(np.asarray(chains)[:, 2:]).astype(np.int64)
+
+
+def _apply_segments(
+    frame_labels: np.ndarray, names: tuple[str, ...], specs: Sequence[ClipSpec],
+    starts: np.ndarray, stops: np.ndarray, first: np.ndarray, source_step: np.ndarray,
+) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Frame labels with each clip's :class:`~motiongraph.build.manifest.Segment` ranges
+    relabelled: a table frame takes a segment's label when its source frame (1-based,
+    ``first + i · source_step`` for the clip's i-th frame) lies in the segment."""
+    if not any(sp.segments for sp in specs):
+        return frame_labels, names
+    table = {name: i for i, name in enumerate(names)}
+    out = frame_labels.copy()
+    for c, sp in enumerate(specs):
+        a, b = int(starts[c]), int(stops[c])
+        src = first[c] + np.arange(b - a) * source_step[c]
+        for seg in sp.segments:
+            inside = (src >= seg.first - 1e-6) & (src <= seg.last + 1e-6)
+            out[a:b][inside] = table.setdefault(seg.label, len(table))
+    # label names in the order they first appear in the table, as without segments
+    used = out[np.sort(np.unique(out, return_index=True)[1])]
+    remap = np.full(len(table), -1, dtype=np.int16)
+    remap[used] = np.arange(len(used), dtype=np.int16)
+    inverse = {v: k for k, v in table.items()}
+    return remap[out], tuple(inverse[int(i)] for i in used)
 
 
 def _frame_labels(

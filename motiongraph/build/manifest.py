@@ -15,11 +15,20 @@ A manifest is a TOML file::
     file = "cmu16/16_08.amc"    # no label, or label = "auto": labelled from its motion
                                 # (motiongraph.build.autolabel), segment by segment
 
-A label names the whole clip: every frame of it gets that label.
+A label names the whole clip: every frame of it gets that label, except the frames of its
+``segments``, which get their own; a clip may also name its own skeleton (clips of several
+actors in one manifest; they are retargeted onto the first clip's skeleton)::
+
+    [[clip]]
+    file = "cmu127/127_29.amc"
+    skeleton = "cmu127/127.asf"
+    label = "run"
+    segments = [{ first = 95, last = 140, label = "duck" }]   # 1-based source frames
 """
 
 from __future__ import annotations
 
+import itertools
 import os
 import sys
 from dataclasses import dataclass
@@ -39,6 +48,16 @@ FPS_RANGE_HZ = (1.0, 1000.0)
 
 
 @dataclass(frozen=True)
+class Segment:
+    """Frames ``first`` … ``last`` (1-based source frame numbers, inclusive) of a clip, and
+    their label."""
+
+    first: int
+    last: int
+    label: str
+
+
+@dataclass(frozen=True)
 class ClipSpec:
     """One clip to load.
 
@@ -49,6 +68,8 @@ class ClipSpec:
     label : str
         Behaviour label of every frame (walk, run, jump, stop, …), or ``"auto"``
         (:data:`motiongraph.build.autolabel.AUTO`): each frame labelled from the motion.
+    segments : tuple of Segment
+        Frame ranges with a label of their own (they win over ``label``).
     first, last : int or None
         1-based inclusive frame range to keep (None: from the start / to the end).
     asf : Path or None
@@ -59,6 +80,7 @@ class ClipSpec:
 
     path: Path
     label: str = AUTO
+    segments: tuple[Segment, ...] = ()
     first: int | None = None
     last: int | None = None
     asf: Path | None = None
@@ -135,17 +157,56 @@ def read_manifest(
                 raise FormatError(p, None, f"{name} = a frame number ≥ 1 in {where}", repr(value))
         if first is not None and last is not None and last < first:
             raise FormatError(p, None, f"last ≥ first in {where}", f"{first}..{last}")
+        clip_asf = asf
+        if entry.get("skeleton") is not None:
+            if not isinstance(entry["skeleton"], str) or not entry["skeleton"]:
+                raise FormatError(p, None, f"skeleton = \"FILE.asf\" in {where}",
+                                  repr(entry["skeleton"])[:60])
+            clip_asf = _member(p, base, entry["skeleton"], (".asf",), f"the skeleton of {where}",
+                               allow_outside)
         out.append(
             ClipSpec(
                 path=file,
                 label=label,
+                segments=_segments(p, entry.get("segments"), where),
                 first=first,
                 last=last,
-                asf=asf,
+                asf=clip_asf,
                 fps=float(fps) if fps else None,
             )
         )
     return out
+
+
+def _segments(manifest: Path, raw: object, where: str) -> tuple[Segment, ...]:
+    """A clip's ``segments`` list, checked: tables of first, last (1-based, last ≥ first)
+    and label, not overlapping."""
+    if raw is None:
+        return ()
+    expected = "segments = [{ first = N, last = M, label = \"NAME\" }, ...]"
+    if not isinstance(raw, list):
+        raise FormatError(manifest, None, f"{expected} in {where}", repr(raw)[:60])
+    out = []
+    for entry in raw:
+        if not isinstance(entry, dict) or set(entry) != {"first", "last", "label"}:
+            raise FormatError(manifest, None, f"{expected} in {where}", repr(entry)[:60])
+        first, last, label = entry["first"], entry["last"], entry["label"]
+        if any(isinstance(v, bool) or not isinstance(v, int) or v < 1 for v in (first, last)):
+            raise FormatError(manifest, None, f"segment frames ≥ 1 in {where}",
+                              f"{first!r}..{last!r}")
+        if last < first:
+            raise FormatError(manifest, None, f"segment last ≥ first in {where}",
+                              f"{first}..{last}")
+        if not isinstance(label, str) or not label or label == AUTO:
+            raise FormatError(manifest, None, f"a segment label (a name, not '{AUTO}') in "
+                              f"{where}", repr(label)[:60])
+        out.append(Segment(first, last, label))
+    out.sort(key=lambda g: g.first)
+    for a, b in itertools.pairwise(out):
+        if b.first <= a.last:
+            raise FormatError(manifest, None, f"segments that do not overlap in {where}",
+                              f"{a.first}..{a.last} and {b.first}..{b.last}")
+    return tuple(out)
 
 
 def _member(

@@ -123,3 +123,57 @@ def test_a_manifest_trim_that_is_not_a_frame_number_is_refused(layout, key, valu
     path.write_text(f'skeleton = "cmu/16.asf"\n[[clip]]\nfile = "cmu/16_15.amc"\n{key} = {value}\n')
     with pytest.raises(FormatError, match=f"{key} = a frame number"):
         read_manifest(path)
+
+
+# -- segments and per-clip skeletons --------------------------------------------------------
+
+def _seg_manifest(tmp_path, segments: str, extra: str = ""):
+    import shutil
+
+    from tests.paths import DATA, MOCAP
+
+    for src in (MOCAP / "cmu16" / "16.asf", MOCAP / "cmu16" / "16_35.amc",
+                DATA / "127.asf", DATA / "127_03_walk60.amc"):
+        shutil.copy(src, tmp_path / src.name)
+    m = tmp_path / "m.toml"
+    m.write_text(
+        'skeleton = "16.asf"\nfps = 120\n'
+        '[[clip]]\nfile = "16_35.amc"\nlabel = "run"\n' + segments + "\n"
+        '[[clip]]\nfile = "127_03_walk60.amc"\nskeleton = "127.asf"\nlabel = "walk"\n' + extra)
+    return m
+
+
+def test_segments_give_their_frames_their_own_label(tmp_path):
+    from motiongraph.build.clipset import load_clipset
+    from motiongraph.build.manifest import Segment, read_manifest
+
+    specs = read_manifest(_seg_manifest(
+        tmp_path, 'segments = [{ first = 41, last = 80, label = "stride" }]'))
+    assert specs[0].segments == (Segment(41, 80, "stride"),)
+    assert specs[1].asf.name == "127.asf"
+    clips = load_clipset(specs, 30.0, min_frames=4)
+    names = clips.frame_label_names()
+    run = names[: clips.stops[0]]
+    # 120 Hz source frames 41..80 are table frames 10..19 at 30 Hz (source 41, 45, ..., 77)
+    assert [i for i, n in enumerate(run) if n == "stride"] == list(range(10, 20))
+    assert set(run[:10]) == set(run[20:]) == {"run"}
+    assert set(names[clips.starts[1]:]) == {"walk"}
+    assert set(clips.label_names) == {"run", "stride", "walk"}
+
+
+@pytest.mark.parametrize("segments, found", [
+    ('segments = [{ first = 10, last = 5, label = "x" }]', "10..5"),
+    ('segments = [{ first = 1, last = 9, label = "x" }, { first = 5, last = 12, label = "y" }]',
+     "1..9 and 5..12"),
+    ('segments = [{ first = 1, last = 9, label = "auto" }]', "'auto'"),
+    ('segments = [{ first = 1, label = "x" }]', "{'first': 1"),
+    ('segments = "1-9"', "'1-9'"),
+])
+def test_bad_segments_are_one_clear_error(tmp_path, segments, found):
+    from motiongraph.build.manifest import read_manifest
+    from motiongraph.core.errors import FormatError
+
+    with pytest.raises(FormatError) as e:
+        read_manifest(_seg_manifest(tmp_path, segments))
+    assert found in str(e.value) and "clip 1" in str(e.value)
+    assert "\n" not in str(e.value)
