@@ -29,7 +29,7 @@ from scipy.sparse.csgraph import connected_components
 
 from motiongraph.build.clipset import ClipSet
 from motiongraph.core import planar, quat
-from motiongraph.core.blend import blend_weights
+from motiongraph.core.blend import blend_weight
 from motiongraph.core.graphschema import CLIP, TRANSITION
 
 log = logging.getLogger(__name__)
@@ -266,37 +266,44 @@ def edge_search_data(
         ``edge_duration`` (E,) float64 seconds.
     """
     poses = frame_poses(clips, heading)
-    e_count = graph.num_edges
-    delta = np.empty((e_count, 3))
-    samp = np.empty((e_count, samples, 2))
     root_xz = clips.root_positions[:, [0, 2]]
-    for e in range(e_count):
-        f0 = int(graph.edge_frame[e])
-        n = int(graph.edge_length[e])
-        inv0 = planar.inverse(poses[f0])
-        # fractional frames at which to sample, 1..n (n = arrival)
-        ts = np.linspace(n / samples, n, samples)
-        if graph.edge_kind[e] == CLIP:
-            end = poses[f0 + n]
-            path = root_xz[f0 : f0 + n + 1]
-            pts = _interp_rows(path, ts)
-        else:
-            t = int(graph.edge_transition[e])
-            align = transitions.align[t]
-            b0 = int(transitions.dst[t])
-            end = planar.compose(align, poses[b0 + n])
-            a_path = root_xz[f0 : f0 + n]
-            b_path = planar.apply_xz(align, root_xz[b0 : b0 + n + 1])
-            w = blend_weights(n)[:, None]
-            path = np.concatenate([w * a_path + (1 - w) * b_path[:n], b_path[n:]])
-            pts = _interp_rows(path, ts)
-        delta[e] = planar.compose(inv0, end)
-        samp[e] = planar.apply_xz(inv0, pts)
+    last = len(root_xz) - 1
+    f0 = graph.edge_frame.astype(np.int64)
+    n = graph.edge_length.astype(np.int64)
+    is_clip = graph.edge_kind == CLIP
+    tr = np.where(is_clip, 0, graph.edge_transition).astype(np.int64)
+    align = transitions.align[tr] if len(transitions.align) else np.zeros((len(f0), 3))
+    b0 = transitions.dst[tr].astype(np.int64) if len(transitions.dst) else f0
+    # fractional frames at which to sample, 1..n (n = arrival), as np.linspace(n/S, n, S)
+    start = n / samples
+    step = (n - start) / (samples - 1)
+    ts = np.arange(samples) * step[:, None] + start[:, None]
+    ts[:, -1] = n
+    i0 = np.clip(np.floor(ts).astype(np.int64), 0, n[:, None])
+    i1 = np.clip(i0 + 1, 0, n[:, None])
+    frac = (ts - i0)[..., None]
+    pts = (_path_points(root_xz, f0, n, is_clip, align, b0, i0, last) * (1 - frac)
+           + _path_points(root_xz, f0, n, is_clip, align, b0, i1, last) * frac)
+    inv0 = planar.inverse(poses[f0])
+    end = np.where(is_clip[:, None], poses[np.minimum(f0 + n, last)],
+                   planar.compose(align, poses[np.minimum(b0 + n, last)]))
     return {
-        "edge_delta": delta,
-        "edge_samples": samp.astype(np.float32),
+        "edge_delta": planar.compose(inv0, end),
+        "edge_samples": planar.apply_xz(inv0[:, None, :], pts).astype(np.float32),
         "edge_duration": graph.edge_length.astype(np.float64) / clips.fps,
     }
+
+
+def _path_points(root_xz: np.ndarray, f0: np.ndarray, n: np.ndarray, is_clip: np.ndarray,
+                 align: np.ndarray, b0: np.ndarray, i: np.ndarray, last: int) -> np.ndarray:
+    """(E, S, 2) root floor positions at integer steps ``i`` (E, S) along each edge's path:
+    a clip edge's own frames; a transition's blend of its source frames with its aligned
+    destination frames (Kovar's weights), then the destination frame it arrives at."""
+    a_xz = root_xz[np.minimum(f0[:, None] + i, last)]
+    b_xz = planar.apply_xz(align[:, None, :], root_xz[np.minimum(b0[:, None] + i, last)])
+    w = blend_weight(i, n[:, None])[..., None]
+    blended = np.where((i < n[:, None])[..., None], w * a_xz + (1 - w) * b_xz, b_xz)
+    return np.where(is_clip[:, None, None], a_xz, blended)
 
 
 def _interp_rows(path: np.ndarray, ts: np.ndarray) -> np.ndarray:

@@ -10,5 +10,11 @@ def blend_weights(k: int) -> np.ndarray:
 
     Falls from just under 1 to exactly 0, so the last blended frame is all B.
     """
-    x = (np.arange(k) + 1.0) / k
+    return blend_weight(np.arange(k), k)
+
+
+def blend_weight(p: np.ndarray, k: np.ndarray | int) -> np.ndarray:
+    """α(p) of :func:`blend_weights` elementwise: step ``p`` of blends of ``k`` frames
+    (arrays that broadcast), for many transitions of different lengths at once."""
+    x = (np.asarray(p) + 1.0) / k
     return 2 * x**3 - 3 * x**2 + 1

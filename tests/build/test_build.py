@@ -164,12 +164,16 @@ def test_a_damaged_graph_file_gives_one_line_and_exit_code_2(tmp_path, default_g
     assert not (tmp_path / "x.bvh").exists()
 
 
-def test_clips_on_different_skeletons_are_refused_with_the_fix(tmp_path):
+def test_clips_on_different_skeletons_build_one_graph_on_the_first_clips(tmp_path):
+    # the BVH conversion of the same take has no hip joints and another rest pose
     r = run_tool("motiongraph.cli.build", "-q", "-o", str(tmp_path / "g.bin"),
                  str(ASSETS / "cmu16" / "16_15.amc"), str(ASSETS / "bvh" / "16_15.bvh"))
-    assert r.returncode == 2
-    assert "skeleton differs" in r.stderr and "one graph per skeleton" in r.stderr
-    assert not (tmp_path / "g.bin").exists()
+    assert r.returncode == 0, r.stderr
+    from motiongraph.mocap.asf import read_asf
+    from motiongraph.runtime.graph import MotionGraph
+
+    g = MotionGraph.load(tmp_path / "g.bin")
+    assert g.skeleton.same_structure(read_asf(ASSETS / "cmu16" / "16.asf").skeleton)
 
 
 def test_a_clip_shorter_than_the_window_is_refused(tmp_path):
