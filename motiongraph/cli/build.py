@@ -16,7 +16,7 @@ from motiongraph.cli.common import (
     run_cli,
 )
 from motiongraph.core.atomic import check_output_path
-from motiongraph.core.errors import BuildError
+from motiongraph.core.errors import BuildError, MotionGraphError
 
 #: Ranges of mgbuild's numeric options: wide enough for any real capture, narrow enough that
 #: the build's arrays stay bounded and its arithmetic finite.
@@ -36,6 +36,19 @@ def joint_weight(text: str) -> tuple[str, float]:
     if not sep or not name:
         raise argparse.ArgumentTypeError(f"expected NAME=WEIGHT, found {text[:40]!r}")
     return name, _weight(value)
+
+
+def report_path(text: str) -> str:
+    """An argparse type: the ``--report`` image, a ``.png`` or ``.jpg`` whose folder exists
+    and is writable (checked before the build, not after it)."""
+    from motiongraph.build.report import report_format
+
+    try:
+        report_format(text)
+        check_output_path(text, "--report")
+    except MotionGraphError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -79,7 +92,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-outside-paths", action="store_true",
                    help="let a manifest name clips and skeletons outside its own folder "
                    "(absolute paths, '..')")
-    p.add_argument("--report", metavar="PNG", help="write a report plot (needs matplotlib)")
+    p.add_argument("--report", metavar="IMAGE", type=report_path,
+                   help="write a report image, .png or .jpg (needs matplotlib): distance "
+                   "image, transition costs, kept transitions")
     p.add_argument("--report-clips", nargs=2, metavar=("A", "B"),
                    help="clip names whose distance image the report shows (default: all)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
@@ -112,8 +127,6 @@ def _main(argv: Sequence[str] | None) -> int:
     from motiongraph.build.progress import ProgressBars
 
     params = _params(args)
-    if args.report:
-        check_output_path(args.report, "--report")
     clips = args.clips or [str(default_manifest())]
     specs = specs_from_paths(clips, args.asf, args.amc_fps, args.allow_outside_paths)
     if args.report_clips:
