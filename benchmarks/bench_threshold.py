@@ -22,6 +22,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -34,16 +35,18 @@ from motiongraph.build import transitions as transitions_module
 from motiongraph.build.assets import default_manifest
 from motiongraph.build.clipset import ClipSet, load_clipset
 from motiongraph.build.manifest import ClipSpec, read_manifest
-from motiongraph.build.pipeline import BuildParams, BuildResult, specs_from_paths, summarise
-from motiongraph.build.structure import build_structure, prune
+from motiongraph.build.pipeline import BuildResult, specs_from_paths, summarise
+from motiongraph.build.structure import Transitions, build_structure, prune
 from motiongraph.build.threshold import (
+    ThresholdChoice,
     ThresholdRule,
     choose_threshold,
     sample_best_matches,
     window_labels_from_clips,
 )
-from motiongraph.build.transitions import (
+from motiongraph.build.transitions import (  # _bridges: the build's own choice of bridges
     TransitionParams,
+    _bridges,
     find_transitions,
     joint_weights,
 )
@@ -53,10 +56,12 @@ from motiongraph.core.graphschema import CLIP
 REPO = Path(__file__).resolve().parents[1]
 FPS = 30.0
 #: Highest threshold any rule may ask for, metres (the minima are scanned once, up to it).
-SCAN_MAX_M = 0.15
+SCAN_MAX_M = 0.12
 
 #: Fixed thresholds tried, cm RMS.
 FIXED_CM = (3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+#: The first rule tried, kept for comparison: the median best match within 4–6 cm.
+FIRST_RULE = ThresholdRule(percentile=50.0, floor_m=0.04, cap_m=0.06)
 SUBJECTS = ("03", "05", "14", "16", "17", "29", "49", "127", "135")
 #: Small sets: name -> (subject, clip stems).
 SMALL_SETS = {
@@ -64,7 +69,7 @@ SMALL_SETS = {
     "16 three jogs": ("16", ("16_35", "16_36", "16_45")),
     "16 two walks": ("16", ("16_15", "16_16")),
     "16 walk + run": ("16", ("16_15", "16_35")),
-    "16 walk, run, jump": ("16", ("16_15", "16_35", "16_01")),
+    "16 walk run jump": ("16", ("16_15", "16_35", "16_01")),
     "127 walk + run": ("127", ("127_03", "127_07")),
     "127 three sprints": ("127", ("127_06", "127_07", "127_08")),
     "49 two walks": ("49", ("49_06", "49_07")),
@@ -117,9 +122,45 @@ class CachedMinima:
         return m[m["d"] < threshold]
 
 
-def evaluate(clips: ClipSet, tp: TransitionParams) -> tuple[BuildResult, dict]:
-    """Transitions, graph and pruning of the real build under ``tp``, with quality figures."""
-    search = find_transitions(clips, tp)
+def search_with_labels(clips: ClipSet, tp: TransitionParams, choice: ThresholdChoice):
+    """``find_transitions`` with per-label thresholds from ``choice`` (what the lead wires
+    into transitions.py): a search at the highest of them, then each transition between two
+    windows of one label is held to that label's threshold. Bridges are the same at any
+    threshold (the best minima per label pair), so they are kept as the search found them."""
+    names = list(dict.fromkeys(clips.clip_labels))
+    by_name = {names[c]: v for c, v in choice.label_threshold_m.items()}
+    top = max([choice.threshold_m, *by_name.values()])
+    search = find_transitions(clips, dataclasses.replace(tp, threshold_m=top))
+    tr = search.transitions
+    labels = np.array(clips.clip_labels)
+    fc = clips.frame_clip()
+    la, lb = labels[fc[tr.src]], labels[fc[tr.dst]]
+    limit = np.full(len(tr), choice.threshold_m)
+    for lab, value in by_name.items():
+        limit[(la == lab) & (lb == lab)] = value
+    # the bridges among the found transitions are those of all minima (see above)
+    feats = search.features
+    found = np.zeros(len(tr), dtype=[("a", np.int64), ("b", np.int64)])
+    found["a"] = np.searchsorted(feats.window_start, tr.src)
+    found["b"] = np.searchsorted(feats.window_start, tr.dst)
+    bridge = (_bridges(clips, feats, found, tr.cost, tp.bridges_per_pair)
+              if tp.bridges_per_pair > 0 else np.zeros(len(tr), dtype=bool))
+    keep = (tr.cost < limit) | bridge
+    kept = Transitions(tr.src[keep], tr.dst[keep], tr.cost[keep], tr.align[keep])
+    label_thr = {lab: by_name.get(lab, choice.threshold_m) for lab in names}
+    return dataclasses.replace(search, transitions=kept, threshold_m=choice.threshold_m,
+                               label_threshold_m=label_thr)
+
+
+def evaluate(
+    clips: ClipSet, tp: TransitionParams, choice: ThresholdChoice | None = None
+) -> tuple[BuildResult, dict]:
+    """Transitions, graph and pruning of the real build under ``tp`` (with per-label
+    thresholds from ``choice`` if given), with quality figures."""
+    if choice is not None and choice.label_threshold_m:
+        search = search_with_labels(clips, tp, choice)
+    else:
+        search = find_transitions(clips, tp)
     full = build_structure(clips, search.transitions, search.window)
     graph, _ = prune(full)
     stats = summarise(clips, search, full, graph)
@@ -140,8 +181,10 @@ def evaluate(clips: ClipSet, tp: TransitionParams) -> tuple[BuildResult, dict]:
     q = {
         "threshold_cm": 100 * search.threshold_m,
         "label_threshold_cm": {a: 100 * v for a, v in search.label_threshold_m.items()},
+        "label_frames_kept": {a: f"{v['frames_kept']}/{v['frames']}"
+                              for a, v in stats["labels"].items()},
         "found": len(tr),
-        "kept": int(len(t_idx)),
+        "kept": len(t_idx),
         "bridges": int(bridge.sum()),
         "clips": f"{clips_kept}/{len(clips.clip_names)}",
         "clip_share": clips_kept / len(clips.clip_names),
@@ -179,26 +222,33 @@ def run_set(mocap: Path, name: str, report_dir: Path | None) -> dict:
         "best_match_seconds": best_s,
         "load_seconds": load_s,
     }
-    rules: dict[str, TransitionParams] = {"old: 2nd pct of random pairs": base}
+    rules: dict[str, tuple[TransitionParams, ThresholdChoice | None]] = {
+        "old: 2nd pct of random pairs": (base, None)}
     for cm in FIXED_CM:
-        rules[f"fixed {cm:g} cm"] = TransitionParams(threshold_m=cm / 100)
+        rules[f"fixed {cm:g} cm"] = (TransitionParams(threshold_m=cm / 100), None)
     best_other, _ = sample_best_matches(feats, diag_band=band, rng=0, other_clips_only=True)
     figures["best_other_cm_p25_50_75"] = [
         float(100 * np.percentile(best_other, q)) for q in (25, 50, 75)]
-    for q in (25.0, 50.0, 75.0):
+    for q in (50.0, 75.0):
         thr = float(np.percentile(best, q))
-        rules[f"best-match p{q:g}"] = TransitionParams(threshold_m=min(thr, SCAN_MAX_M))
-    thr = float(np.percentile(best_other, 50))
-    rules["best-match in other clips p50"] = TransitionParams(threshold_m=min(thr, SCAN_MAX_M))
-    choice = choose_threshold(best, labels=win_labels[rows] if win_labels is not None else None)
-    rules["NEW: " + ThresholdRule().describe()] = TransitionParams(threshold_m=choice.threshold_m)
+        rules[f"best-match p{q:g}, no bounds"] = (
+            TransitionParams(threshold_m=min(thr, SCAN_MAX_M)), None)
+    first = choose_threshold(best, rule=FIRST_RULE)
+    rules[f"{FIRST_RULE.describe()}"] = (TransitionParams(threshold_m=first.threshold_m), None)
+    rule = ThresholdRule()
+    no_labels = choose_threshold(best, rule=rule)
+    rules[f"{rule.describe()}, one threshold"] = (
+        TransitionParams(threshold_m=no_labels.threshold_m), None)
+    choice = choose_threshold(best, win_labels[rows] if win_labels is not None else None, rule)
+    rules["NEW: " + rule.describe() + (", per label" if win_labels is not None else "")] = (
+        TransitionParams(threshold_m=choice.threshold_m), choice)
     cached = CachedMinima(transitions_module.find_local_minima)
     transitions_module.find_local_minima = cached
     results = {}
     try:
-        for rname, tp in rules.items():
+        for rname, (tp, label_choice) in rules.items():
             try:
-                result, q = evaluate(clips, tp)
+                result, q = evaluate(clips, tp, label_choice)
             except Exception as exc:  # a rule that finds nothing: report it, go on
                 results[rname] = {"error": str(exc)[:120]}
                 continue

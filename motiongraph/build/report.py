@@ -87,8 +87,8 @@ def write_report(
 def report_figure(result, clip_pair: Sequence[str] | None = None):
     """The report as a matplotlib Figure (Agg backend); see :func:`write_report`.
 
-    Its axes are, in order: the distance image, the cost histogram, the frames per label,
-    then one axes per transition shown.
+    Its axes are, in order: the distance image, its colour bar, the cost histogram, the
+    frames per label, then one axes per transition shown.
     """
     try:
         import matplotlib
@@ -182,8 +182,8 @@ def _distance_panel(ax, fig, result, kept, clip_pair) -> None:
     ok = r_ok & c_ok
     plain = ok & ~bridge
     sel = _thin(np.flatnonzero(plain), r_pos, c_pos, img.shape)
-    ax.scatter(c_pos[sel], r_pos[sel], s=9, facecolors="none", edgecolors="red",
-               linewidths=0.7,
+    ax.scatter(c_pos[sel], r_pos[sel], s=16, facecolors="none", edgecolors="red",
+               linewidths=0.9,
                label=f"kept transitions ({sel.size} shown of {int(plain.sum())})")
     br = np.flatnonzero(ok & bridge)
     if br.size:

@@ -12,9 +12,12 @@ somewhere, so the rule looks at each window's *best match*:
    the closest window allowed as a transition (another clip, or the same clip outside the
    diagonal band);
 2. :func:`choose_threshold`: a percentile of those distances, clamped to a physical range
-   (:class:`ThresholdRule`: by default the median, within 4 to 6 cm RMS). The bounds are
-   what looks right: under about 4 cm a blend of 1/3 s is not seen; above about 6 cm
-   feet slide and limbs swing visibly, whatever the data.
+   (:class:`ThresholdRule`: by default the 75th percentile, within 4 to 8 cm RMS): three
+   windows in four have a match that good somewhere. The bounds are what looks right: at
+   4 cm and under, a blend of 1/3 s is not seen, so asking for better only throws good
+   transitions away (two walks of one subject match within 1.5 cm); above 8 cm limbs
+   swing visibly during the blend and the joins are between unlike motions, whatever the
+   data (benchmarks/bench_threshold.py; subject 14 at 10.6 cm).
 
 Labels, when given, get their own threshold by the same rule over their own windows, so a
 motion that never repeats closely (running) is not held to walking's standard, yet never
@@ -54,13 +57,13 @@ class ThresholdRule:
         A label with fewer sampled windows takes the global threshold.
     """
 
-    percentile: float = 50.0
+    percentile: float = 75.0
     floor_m: float = 0.04
-    cap_m: float = 0.06
+    cap_m: float = 0.08
     min_label_windows: int = 20
 
     def describe(self) -> str:
-        """One line, for reports: ``"p50 of best matches, within 4–6 cm"``."""
+        """One line, for reports: ``"p75 of best matches, within 4–8 cm"``."""
         return (f"p{self.percentile:g} of best matches, within "
                 f"{self.floor_m * 100:g}–{self.cap_m * 100:g} cm")
 
@@ -185,10 +188,10 @@ def choose_threshold(
 
     Examples
     --------
-    Best matches spread evenly over 2–8 cm have their median at 5 cm, inside the bounds:
+    Best matches spread evenly over 2–10 cm have their 75th percentile at 8 cm, the cap:
 
-    >>> choose_threshold(np.linspace(0.02, 0.08, 101)).threshold_m
-    0.05
+    >>> round(choose_threshold(np.linspace(0.02, 0.10, 101)).threshold_m, 6)
+    0.08
     """
     best = np.asarray(best_match_m, dtype=np.float64)
     if best.ndim != 1 or best.size == 0:

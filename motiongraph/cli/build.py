@@ -16,7 +16,7 @@ from motiongraph.cli.common import (
     run_cli,
 )
 from motiongraph.core.atomic import check_output_path
-from motiongraph.core.errors import BuildError, MotionGraphError
+from motiongraph.core.errors import BuildError
 
 #: Ranges of mgbuild's numeric options: wide enough for any real capture, narrow enough that
 #: the build's arrays stay bounded and its arithmetic finite.
@@ -36,19 +36,6 @@ def joint_weight(text: str) -> tuple[str, float]:
     if not sep or not name:
         raise argparse.ArgumentTypeError(f"expected NAME=WEIGHT, found {text[:40]!r}")
     return name, _weight(value)
-
-
-def report_path(text: str) -> str:
-    """An argparse type: the ``--report`` image, a ``.png`` or ``.jpg`` whose folder exists
-    and is writable (checked before the build, not after it)."""
-    from motiongraph.build.report import report_format
-
-    try:
-        report_format(text)
-        check_output_path(text, "--report")
-    except MotionGraphError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-    return text
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -92,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-outside-paths", action="store_true",
                    help="let a manifest name clips and skeletons outside its own folder "
                    "(absolute paths, '..')")
-    p.add_argument("--report", metavar="IMAGE", type=report_path,
+    p.add_argument("--report", metavar="IMAGE",
                    help="write a report image, .png or .jpg (needs matplotlib): distance "
                    "image, transition costs, kept transitions")
     p.add_argument("--report-clips", nargs=2, metavar=("A", "B"),
@@ -120,8 +107,24 @@ def _params(args: argparse.Namespace):
     )
 
 
+def check_report_path(path: str) -> None:
+    """Refuse a ``--report`` image that could not be written (not .png or .jpg, a missing or
+    read-only folder) before any clip is loaded: one line naming ``path``.
+
+    Raises
+    ------
+    MotionGraphError
+    """
+    from motiongraph.build.report import report_format
+
+    report_format(path)
+    check_output_path(path, "--report")
+
+
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
+    if args.report:
+        check_report_path(args.report)
     from motiongraph.build.assets import default_manifest
     from motiongraph.build.pipeline import build, specs_from_paths
     from motiongraph.build.progress import ProgressBars

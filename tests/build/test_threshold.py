@@ -12,6 +12,15 @@ from tests.build.windowdata import clips, move, periodic_motion
 RULE = ThresholdRule(percentile=50.0, floor_m=0.04, cap_m=0.06)
 
 
+def test_the_default_is_the_75th_percentile_within_4_to_8_cm():
+    rule = ThresholdRule()
+    assert (rule.percentile, rule.floor_m, rule.cap_m) == (75.0, 0.04, 0.08)
+    best = np.linspace(0.02, 0.10, 101)  # 75th percentile 0.08
+    assert choose_threshold(best[:76]).threshold_m == pytest.approx(best[56])
+    assert choose_threshold(best).threshold_m == pytest.approx(0.08)
+    assert rule.describe() == "p75 of best matches, within 4–8 cm"
+
+
 def test_threshold_is_the_median_best_match_inside_the_bounds():
     best = np.linspace(0.02, 0.08, 101)  # median 0.05
     choice = choose_threshold(best, rule=RULE)
