@@ -86,7 +86,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-outside-paths", action="store_true",
                    help="let a manifest name clips and skeletons outside its own folder "
                    "(absolute paths, '..')")
-    p.add_argument("--report", metavar="PNG", help="write a report plot (needs matplotlib)")
+    p.add_argument("--report", metavar="IMAGE",
+                   help="write a report image, .png or .jpg (needs matplotlib): distance "
+                   "image, transition costs, kept transitions")
     p.add_argument("--report-clips", nargs=2, metavar=("A", "B"),
                    help="clip names whose distance image the report shows (default: all)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
@@ -112,15 +114,29 @@ def _params(args: argparse.Namespace):
     )
 
 
+def check_report_path(path: str) -> None:
+    """Refuse a ``--report`` image that could not be written (not .png or .jpg, a missing or
+    read-only folder) before any clip is loaded: one line naming ``path``.
+
+    Raises
+    ------
+    MotionGraphError
+    """
+    from motiongraph.build.report import report_format
+
+    report_format(path)
+    check_output_path(path, "--report")
+
+
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
+    if args.report:
+        check_report_path(args.report)
     from motiongraph.build.assets import default_manifest
     from motiongraph.build.pipeline import build, specs_from_paths
     from motiongraph.build.progress import ProgressBars
 
     params = _params(args)
-    if args.report:
-        check_output_path(args.report, "--report")
     clips = args.clips or [str(default_manifest())]
     specs = specs_from_paths(clips, args.asf, args.amc_fps, args.allow_outside_paths)
     if args.report_clips:
