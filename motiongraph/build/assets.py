@@ -13,7 +13,7 @@ ENV = "MOTIONGRAPH_ASSETS"
 
 
 def assets_dir() -> Path:
-    """The folder holding ``mocap/cmu16.toml``.
+    """The folder holding ``mocap/default.toml``.
 
     Looked up in order: ``$MOTIONGRAPH_ASSETS``; ``assets/`` beside the package (a source
     checkout or an editable install); ``<prefix>/share/motiongraph/assets`` (a regular
@@ -31,7 +31,7 @@ def assets_dir() -> Path:
     for prefix in {sys.prefix, sys.base_prefix, os.path.expanduser("~/.local")}:
         candidates.append(Path(prefix) / "share" / "motiongraph" / "assets")
     for c in candidates:
-        if (c / "mocap" / "cmu16.toml").is_file():
+        if (c / "mocap" / "default.toml").is_file():
             return c
     raise MotionGraphError(
         "the bundled mocap data was not found (looked in "
@@ -41,5 +41,6 @@ def assets_dir() -> Path:
 
 
 def default_manifest() -> Path:
-    """The bundled clip manifest, ``mocap/cmu16.toml``."""
-    return assets_dir() / "mocap" / "cmu16.toml"
+    """The bundled clip manifest of the default character, ``mocap/default.toml``:
+    subject 16's trials (``mocap/cmu16.toml``) and actions of three more actors."""
+    return assets_dir() / "mocap" / "default.toml"

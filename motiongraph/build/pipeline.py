@@ -21,6 +21,7 @@ from scipy.sparse.csgraph import dijkstra
 from motiongraph import __version__
 from motiongraph.build.autolabel import AUTO
 from motiongraph.build.bake import bake
+from motiongraph.build.bridges import join_clips
 from motiongraph.build.clipset import ClipSet, load_clipset
 from motiongraph.build.manifest import ClipSpec
 from motiongraph.build.structure import GraphStructure, build_structure, prune, strongly_connected
@@ -150,6 +151,9 @@ def _run(
     timings["transitions"] = time.perf_counter() - t0 - search.seconds
 
     t0 = time.perf_counter()
+    keep = join_clips(clips, search.candidates, search.kept, search.window,
+                      params.transitions.bridges_per_pair)
+    search = dataclasses.replace(search, transitions=search.candidates.take(keep), kept=keep)
     full = build_structure(clips, search.transitions, search.window)
     graph, _ = prune(full)
     if graph.num_nodes < 2 or not np.any(graph.edge_kind != CLIP):

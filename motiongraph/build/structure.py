@@ -62,6 +62,11 @@ class Transitions:
     def __len__(self) -> int:
         return int(self.src.shape[0])
 
+    def take(self, which: np.ndarray) -> Transitions:
+        """The transitions selected by ``which`` (a (T,) bool mask or indices), in order."""
+        return Transitions(self.src[which], self.dst[which], self.cost[which],
+                           self.align[which])
+
 
 @dataclass(frozen=True, eq=False)
 class GraphStructure:

@@ -17,6 +17,7 @@ from motiongraph.build.clipset import ClipSet
 from motiongraph.build.distance import sample_pair_distances
 from motiongraph.build.minima import find_local_minima
 from motiongraph.build.structure import Transitions
+from motiongraph.build.threshold import ThresholdRule, choose_threshold, sample_best_matches
 from motiongraph.build.windows import WindowFeatures, window_features
 from motiongraph.core.errors import BuildError
 
@@ -35,10 +36,14 @@ class TransitionParams:
     window_s : float
         Window (and blend) length, seconds (Kovar: about 1/3 s).
     threshold_m : float or None
-        Absolute threshold on the RMS point distance, metres. None: relative.
+        Absolute threshold on the RMS point distance, metres. None: from the data
+        (:mod:`motiongraph.build.threshold`): this percentile of the windows' best-match
+        distances, within ``threshold_floor_m`` … ``threshold_cap_m``, for all windows
+        and for each label's own.
     threshold_percentile : float
-        With no absolute threshold: this percentile of the RMS distances of random
-        window pairs (different motions included) is the threshold.
+        Percentile (0–100) of the best-match distances.
+    threshold_floor_m, threshold_cap_m : float
+        Bounds of the threshold from the data, metres RMS.
     diag_band_s : float
         Within one clip, skip pairs closer in time than this (they are trivially alike).
     low_weight : float
@@ -53,21 +58,23 @@ class TransitionParams:
         never come close (walking and running do not, in the bundled data) still reach
         each other. Their cost is stored, so search can weigh it.
     bridge_max_m : float
-        Bridges are never worse than this RMS distance, metres.
-    label_threshold_cap : float
-        A label's own relative threshold is at most this multiple of the global one.
+        Bridges are never worse than this RMS distance, metres. It is also the limit of
+        the transitions that join a motion no other comes close to
+        (:mod:`motiongraph.build.bridges`): another actor's sneak or duck is 13-16 cm from
+        anything of the bundled set.
     """
 
     window_s: float = 1.0 / 3.0
     threshold_m: float | None = None
-    threshold_percentile: float = 2.0
+    threshold_percentile: float = 75.0
+    threshold_floor_m: float = 0.04
+    threshold_cap_m: float = 0.08
     diag_band_s: float = 0.5
     low_weight: float = 0.1
     joint_weights: Mapping[str, float] = field(default_factory=dict)
     stride: int = 1
     bridges_per_pair: int = 6
-    bridge_max_m: float = 0.12
-    label_threshold_cap: float = 1.75
+    bridge_max_m: float = 0.16
 
     def window_frames(self, fps: float) -> int:
         """k, the window length in frames at ``fps`` (at least 2)."""
@@ -108,9 +115,16 @@ def window_labels(clips: ClipSet, feats: WindowFeatures) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class TransitionSearch:
-    """The result of :func:`find_transitions`, with figures for the summary and report."""
+    """The result of :func:`find_transitions`, with figures for the summary and report.
+
+    ``candidates`` are all local minima under the scan limit (the largest threshold or
+    the bridge limit) whose arrival frame exists, and ``kept`` (len(candidates),) marks
+    those that are ``transitions``, in the same order.
+    """
 
     transitions: Transitions
+    candidates: Transitions
+    kept: np.ndarray
     threshold_m: float
     label_threshold_m: dict[str, float]
     window: int
@@ -147,25 +161,22 @@ def find_transitions(
         )
     wt = feats.total_weight
     band = max(1, round(params.diag_band_s * clips.fps))
-    d, sa, sb = sample_pair_distances(
-        feats, 40000, rng=0, diag_band=band, return_pairs=True
-    )
+    # random pairs, for the report's histogram and the message when nothing is found
+    d = sample_pair_distances(feats, 40000, rng=0, diag_band=band)
     sample = np.sqrt(np.maximum(d, 0) / wt)
     labels = window_labels(clips, feats)
-    sample_la = labels[sa]
-    sample_lb = labels[sb]
     if params.threshold_m is not None:
         thr_m = float(params.threshold_m)
+        label_thr = {lab: thr_m for lab in clips.labels}
     else:
-        thr_m = float(np.percentile(sample, params.threshold_percentile))
-    # Within one label, the same percentile of that label's own pairs, if it is higher:
-    # some motions (running) are never as alike as others (walking) are.
-    label_thr = {}
-    for lab in clips.labels:
-        own = sample[(sample_la == lab) & (sample_lb == lab)]
-        rel = float(np.percentile(own, params.threshold_percentile)) if own.size > 50 else 0.0
-        rel = min(rel, thr_m * params.label_threshold_cap)
-        label_thr[lab] = thr_m if params.threshold_m is not None else max(thr_m, rel)
+        rule = ThresholdRule(params.threshold_percentile, params.threshold_floor_m,
+                             params.threshold_cap_m)
+        best, rows = sample_best_matches(feats, band, rng=0)
+        names = list(clips.labels)
+        code = np.array([names.index(lab) for lab in labels], dtype=np.int64)
+        choice = choose_threshold(best, code[rows] if len(names) > 1 else None, rule)
+        thr_m = choice.threshold_m
+        label_thr = {lab: choice.label_threshold_m.get(c, thr_m) for c, lab in enumerate(names)}
     t0 = time.perf_counter()
     scan_m = max(
         max(label_thr.values()), params.bridge_max_m if params.bridges_per_pair > 0 else 0.0
@@ -188,22 +199,25 @@ def find_transitions(
     keep = cost < limit
     if params.bridges_per_pair > 0 and len(minima):
         keep |= _bridges(clips, feats, minima, cost, params.bridges_per_pair)
-    minima = minima[keep]
-    if len(minima) == 0:
-        suggestion = float(np.percentile(sample, max(params.threshold_percentile * 2, 5.0)))
-        raise BuildError(
-            f"no transition found under the threshold of {thr_m * 100:.1f} cm; "
-            f"try --threshold {suggestion:.3f} (metres) or a higher --threshold-percentile"
-        )
-    tr = Transitions(
+    candidates = Transitions(
         src=feats.window_start[minima["a"]].astype(np.int64),
         dst=feats.window_start[minima["b"]].astype(np.int64),
         cost=np.sqrt(np.maximum(minima["d"], 0.0) / wt),
         align=np.stack([minima["theta"], minima["x0"], minima["z0"]], axis=1),
     )
+    minima = minima[keep]
+    if len(minima) == 0:
+        suggestion = float(np.percentile(sample, 5.0))
+        raise BuildError(
+            f"no transition found under the threshold of {thr_m * 100:.1f} cm; "
+            f"try --threshold {max(suggestion, thr_m * 1.5):.3f} (metres)"
+        )
+    tr = candidates.take(keep)
     log.info("%d transitions under %.1f cm", len(tr), thr_m * 100)
     return TransitionSearch(
         transitions=tr,
+        candidates=candidates,
+        kept=keep,
         threshold_m=thr_m,
         label_threshold_m=label_thr,
         window=k,

@@ -68,19 +68,21 @@ def build_parser() -> argparse.ArgumentParser:
                                                      lo_open=True), default=None,
                    help="absolute threshold: RMS point distance in metres (e.g. 0.05)")
     p.add_argument("--threshold-percentile",
-                   type=bounded_float(0.0, 100.0, lo_open=True, hi_open=True), default=2.0,
-                   help="relative threshold: this percentile of random pair distances "
-                   "(default 2)")
+                   type=bounded_float(0.0, 100.0, lo_open=True, hi_open=True), default=75.0,
+                   help="threshold from the data: this percentile of the windows' "
+                   "best-match distances, kept within 4-8 cm (default 75; see README)")
     p.add_argument("--joint-weight", type=joint_weight, action="append", default=[],
                    metavar="NAME=W", help="weight of one joint in the distance (repeatable)")
     p.add_argument("--low-weight", type=_weight, default=0.1,
                    help="weight of hands, wrists and fingers (default 0.1)")
     p.add_argument("--bridges", type=bounded_int(0, BRIDGES_MAX), default=6,
                    help="best transitions kept between each pair of labels even above the "
-                   "threshold (default 6; 0 turns them off)")
+                   "threshold, and into and out of each motion nothing else comes close to "
+                   "(default 6; 0 turns them off)")
     p.add_argument("--bridge-max", type=bounded_float(0.0, DISTANCE_MAX_M, "metres",
-                                                      lo_open=True), default=0.12,
-                   help="worst RMS distance of a bridge transition, metres (default 0.12)")
+                                                      lo_open=True), default=0.16,
+                   help="worst RMS distance of a bridge transition, metres, also of those "
+                   "that join a motion nothing else comes close to (default 0.16)")
     p.add_argument("--coarse", type=bounded_int(1, STRIDE_MAX), default=1, metavar="STRIDE",
                    help="coarse-to-fine search with this stride (default 1: exhaustive)")
     p.add_argument("--allow-outside-paths", action="store_true",
