@@ -119,7 +119,7 @@ def follow_path(
     node = int(a["edge_src"][start_edge])
     pose = np.array([heading, points[0, 0], points[0, 1]])
     labels = graph.labels
-    label_cost = tuple(3.0 if n in ("jump", "stop") else (1.0 if n == "run" else 0.0)
+    label_cost = tuple(0.0 if n in ("walk", "motion") else (1.0 if n == "run" else 3.0)
                        for n in labels)
     # bounded by expansions, not time: the same path gives the same motion on any machine
     weights = SearchWeights(transition_weight=transition_weight, label_cost=label_cost,

@@ -57,8 +57,9 @@ class ControllerParams:
     plan_transition_weight : float
         A*'s price of a transition, seconds per metre of RMS transition cost.
     plan_label_cost_s : float
-        A*'s price of a stop or jump edge, seconds per second of edge (1: it counts twice
-        its duration). Running is not priced: running to a far target gets there sooner.
+        A*'s price of an edge that neither walks nor runs (stop, stand, jump and every
+        action), seconds per second of edge (1: it counts twice its duration). Running is
+        not priced: running to a far target gets there sooner.
     max_expansions, plan_expansions : int
         Largest node expansions of one steering search and of one click's A* plans.
     refine_expansions_div : int
@@ -139,7 +140,7 @@ class ControllerParams:
     horizon_s: float = 1.0
     transition_weight: float = 0.1
     steer_label_cost: float = 1.0
-    action_min_s: float = 1.0
+    action_min_s: float = 0.5
     plan_transition_weight: float = 1.0
     plan_label_cost_s: float = 1.0
     max_expansions: int = 200_000

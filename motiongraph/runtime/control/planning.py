@@ -110,7 +110,8 @@ class PlanScheduler:
         self.last_astar_t = -1e9
         self._weights = planner.PlanWeights(
             transition_weight=params.plan_transition_weight,
-            label_cost=tuple(params.plan_label_cost_s if n in ("stop", "jump") else 0.0
+            # going to a point walks or runs: standing, jumps and the actions are priced
+            label_cost=tuple(0.0 if n in ("walk", "run", "motion") else params.plan_label_cost_s
                              for n in graph.labels),
         )
 
