@@ -71,6 +71,8 @@ from motiongraph.core.graphfile import file_sha256  # noqa: E402
 from motiongraph.core.graphschema import CLIP  # noqa: E402
 from motiongraph.core.skeleton import Skeleton  # noqa: E402
 from motiongraph.mocap.asf import read_asf  # noqa: E402
+from motiongraph.retarget.ground import leg_ratio  # noqa: E402
+from motiongraph.retarget.jointmap import correspond  # noqa: E402
 from motiongraph.runtime.control.actions import offered_actions  # noqa: E402
 from motiongraph.runtime.controller import Controller  # noqa: E402
 from motiongraph.runtime.footlock import FootLocker  # noqa: E402
@@ -235,9 +237,10 @@ def skate_rows(specs: list[ClipSpec], fps: float, min_frames: int) -> list[dict[
     Returns
     -------
     list of dict
-        Per retargeted clip: ``clip``, ``frames``, ``source``, ``raw``, ``locked`` (contacts
-        detected on each motion), ``locked_on_contacts`` (the locked motion on the contacts
-        the locker was given); NaN where no two consecutive frames are planted.
+        Per retargeted clip: ``clip``, ``frames``, ``leg_ratio`` (target over source: the
+        root path is scaled by it, and so is any slide), ``source``, ``raw``, ``locked``
+        (contacts detected on each motion), ``locked_on_contacts`` (the locked motion on the
+        contacts the locker was given); NaN where no two consecutive frames are planted.
     """
     clips = load_clipset(specs, fps, min_frames=min_frames)
     target = clips.skeleton
@@ -255,6 +258,7 @@ def skate_rows(specs: list[ClipSpec], fps: float, min_frames: int) -> list[dict[
         rows.append({
             "clip": spec.path.name,
             "frames": b - a,
+            "leg_ratio": leg_ratio(src.skeleton, target, correspond(src.skeleton, target)),
             "source": foot_skate(src.positions, fps, leg_chains(src.skeleton)[:, 3]),
             "raw": foot_skate(pos, fps, toes),
             "locked": foot_skate(locked, fps, toes),
@@ -354,8 +358,8 @@ def line(what: str, value: str, target: str, ok: bool | None) -> None:
     print(f"| {what} | {value} | {target} | {status} |")
 
 
-def report_set(name: str, res: dict[str, Any]) -> None:
-    """Print sections 1 to 4 of one set as markdown."""
+def report_set(name: str, res: dict[str, Any], build_limit_s: float | None = None) -> None:
+    """Print sections 1 to 4 of one set as markdown; ``build_limit_s``: the build's target."""
     st = res["stats"]
     print(f"\n### {name}: {res['clips_in']} clips, {st['frames']} frames in at "
           f"{res['fps']:g} Hz\n")
@@ -364,8 +368,8 @@ def report_set(name: str, res: dict[str, Any]) -> None:
     tm = res["timings"]
     stages = ", ".join(f"{k} {v:.1f}" for k, v in tm.items())
     line("build, s (by stage)", f"{res['seconds']:.1f} ({stages})",
-         "< 10 s at 30 Hz" if name == "default" else "", res["seconds"] < 10
-         if name == "default" else None)
+         "" if build_limit_s is None else f"< {build_limit_s:g} s",
+         None if build_limit_s is None else res["seconds"] < build_limit_s)
     line("peak RSS of the build process", f"{res['peak_rss_mb']:.0f} MB", "", None)
     line("graph", f"{st['nodes']} nodes, {st['edges']} edges, {st['transitions']} transitions, "
          f"threshold {st['threshold_m'] * 100:.1f} cm; {st['frames_kept']} of {st['frames']} "
@@ -383,13 +387,13 @@ def report_set(name: str, res: dict[str, Any]) -> None:
          "≈ 0 (< 0.1 mm)", b["same_joints"] and b["fk_max_m"] < 1e-4)
     s = res["skate"]
     m = s["mean"]
-    line("foot skate of retargeted clips, locked ≤ source (per clip)",
+    line("foot skate of retargeted clips, locked ≤ source (per clip; worst margins below)",
          f"{s['met']}/{s['judged']} clips ({s['clips'] - s['judged']} without contacts); "
          f"mean source {m['source']:.2f}, raw {m['raw']:.2f}, locked {m['locked']:.2f} cm/s "
          f"(on the locker's contacts {m['locked_on_contacts']:.2f})",
          "every clip", s["met"] == s["judged"] and s["judged"] > 0)
     for r in s["worst"]:
-        line(f"  {r['clip']} ({r['frames']} frames)",
+        line(f"  {r['clip']} ({r['frames']} frames, leg ratio {r['leg_ratio']:.3f})",
              f"source {r['source']:.2f}, raw {r['raw']:.2f}, locked {r['locked']:.2f} "
              f"({r['locked_on_contacts']:.2f}) cm/s", "locked ≤ source",
              r["locked"] <= r["source"])
@@ -449,7 +453,8 @@ def main(argv: list[str] | None = None) -> int:
         res["trials"] = args.trials
         res["latency"] = latencies(MotionGraph.load(cached), args.trials)
         results["default"] = res
-        report_set("default (assets/mocap/default.toml)", res)
+        report_set("default (assets/mocap/default.toml)", res,
+                   10.0 if args.fps == 30.0 else None)
         report_default_extras(res)
     print(f"\nbenchmark wall time {time.perf_counter() - t0:.0f} s")
     if args.json:
