@@ -43,6 +43,7 @@ import argparse
 import json
 import math
 import multiprocessing
+import os
 import platform
 import resource
 import sys
@@ -153,6 +154,7 @@ def kept_per_subject(graph: MotionGraph, clip_frames: Sequence[int]) -> dict[str
     Returns
     -------
     dict of subject to dict with ``clips``, ``clips_kept``, ``frames``, ``frames_kept``
+    and ``dropped`` (names of the clips not kept)
     """
     a = graph.arrays
     played = np.zeros(graph.num_frames, dtype=bool)
@@ -165,11 +167,14 @@ def kept_per_subject(graph: MotionGraph, clip_frames: Sequence[int]) -> dict[str
     out: dict[str, dict] = {}
     for c, clip in enumerate(graph.meta["clips"]):
         row = out.setdefault(subject_of(clip["source"]),
-                             {"clips": 0, "clips_kept": 0, "frames": 0, "frames_kept": 0})
+                             {"clips": 0, "clips_kept": 0, "frames": 0, "frames_kept": 0,
+                              "dropped": []})
         row["clips"] += 1
         row["clips_kept"] += int(kept_frames[c] > 0)
         row["frames"] += int(clip_frames[c])
         row["frames_kept"] += int(kept_frames[c])
+        if not kept_frames[c]:
+            row["dropped"].append(clip["source"])
     return out
 
 
@@ -268,10 +273,13 @@ def skate_rows(specs: list[ClipSpec], fps: float, min_frames: int) -> list[dict[
 
 
 def skate_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """How many retargeted clips skate no more (locked) than their sources, and the worst."""
+    """How many retargeted clips skate no more (locked) than their sources, the smallest
+    margins; and how many skate no more before locking, the largest ratios raw / source."""
     judged = [r for r in rows if np.isfinite(r["source"]) and np.isfinite(r["locked"])]
     met = [r for r in judged if r["locked"] <= r["source"]]
     worst = sorted(judged, key=lambda r: r["source"] - r["locked"])[:5]
+    raw = [r for r in rows if np.isfinite(r["source"]) and np.isfinite(r["raw"])]
+    worst_raw = sorted(raw, key=lambda r: -r["raw"] / max(r["source"], 1e-9))[:3]
 
     def mean(key):
         v = [r[key] for r in rows if np.isfinite(r[key])]
@@ -279,7 +287,8 @@ def skate_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
     return {"clips": len(rows), "judged": len(judged), "met": len(met),
             "mean": {k: mean(k) for k in ("source", "raw", "locked", "locked_on_contacts")},
-            "worst": worst}
+            "worst": worst, "raw_judged": len(raw),
+            "raw_met": sum(r["raw"] <= r["source"] for r in raw), "worst_raw": worst_raw}
 
 
 # -- 4. labels and actions -----------------------------------------------------------------
@@ -379,7 +388,8 @@ def report_set(name: str, res: dict[str, Any], build_limit_s: float | None = Non
     for subj, r in res["per_subject"].items():
         line(f"subject {subj}: clips kept, frames kept",
              f"{r['clips_kept']}/{r['clips']} clips, {r['frames_kept']}/{r['frames']} frames "
-             f"({100 * r['frames_kept'] / max(r['frames'], 1):.0f} %)", "clips kept",
+             f"({100 * r['frames_kept'] / max(r['frames'], 1):.0f} %)"
+             + (f"; not kept: {', '.join(r['dropped'])}" if r["dropped"] else ""), "clips kept",
              r["clips_kept"] > 0)
     b = res["bones"]
     line("bone length, FK of stored frames vs target rest (max abs)",
@@ -397,6 +407,12 @@ def report_set(name: str, res: dict[str, Any], build_limit_s: float | None = Non
              f"source {r['source']:.2f}, raw {r['raw']:.2f}, locked {r['locked']:.2f} "
              f"({r['locked_on_contacts']:.2f}) cm/s", "locked ≤ source",
              r["locked"] <= r["source"])
+    line("foot skate before locking, raw ≤ source (per clip; largest ratios below)",
+         f"{s['raw_met']}/{s['raw_judged']} clips", "(reported: locking is what meets it)", None)
+    for r in s["worst_raw"]:
+        line(f"  {r['clip']} ({r['frames']} frames, leg ratio {r['leg_ratio']:.3f})",
+             f"source {r['source']:.2f}, raw {r['raw']:.2f} ({r['raw'] / r['source']:.2f}×), "
+             f"locked {r['locked']:.2f} cm/s", "", None)
     reach = res["reach"]
     for lab, d in reach["labels"].items():
         line(f"label {lab}: seconds kept of in, edges, from walking",
@@ -433,6 +449,7 @@ def main(argv: list[str] | None = None) -> int:
     folder = cache_dir() / "bench-actors"
     out = args.out or folder / "actors-{}.bin".format("-".join(args.subjects))
     t0 = time.perf_counter()
+    load0 = os.getloadavg()
     print(f"{platform.machine()}, Python {platform.python_version()}, "
           f"numpy {np.__version__}; {args.fps:g} Hz; command: python benchmarks/bench_actors.py "
           + " ".join(argv if argv is not None else sys.argv[1:]))
@@ -456,7 +473,9 @@ def main(argv: list[str] | None = None) -> int:
         report_set("default (assets/mocap/default.toml)", res,
                    10.0 if args.fps == 30.0 else None)
         report_default_extras(res)
-    print(f"\nbenchmark wall time {time.perf_counter() - t0:.0f} s")
+    print(f"\nbenchmark wall time {time.perf_counter() - t0:.0f} s; load average (1, 5, 15 "
+          f"min) at the start {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}, at the end "
+          + " ".join(f"{x:.2f}" for x in os.getloadavg()) + f" on {os.cpu_count()} cores")
     if args.json:
         args.json.write_text(json.dumps(results, indent=1, default=float))
     return 0
