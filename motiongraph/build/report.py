@@ -215,10 +215,8 @@ def _thin(sel: np.ndarray, r: np.ndarray, c: np.ndarray, shape) -> np.ndarray:
 
 
 def _frame_labels(clips) -> tuple[list[str], np.ndarray]:
-    """Label names and the (F,) label code of every frame (one label per clip today)."""
-    names = list(clips.labels)
-    code = np.array([names.index(lab) for lab in clips.clip_labels], dtype=np.int64)
-    return names, code[clips.frame_clip()]
+    """Label names and the (F,) label code of every frame."""
+    return list(clips.label_names), np.asarray(clips.frame_labels, dtype=np.int64)
 
 
 def _clip_axis(ax, axis: str, feats, clips, shown: np.ndarray, step: int) -> None:

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from motiongraph.build.decisions import gemm_error_factor, half_norms, reference_half_distance
 from motiongraph.build.distance import check_band, distance_matrix
 from motiongraph.build.windows import WindowFeatures
 
@@ -134,6 +135,8 @@ def sample_best_matches(
     clip = features.window_clip
     start = features.window_start
     best = np.empty(rows.size)
+    kappa, tau = gemm_error_factor(features.n_points, features.dtype)
+    h = half_norms(features)
     for lo in range(0, rows.size, _ROW_BLOCK):
         r = rows[lo : lo + _ROW_BLOCK]
         d = distance_matrix(features, r).astype(np.float64)
@@ -142,7 +145,18 @@ def sample_best_matches(
             same & (np.abs(start[r][:, None] - start[None, :]) <= band)
         )
         d[banned] = np.inf
-        best[lo : lo + _ROW_BLOCK] = d.min(axis=1)
+        # The float32 GEMM's values depend on the BLAS summation order; so that the
+        # threshold (and the graph's bytes) do not, each row's best match is the exact
+        # float64 minimum over every window the GEMM error bound cannot rule out.
+        err = 2.0 * (kappa * (h[r][:, None] + h[None, :]) + tau)  # bound on |D32 - D|
+        upper = np.min(d + err, axis=1)
+        for i in range(r.size):
+            cand = np.flatnonzero(np.isfinite(d[i]) & (d[i] - err[i] <= upper[i]))
+            if cand.size:
+                best[lo + i] = 2.0 * reference_half_distance(
+                    features, np.full(cand.size, r[i]), cand).min()
+            else:
+                best[lo + i] = np.inf
     return np.sqrt(np.maximum(best, 0.0) / features.total_weight), rows
 
 

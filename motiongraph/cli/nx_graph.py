@@ -6,7 +6,7 @@ networkx is the tool for analysis and export that a user repeats in their own sc
 imported inside the functions, so importing this module costs nothing.
 
 Nodes are the graph's node indices, with attributes ``frame`` (stored frame index),
-``clip`` (clip name) and ``label`` (the clip's label). Edges keep their index as the
+``clip`` (clip name) and ``label`` (the label of its frame). Edges keep their index as the
 GraphML edge id and carry ``kind`` ("clip" or "transition"), ``label``, ``cost`` (the
 transition's point-cloud distance, m² · weight; 0 for clip edges), ``duration`` (s) and
 ``turn`` (heading change from the edge's start to its arrival, radians).
@@ -47,11 +47,12 @@ def to_networkx(graph: MotionGraph) -> nx.MultiDiGraph:
     clips = graph.meta["clips"]
     node_frame = a["node_frame"].tolist()
     frame_clip = a["frame_clip"]
-    clip_label = a["clip_label"]
+    frame_label = a["frame_label"]
     g = nx.MultiDiGraph()
     for n, frame in enumerate(node_frame):
         c = int(frame_clip[frame])
-        g.add_node(n, frame=int(frame), clip=clips[c]["name"], label=labels[int(clip_label[c])])
+        g.add_node(n, frame=int(frame), clip=clips[c]["name"],
+                   label=labels[int(frame_label[frame])])
     columns = zip(
         a["edge_src"].tolist(),
         a["edge_dst"].tolist(),

@@ -1,7 +1,8 @@
 """Action keys: the graph's labels beyond walk, run and jump become actions on keys 1-9.
 
 The graph is the bundled one with its run clips called "jog" (a manifest could name them
-so): jog is then not running but an action, on key "1".
+so): jog is then not running but an action, the first one, on key "1", before the default
+character's own actions (sneak, sprint, hop, ...).
 """
 
 from __future__ import annotations
@@ -40,12 +41,13 @@ def run_for(ctl: Controller, seconds: float, keys: set[str]) -> list[str]:
 
 
 def test_labels_beyond_walk_run_and_jump_are_offered_as_actions(jog_graph, default_graph):
-    assert offered_actions(jog_graph, 1.0) == ["jog"]
-    assert offered_actions(default_graph, 1.0) == []
-    assert offered_actions(jog_graph, 1e6) == []  # not enough of it
+    own = offered_actions(default_graph, 0.5)
+    assert "run" not in own and "jog" not in own and "stop" not in own
+    assert offered_actions(jog_graph, 0.5) == ["jog", *own]
+    assert offered_actions(jog_graph, 1e6) == []  # not enough of any
     ctl = Controller(jog_graph, FAST, clock=lambda: 0.0)
-    assert ctl.key_actions == ["jog"]
-    assert ctl.actions[-1] == "jog"
+    assert ctl.key_actions == ["jog", *own][:9]
+    assert ctl.actions == ["walk", "jump", *ctl.key_actions]  # no run: Shift is ignored
 
 
 def test_holding_an_action_key_routes_into_the_action_and_keeps_it(jog_graph):
@@ -89,11 +91,13 @@ def test_a_tapped_action_key_is_played_once_then_walking_resumes(jog_graph):
 
 def test_a_key_without_an_action_is_ignored_with_one_message(jog_graph):
     ctl = Controller(jog_graph, FAST, clock=lambda: 0.0)
-    run_for(ctl, 0.5, {"up", "2"})
+    n = len(ctl.key_actions)
+    key = str(n + 1)
+    run_for(ctl, 0.5, {"up", key})
     run_for(ctl, 0.5, {"up"})
-    run_for(ctl, 0.5, {"up", "2"})
-    notes = [m for m in ctl.messages if "key 2" in m]
-    assert notes == ["this graph has 1 action(s): key 2 is ignored"]
+    run_for(ctl, 0.5, {"up", key})
+    notes = [m for m in ctl.messages if f"key {key}" in m]
+    assert notes == [f"this graph has {n} action(s): key {key} is ignored"]
     assert ctl.mode.action is None
 
 
