@@ -6,7 +6,9 @@ The keys the character obeys are the controller's :data:`~motiongraph.runtime.co
 
 from __future__ import annotations
 
-from game.window import (
+from game.events import (
+    GamepadAxisEvent,
+    GamepadButtonEvent,
     InputEvent,
     KeyEvent,
     MouseButtonEvent,
@@ -14,11 +16,12 @@ from game.window import (
     QuitEvent,
     WheelEvent,
 )
+from game.play.gamepad import Gamepad
 from motiongraph.runtime.controller import KEYS
 
-#: One-shot actions by key.
+#: One-shot actions by key. ``back`` closes the help if it is open, else quits.
 ACTIONS = {
-    "escape": "quit",
+    "escape": "back",
     "p": "pause",
     "period": "step",
     "[": "slower",
@@ -27,7 +30,14 @@ ACTIONS = {
     "h": "help",
     "tab": "hud",
     "f": "follow",
+    "f11": "fullscreen",
     "f12": "screenshot",
+}
+#: One-shot actions by gamepad button (:data:`game.events.PAD_BUTTONS`).
+PAD_ACTIONS = {
+    "start": "pause",
+    "back": "help",
+    "y": "reset",
 }
 #: The game keys that steer; the steering frame is latched while the set held stays the same.
 ARROW_KEYS = frozenset({"up", "down", "left", "right"})
@@ -47,6 +57,8 @@ class InputState:
         self.pending_click: tuple[int, int] | None = None
         self._press: tuple[int, int] | None = None
         self._moves: list[tuple[str, tuple[float, ...]]] = []
+        #: the gamepads' sticks and buttons
+        self.pad = Gamepad()
 
     def handle(self, ev: InputEvent, window_size: tuple[int, int]) -> str | None:
         """Update from one window event; return a one-shot action name, if any."""
@@ -79,6 +91,13 @@ class InputState:
             return None
         if isinstance(ev, WheelEvent):
             self._moves.append(("zoom", (float(ev.steps),)))
+            return None
+        if isinstance(ev, GamepadAxisEvent | GamepadButtonEvent):
+            self.pad.handle(ev)
+            if isinstance(ev, GamepadButtonEvent) and ev.down:
+                if ev.button == self.pad.params.jump_button:
+                    self.tapped.add("space")
+                return PAD_ACTIONS.get(ev.button)
         return None
 
     def camera_moves(self) -> list[tuple[str, tuple[float, ...]]]:
@@ -94,3 +113,10 @@ class InputState:
         keys = frozenset(self.held.union(self.tapped).intersection(KEYS))
         self.tapped.clear()
         return keys
+
+    def held_names(self) -> list[str]:
+        """What the player holds, for the HUD's held-key indicator: keys (capitalised, in
+        a fixed order), mouse drags and the gamepad."""
+        order = {k: i for i, k in enumerate(("shift", "up", "down", "left", "right", "space"))}
+        keys = sorted(self.held, key=lambda k: (order.get(k, 99), k))
+        return [k.capitalize() for k in keys] + self.pad.held_names()

@@ -29,12 +29,25 @@ import os
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from game.events import (  # noqa: F401  (re-exported: the window's event vocabulary)
+    KEY_NAMES,
+    EventTranslator,
+    FileDropEvent,
+    GamepadAxisEvent,
+    GamepadButtonEvent,
+    InputEvent,
+    KeyEvent,
+    MouseButtonEvent,
+    MouseMotionEvent,
+    QuitEvent,
+    ResizeEvent,
+    WheelEvent,
+)
 from motiongraph.core.errors import MotionGraphError
 
 log = logging.getLogger(__name__)
@@ -62,107 +75,12 @@ class DisplayUnavailable(MotionGraphError):
         return DisplayUnavailable(self.reason, hint)
 
 
-# --------------------------------------------------------------------------- events
-@dataclass(frozen=True)
-class KeyEvent:
-    """A key went down or up. ``key`` is a name from :data:`KEY_NAMES`."""
-
-    key: str
-    down: bool
-
-
-@dataclass(frozen=True)
-class MouseButtonEvent:
-    """A mouse button went down or up at ``pos`` (pixels, origin top-left).
-
-    ``button`` is ``'left'``, ``'middle'`` or ``'right'``.
-    """
-
-    button: str
-    down: bool
-    pos: tuple[int, int]
-
-
-@dataclass(frozen=True)
-class MouseMotionEvent:
-    """The mouse moved to ``pos`` by ``rel`` pixels (y down) with ``buttons`` held."""
-
-    pos: tuple[int, int]
-    rel: tuple[int, int]
-    buttons: frozenset[str]
-
-
-@dataclass(frozen=True)
-class WheelEvent:
-    """Mouse wheel turned by ``steps`` notches; positive is away from the user (zoom in)."""
-
-    steps: float
-
-
-@dataclass(frozen=True)
-class ResizeEvent:
-    """The drawable area is now ``size`` = (width, height) pixels."""
-
-    size: tuple[int, int]
-
-
-@dataclass(frozen=True)
-class QuitEvent:
-    """The user closed the window."""
-
-
-@dataclass(frozen=True)
-class FileDropEvent:
-    """A file was dropped on the window."""
-
-    path: str
-
-
-InputEvent = (KeyEvent | MouseButtonEvent | MouseMotionEvent | WheelEvent | ResizeEvent
-              | QuitEvent | FileDropEvent)
-
-#: Every key name :class:`KeyEvent` can carry. Left and right modifiers share one name.
-KEY_NAMES: tuple[str, ...] = (
-    "up", "down", "left", "right", "shift", "ctrl", "alt", "space", "return", "escape",
-    "tab", "backspace", "delete", "insert", "home", "end", "pageup", "pagedown",
-    "period", "comma", "slash", "minus", "equals", "plus", "[", "]",
-    *(chr(c) for c in range(ord("a"), ord("z") + 1)),
-    *(str(d) for d in range(10)),
-    *(f"f{i}" for i in range(1, 13)),
-)
-
-_MOUSE_BUTTONS = {1: "left", 2: "middle", 3: "right"}
-
 #: GL_RENDERER substrings of CPU rasterisers, where ``samples="auto"`` turns MSAA off.
 SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "software rasterizer")
 #: Times SDL's video driver is started before a silent fallback is reported.
 DISPLAY_ATTEMPTS = 3
 #: Pause between those attempts, seconds.
 DISPLAY_RETRY_S = 0.2
-
-
-def _key_table(pg: Any) -> dict[int, str]:
-    """pygame key code -> name in :data:`KEY_NAMES`."""
-    table = {
-        pg.K_UP: "up", pg.K_DOWN: "down", pg.K_LEFT: "left", pg.K_RIGHT: "right",
-        pg.K_LSHIFT: "shift", pg.K_RSHIFT: "shift", pg.K_LCTRL: "ctrl", pg.K_RCTRL: "ctrl",
-        pg.K_LALT: "alt", pg.K_RALT: "alt", pg.K_SPACE: "space", pg.K_RETURN: "return",
-        pg.K_KP_ENTER: "return", pg.K_ESCAPE: "escape", pg.K_TAB: "tab",
-        pg.K_BACKSPACE: "backspace", pg.K_DELETE: "delete", pg.K_INSERT: "insert",
-        pg.K_HOME: "home", pg.K_END: "end", pg.K_PAGEUP: "pageup", pg.K_PAGEDOWN: "pagedown",
-        pg.K_PERIOD: "period", pg.K_KP_PERIOD: "period", pg.K_COMMA: "comma",
-        pg.K_SLASH: "slash", pg.K_MINUS: "minus", pg.K_KP_MINUS: "minus",
-        pg.K_EQUALS: "equals", pg.K_PLUS: "plus", pg.K_KP_PLUS: "plus",
-        pg.K_LEFTBRACKET: "[", pg.K_RIGHTBRACKET: "]",
-    }
-    for c in range(ord("a"), ord("z") + 1):
-        table[getattr(pg, f"K_{chr(c)}")] = chr(c)
-    for d in range(10):
-        table[getattr(pg, f"K_{d}")] = str(d)
-        table[getattr(pg, f"K_KP{d}")] = str(d)
-    for i in range(1, 13):
-        table[getattr(pg, f"K_F{i}")] = f"f{i}"
-    return table
 
 
 # --------------------------------------------------------------------------- platform
@@ -345,9 +263,10 @@ class Window:
             self._check_gl()
             self.samples = int(GL.glGetIntegerv(GL.GL_SAMPLES))
         pygame.display.set_caption(title)
-        self._keys = _key_table(pygame)
-        self._held: set[str] = set()
         self._size = tuple(int(v) for v in pygame.display.get_window_size())
+        self._events = EventTranslator(pygame)
+        self._events.set_size(self._size)
+        pygame.joystick.init()  # pads connected now and later arrive as JOYDEVICEADDED
         self._closed = False
         log.info("window %dx%d driver=%s offscreen=%s samples=%d", *self._size,
                  pygame.display.get_driver(), self.offscreen, self.samples)
@@ -436,7 +355,7 @@ class Window:
     @property
     def keys_held(self) -> frozenset[str]:
         """Key names currently held down (cleared when the window loses focus)."""
-        return frozenset(self._held)
+        return frozenset(self._events.held)
 
     def set_title(self, title: str) -> None:
         """Change the window caption."""
@@ -444,56 +363,47 @@ class Window:
 
     # ----------------------------------------------------------------- events
     def poll_events(self) -> list[InputEvent]:
-        """Drain pygame's queue into normalised events, in order.
+        """Drain pygame's queue into normalised events, in order (see :mod:`game.events`).
 
         Unknown keys and mouse buttons beyond the first three are dropped. Losing focus
         releases every held key (a :class:`KeyEvent` up each), so steering never sticks after
         an alt-tab. Several resize notifications for one change yield one :class:`ResizeEvent`.
+        Gamepads are opened as they connect.
 
         Returns
         -------
         list of InputEvent
         """
-        pg = self._pg
         out: list[InputEvent] = []
-        for e in pg.event.get():
-            t = e.type
-            if t == pg.QUIT:
-                out.append(QuitEvent())
-            elif t in (pg.KEYDOWN, pg.KEYUP):
-                name = self._keys.get(e.key)
-                if name is None:
-                    continue
-                down = t == pg.KEYDOWN
-                (self._held.add if down else self._held.discard)(name)
-                out.append(KeyEvent(name, down))
-            elif t in (pg.MOUSEBUTTONDOWN, pg.MOUSEBUTTONUP):
-                button = _MOUSE_BUTTONS.get(e.button)  # 4/5 are legacy wheel events
-                if button is not None:
-                    out.append(MouseButtonEvent(button, t == pg.MOUSEBUTTONDOWN,
-                                                (int(e.pos[0]), int(e.pos[1]))))
-            elif t == pg.MOUSEMOTION:
-                held = frozenset(name for i, name in enumerate(("left", "middle", "right"))
-                                 if e.buttons[i])
-                out.append(MouseMotionEvent((int(e.pos[0]), int(e.pos[1])),
-                                            (int(e.rel[0]), int(e.rel[1])), held))
-            elif t == pg.MOUSEWHEEL:
-                steps = float(getattr(e, "precise_y", e.y))
-                if getattr(e, "flipped", False):
-                    steps = -steps
-                if steps:
-                    out.append(WheelEvent(steps))
-            elif t in (pg.VIDEORESIZE, pg.WINDOWRESIZED, pg.WINDOWSIZECHANGED):
-                size = tuple(int(v) for v in pg.display.get_window_size())
-                if size != self._size and size[0] > 0 and size[1] > 0:
-                    self._size = size
-                    out.append(ResizeEvent(size))
-            elif t == pg.WINDOWFOCUSLOST:
-                out.extend(KeyEvent(name, False) for name in sorted(self._held))
-                self._held.clear()
-            elif t == pg.DROPFILE:
-                out.append(FileDropEvent(str(e.file)))
+        for e in self._pg.event.get():
+            out.extend(self._events.translate(e))
+        self._size = self._events.size
         return out
+
+    @property
+    def fullscreen(self) -> bool:
+        """Whether the window covers the screen."""
+        return bool(self._pg.display.get_surface().get_flags() & self._pg.FULLSCREEN)
+
+    def toggle_fullscreen(self) -> bool:
+        """Switch between fullscreen and a window, keeping the GL context (F11).
+
+        The drawable size changes: a :class:`ResizeEvent` follows on the next
+        :meth:`poll_events`. Offscreen surfaces cannot go fullscreen and stay as they are.
+
+        Returns
+        -------
+        bool
+            Whether the window is fullscreen now.
+        """
+        if self.offscreen:
+            return False
+        pg = self._pg
+        try:
+            pg.display.toggle_fullscreen()
+        except pg.error as exc:
+            log.warning("fullscreen could not be toggled: %s", exc)
+        return self.fullscreen
 
     # ----------------------------------------------------------------- output
     def swap(self) -> None:

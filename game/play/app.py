@@ -23,14 +23,18 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from game.input import InputState
+from game.play import status
 from game.play.frames import FrameTimer
 from game.play.live import LiveInput, ScriptRecorder
+from game.play.video import VideoWriter
 from game.render.camera import FollowCamera, camera_record
 from game.render.figure import bone_radii
 from game.render.hud import Hud
+from game.render.legend import scene_legend
 from game.render.renderer import Renderer, Scene
 from game.window import FileDropEvent, Window
 from motiongraph.core.atomic import atomic_write_text
+from motiongraph.core.errors import MotionGraphError
 from motiongraph.mocap.save import save_motion
 from motiongraph.runtime.controller import Command, ControllerParams
 from motiongraph.runtime.graph import MotionGraph
@@ -45,6 +49,8 @@ log = logging.getLogger(__name__)
 
 #: Root positions drawn as the trail on the floor (4 s at 60 Hz).
 TRAIL_TICKS = 240
+#: Wall seconds between updates of the status lines.
+STATUS_S = 0.1
 #: Time-scale limits of the [ and ] keys.
 MIN_TIME_SCALE, MAX_TIME_SCALE = 0.125, 4.0
 
@@ -59,11 +65,21 @@ HELP = [
     ("F", "camera follow / free"),
     ("P / .", "pause / step one frame"),
     ("[ / ]", "slower / faster time"),
-    ("R", "reset"),
+    ("R", "reset the character and the camera"),
     ("Tab", "toggle the HUD"),
-    ("H", "this help"),
+    ("H", "this help (the game waits)"),
+    ("F11", "fullscreen"),
     ("F12", "screenshot"),
-    ("Esc", "quit"),
+    ("Esc", "close the help, or quit"),
+    ("Drop a file", "play that graph"),
+]
+#: The gamepad's part of the help (see game.play.gamepad).
+PAD_HELP = [
+    ("Left stick", "steer any way; tilt far to run"),
+    ("A / cross", "jump"),
+    ("Right stick", "orbit the camera"),
+    ("RB / R1", "run"),
+    ("Start / Back / Y", "pause / help / reset"),
 ]
 
 
@@ -95,6 +111,16 @@ class GameApp:
     stats_path : str, optional
         Write frame-time statistics (JSON) on exit.
     params : ControllerParams, optional
+    video : (path, ffmpeg program), optional
+        Write the frames shown to this video file with this ffmpeg
+        (:mod:`game.play.video`; ``--record-video``).
+    bindings : sequence of (key, description), optional
+        Extra key bindings listed in the help's "Actions" section.
+
+    Notes
+    -----
+    :meth:`run` is :meth:`open`, :meth:`frame` until it returns False, then :meth:`close`;
+    a test can call them itself and post window events between frames.
     """
 
     def __init__(
@@ -113,6 +139,8 @@ class GameApp:
         clock: Callable[[], float] = time.perf_counter,
         stats_path: str | None = None,
         params: ControllerParams | None = None,
+        video: tuple[str, str] | None = None,
+        bindings: list[tuple[str, str]] | None = None,
     ) -> None:
         self.graph = graph
         self.size = size
@@ -128,45 +156,82 @@ class GameApp:
         self.clock = clock
         self.stats_path = stats_path
         self.params = params if params is not None else ControllerParams()
+        self.video_target = video
+        self.bindings = list(bindings or [])
+        self._set_graph(graph)
+
+    def _set_graph(self, graph: MotionGraph) -> None:
+        self.graph = graph
         self.parents = graph.skeleton.parents
         self.radii = bone_radii(graph.skeleton)
 
     def run(self) -> int:
         """Open the window and play until Esc, the window closes or the duration ends."""
+        self.open()
+        try:
+            while self.frame():
+                pass
+        finally:
+            self.close()
+        return 0
+
+    def open(self) -> None:
+        """Open the window, set up drawing and start the session."""
         self.window = Window(size=self.size, fullscreen=self.fullscreen, offscreen=self.offscreen,
                              title="motiongraph — arrows steer, click to go, H for help")
+        self.video: VideoWriter | None = None
+        self.sim: Simulation | None = None
         try:
             self.renderer = Renderer()
             self.renderer.init_gl()
             self.renderer.resize(*self.window.size)
             self.hud = Hud()
             self.hud.init_gl()
-            self.hud.set_help(HELP)
+            self.hud.set_help(HELP, [("Gamepad", PAD_HELP), ("On screen", scene_legend())],
+                              footer="The game waits while this help is open. "
+                                     "H or Esc closes it.")
+            self.hud.set_bindings(self.bindings)
             self.camera = FollowCamera()
-            return self._loop()
-        finally:
-            self.window.close()
+            self._start()
+            if self.video_target is not None:
+                self.video = VideoWriter(self.video_target[0], self.window.size,
+                                         self.video_target[1])
+        except BaseException:
+            self.close()
+            raise
 
     # -- the loop --------------------------------------------------------------------------
-    def _loop(self) -> int:
-        self._start()
+    def frame(self) -> bool:
+        """Play one frame: events, camera, ticks, drawing, saving, swap. False when the game
+        is over (the player quit or the duration was reached)."""
+        frame_dt = self.frames.start_frame(self.sim.time)
+        if not self._handle_events():
+            return False
+        self._move_camera_by_input(frame_dt)
+        self._simulate(frame_dt)
+        positions = self._follow(frame_dt)
+        self._render(positions, frame_dt)
+        self.frames.end_frame()
+        self._save_frame(positions)
+        self.window.swap()
+        return self.duration is None or self.sim.time < self.duration
+
+    def close(self) -> None:
+        """Finish the session's outputs and close the window (safe to call twice)."""
         try:
-            while True:
-                frame_dt = self.frames.start_frame(self.sim.time)
-                if not self._handle_events():
-                    return 0
-                self._move_camera_by_input()
-                self._simulate(frame_dt)
-                positions = self._follow(frame_dt)
-                self._render(positions)
-                self.frames.end_frame()
-                self._save_frame(positions)
-                self.window.swap()
-                if self.duration is not None and self.sim.time >= self.duration:
-                    return 0
+            if self.sim is not None:
+                self.sim.close()
+                try:
+                    self._finish()
+                finally:
+                    self.sim = None
         finally:
-            self.sim.close()
-            self._finish()
+            try:
+                if self.video is not None:
+                    self.video.close()
+            finally:
+                self.video = None
+                self.window.close()
 
     def _start(self) -> None:
         """Set up the session: input, simulation, frame timer and the view of the character."""
@@ -187,6 +252,10 @@ class GameApp:
                              if self.script is not None and self.script.camera_heading is not None
                              else None)
         self.steps = FixedStep()
+        self.messages = status.Messages()
+        self.tint = status.TransitionTint()
+        self.search = status.SearchTimes()
+        self._status_at = -math.inf
         self.paused = False
         self.step_once = False
         self.time_scale = 1.0
@@ -202,14 +271,16 @@ class GameApp:
             "help": self.hud.toggle_help,
             "hud": self.hud.toggle,
             "follow": self.camera.toggle_follow,
+            "fullscreen": self.window.toggle_fullscreen,
             "screenshot": self._screenshot,
         }
         self._look_at_new_character()
 
     def _look_at_new_character(self) -> None:
-        """Put the camera behind the character and clear its trail (at start and on reset)."""
+        """Put the camera behind the character in its first framing (follow mode, default
+        pitch and zoom) and clear its trail: at the start, on reset and on a new graph."""
         pose = self.sim.controller.pose
-        self.camera.snap(pose.root, pose.heading)
+        self.camera.reset(pose.root, pose.heading)
         self.trail: deque[np.ndarray] = deque(maxlen=TRAIL_TICKS)
 
     # -- events ----------------------------------------------------------------------------
@@ -219,11 +290,39 @@ class GameApp:
             action = self.inputs.handle(ev, self.window.size)
             if action == "quit":
                 return False
+            if action == "back":  # Esc: out of the help first, then out of the game
+                if not self.hud.show_help:
+                    return False
+                action = "help"
             if isinstance(ev, FileDropEvent):
-                log.info("dropped file ignored by mgplay: %s", ev.path)
+                self._load_dropped(ev.path)
             if action in self.actions:
                 self.actions[action]()
         return True
+
+    def _load_dropped(self, path: str) -> None:
+        """Play the graph in a file dropped on the window; say on screen why not if it
+        cannot be (the game goes on with the graph it has)."""
+        name = Path(path).name
+        if self.script is not None or self.save_script_path or self.record_path:
+            self._say(f"{name} not loaded: a scripted, saved or recorded run keeps its graph")
+            return
+        try:
+            graph = MotionGraph.load(path)
+        except (MotionGraphError, OSError, ValueError) as exc:
+            reason = " ".join(str(exc).split()).removeprefix(f"{path}: ")
+            self._say(f"cannot play {name}: {reason[:160]}")
+            return
+        self._set_graph(graph)
+        self.sim.graph = graph
+        self.sim.reset()
+        self._look_at_new_character()
+        self._say(f"playing {name} (motions: {', '.join(graph.labels)})")
+
+    def _say(self, text: str) -> None:
+        """Show a message on screen for a few seconds (and in the terminal)."""
+        log.warning("%s", text)
+        self.messages.add(text, self.clock())
 
     def _toggle_pause(self) -> None:
         self.paused = not self.paused
@@ -244,10 +343,17 @@ class GameApp:
         log.warning("saved screenshot %s", name)
 
     # -- camera ----------------------------------------------------------------------------
-    def _move_camera_by_input(self) -> None:
-        """Orbit, pan and zoom as the mouse asked since the last frame."""
+    def _move_camera_by_input(self, frame_dt: float) -> None:
+        """Orbit, pan and zoom as the mouse asked since the last frame, and orbit by the
+        gamepad's right stick over ``frame_dt`` seconds."""
+        following = self.camera.follow
         for kind, value in self.inputs.camera_moves():
             getattr(self.camera, kind)(*value)
+        orbit = self.inputs.pad.orbit_pixels(frame_dt, self.camera.params.orbit_speed)
+        if orbit is not None:
+            self.camera.orbit(*orbit)
+        if following and not self.camera.follow:
+            self._say("free camera: it stays where you panned it (F follows again)")
 
     def _pick_floor(self, px: int, py: int) -> tuple[float, float] | None:
         w, h = self.window.size
@@ -264,9 +370,9 @@ class GameApp:
     def _follow(self, frame_dt: float) -> np.ndarray:
         """The joint positions to draw, (J, 3) metres, and the camera moved after them."""
         # paused: draw exactly the last tick's pose (what the log's last line holds)
-        alpha = 1.0 if self.paused else self.steps.alpha
+        alpha = 1.0 if self.waiting else self.steps.alpha
         positions = self.sim.interpolated_positions(alpha)
-        if not self.paused:
+        if not self.waiting:
             self.camera.update(frame_dt, positions[0], self.sim.controller.pose.heading)
         return positions
 
@@ -274,17 +380,23 @@ class GameApp:
     def _simulate(self, frame_dt: float) -> None:
         """Run the ticks due after ``frame_dt`` seconds of wall time (scaled, or one tick
         when stepping while paused)."""
-        if not self.paused or self.step_once:
-            self.steps.add(DT if (self.paused and self.step_once) else frame_dt * self.time_scale)
+        if not self.waiting or self.step_once:
+            self.steps.add(DT if (self.waiting and self.step_once) else frame_dt * self.time_scale)
         self.step_once = False
         for _ in self.steps.due():
             heading = self._camera_heading()
             pose = self.sim.tick(heading, partial(self._log_extras, heading))
             messages = self.sim.controller.messages
             for m in messages:
-                log.warning("%s", m)
+                self._say(m)
             messages.clear()
+            self.search.update(self.sim.time, self.sim.controller.search_ms)
             self.trail.append(pose.root.copy())
+
+    @property
+    def waiting(self) -> bool:
+        """Whether the simulation stands still: paused, or the help is open."""
+        return self.paused or self.hud.show_help
 
     def _log_extras(self, heading: float, record: dict, command: Command, pose: Pose) -> None:
         """Add the camera offered this tick, its matrices, the joints and the click to a log
@@ -296,12 +408,14 @@ class GameApp:
             record["click"] = [round(float(v), 6) for v in command.click]
 
     # -- rendering -------------------------------------------------------------------------
-    def _render(self, positions: np.ndarray) -> None:
+    def _render(self, positions: np.ndarray, frame_dt: float) -> None:
         w, h = self.window.size
         self.renderer.resize(w, h)
         ctl = self.sim.controller
         rec = ctl.log_record()
         target = ctl.target
+        tint = self.tint.update(0.0 if self.waiting else frame_dt * self.time_scale,
+                                rec["in_transition"], ctl.standing)
         scene = Scene(
             positions=positions,
             parents=self.parents,
@@ -309,27 +423,33 @@ class GameApp:
             trail=np.array(self.trail) if len(self.trail) > 1 else None,
             target=target,
             path=ctl.planned_path(),
-            in_transition=rec["in_transition"],
+            in_transition=tint,
             time=self.sim.time,
         )
         self.renderer.render(self.camera, scene)
-        lines = [
-            self.frames.hud_line(),
-            f"gait {rec['gait']}   speed {rec['speed']:.2f} m/s",
-            f"clip {rec['clip']} frame {rec['frame']:.0f}"
-            + ("   [transition]" if rec["in_transition"] else ""),
-            f"search {rec['search_ms']:.2f} ms",
-        ]
-        if target is not None:
-            d = math.hypot(target[0] - positions[0][0], target[1] - positions[0][2])
-            lines.append(f"target {d:.2f} m away")
-        lines.append(f"actions: {', '.join(ctl.actions)}   H: help")
-        self.hud.set_lines(lines)
+        distance = (None if target is None else
+                    math.hypot(target[0] - positions[0][0], target[1] - positions[0][2]))
+        now = self.clock()
+        if now - self._status_at >= STATUS_S or self.waiting:
+            # text re-rendered at most 10 times a second, not at every frame
+            self._status_at = now
+            self.hud.set_lines(status.status_lines(
+                self.frames.hud_line(), rec, self.search.line(self.sim.time),
+                self.camera.follow, distance, ctl.actions))
+        self.hud.set_badges(status.badges(self.paused, self.hud.show_help, self.time_scale,
+                                          self.camera.follow))
+        self.hud.set_messages(self.messages.current(now))
+        self.hud.set_keys(self.inputs.held_names())
         self.hud.draw(w, h)
 
     # -- screenshots and the end -----------------------------------------------------------
     def _save_frame(self, positions: np.ndarray) -> None:
-        """Every ``screenshot_every`` frames: a PNG and a sidecar with the camera and joints."""
+        """The video's frames due, and every ``screenshot_every`` frames a PNG and a sidecar
+        with the camera and joints."""
+        if self.video is not None:
+            copies = self.video.frames_due(self.sim.time)
+            if copies:
+                self.video.write(self.window.read_pixels(), copies)
         n = self.frames.frames
         if not (self.screenshot_every and n % self.screenshot_every == 0):
             return

@@ -9,6 +9,9 @@ from game.input import ARROW_KEYS, InputState
 from motiongraph.runtime.controller import Command
 from motiongraph.sim.script import Event, Script
 
+#: The steering state of a tilted left stick (as opposed to a set of arrow keys held).
+STICK = frozenset({"stick"})
+
 
 class ScriptRecorder:
     """Writes down a live run's commands as script events, so that the replay is exact.
@@ -103,7 +106,9 @@ class LiveInput:
 
     def command(self, t: float, camera_heading: float) -> Command:
         """The game keys, the click since the last tick, and the steering frame: while arrows
-        are held, ``camera_heading`` (radians) as it was when they were pressed."""
+        are held, ``camera_heading`` (radians) as it was when they were pressed. With no
+        arrow held, a tilted gamepad stick holds Up (and Shift when tilted far) in that
+        frame turned by the stick's angle (see :mod:`game.play.gamepad`)."""
         click = None
         if self.inputs.pending_click is not None:
             click = self.pick_floor(*self.inputs.pending_click)
@@ -112,10 +117,21 @@ class LiveInput:
             click = self.recorder.exact_click(click)
         keys = self.inputs.game_keys()
         arrows = keys & ARROW_KEYS
-        if arrows != self._arrows:
-            self._arrows = arrows
+        pad = self.inputs.pad
+        stick = None if arrows else pad.steering()
+        if not arrows:
+            keys = keys | pad.game_keys()
+        # what steers: the arrows held, or the stick (the frame is latched when it changes)
+        steering = arrows if stick is None else STICK
+        if steering != self._arrows:
+            self._arrows = steering
             self._frame = camera_heading
-        command = Command(keys, click, self._frame if arrows else camera_heading)
+        heading = self._frame if steering else camera_heading
+        if stick is not None:
+            heading += stick[0]  # Up in a frame turned as the stick is: any direction
+            if self.recorder is not None:
+                heading = self.recorder.exact_heading(heading)
+        command = Command(keys, click, heading)
         if self.recorder is not None:
             self.recorder.record(t, command)
         return command

@@ -99,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
                    default=0, metavar="N",
                    help="save every N-th rendered frame as PNG into --out")
     p.add_argument("--out", default="frames", help="folder for --screenshot-every")
+    p.add_argument("--record-video", metavar="OUT.mp4",
+                   help="write the frames shown to a video (.mp4, .mkv or .mov) at 60 fps of "
+                        "game time; needs ffmpeg on PATH")
     p.add_argument("--rebuild", action="store_true", help="rebuild the cached default graph")
     p.add_argument("--stats", help="write frame-time statistics (JSON) on exit")
     p.add_argument("--no-footlock", action="store_true", help="turn off foot locking")
@@ -125,13 +128,19 @@ def resolve_graph(arg: str | None, rebuild: bool = False) -> MotionGraph:
     return MotionGraph.load(path)
 
 
-def check_outputs(args: argparse.Namespace) -> None:
+def check_outputs(args: argparse.Namespace) -> str | None:
     """Refuse, before the run, every output the run could not write.
+
+    Returns
+    -------
+    str or None
+        The ffmpeg program for ``--record-video`` (None without it).
 
     Raises
     ------
     MotionGraphError
-        One line naming the option and the path.
+        One line naming the option and the path (or, for ``--record-video``, what to
+        install).
     """
     for option in ("log", "save_script", "stats"):
         path = getattr(args, option)
@@ -147,13 +156,21 @@ def check_outputs(args: argparse.Namespace) -> None:
             check_output_path(record.with_suffix(".asf"), "--record (its .asf)")
     if args.screenshot_every:
         check_output_folder(args.out, "--out")
+    if args.record_video:
+        if args.headless:
+            raise MotionGraphError("--record-video needs a window (leave out --headless; "
+                                   "--offscreen records with no display)")
+        from game.play.video import check_video_output
+
+        return check_video_output(args.record_video)
+    return None
 
 
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
     if args.headless and not args.script:
         raise MotionGraphError("--headless needs --script run.json (the input to play)")
-    check_outputs(args)
+    ffmpeg = check_outputs(args)
     script = None
     if args.script:
         from motiongraph.sim.script import load_script
@@ -173,7 +190,8 @@ def _main(argv: Sequence[str] | None) -> int:
                   script=script, duration=args.duration, log_path=args.log,
                   record_path=args.record, save_script=args.save_script,
                   screenshot_every=args.screenshot_every, out_dir=args.out,
-                  stats_path=args.stats, params=params)
+                  stats_path=args.stats, params=params,
+                  video=(args.record_video, ffmpeg) if ffmpeg else None)
     return app.run()
 
 

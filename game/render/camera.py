@@ -332,11 +332,15 @@ class FollowCamera(Lens):
 
 
 def camera_record(camera: FollowCamera, size: tuple[int, int]) -> dict:
-    """The camera as the log records it: view and projection matrices and the window size,
-    so that a test can project joints to pixels and cast click rays independently."""
+    """The camera as the log records it: yaw and pitch (degrees), zoom goal (metres), follow
+    or free, view and projection matrices and the window size, so that a test can project
+    joints to pixels and cast click rays independently."""
     w, h = size
     return {
         "camera_yaw": round(math.degrees(camera.yaw), 4),
+        "camera_pitch": round(math.degrees(camera.pitch), 4),
+        "camera_distance": round(camera.distance_goal, 4),
+        "camera_follow": camera.follow,
         "view": np.round(camera.view_matrix(), 6).ravel().tolist(),
         "proj": np.round(camera.projection_matrix(w / max(h, 1)), 6).ravel().tolist(),
         "size": [int(w), int(h)],

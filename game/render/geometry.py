@@ -65,10 +65,11 @@ def figure_instances(scene: Scene, positions: np.ndarray,
         bone_col = np.broadcast_to(_rgb(p.character), (j, 3))
         joint_col = np.broadcast_to(_rgb(p.joint), (j, 3))
     glow = 0.0
-    if scene.in_transition:
-        bone_col = 0.5 * bone_col + 0.5 * _rgb(p.transition)
-        joint_col = 0.5 * joint_col + 0.5 * _rgb(p.transition)
-        glow = 0.1
+    tint = 0.5 * min(1.0, max(0.0, float(scene.in_transition)))  # a bool or a fade in [0, 1]
+    if tint > 0.0:
+        bone_col = (1.0 - tint) * bone_col + tint * _rgb(p.transition)
+        joint_col = (1.0 - tint) * joint_col + tint * _rgb(p.transition)
+        glow = 0.2 * tint
     radii = (np.full(j, float(scene.bone_radius)) if scene.bone_radii is None
              else np.asarray(scene.bone_radii, dtype=np.float64))
     joint_r = (scene.joint_radius if scene.joint_radius is not None

@@ -1,9 +1,14 @@
 """Heads-up display: text panels rendered with pygame.font and drawn as textured quads.
 
-Two panels: the status lines in a corner (:meth:`Hud.set_lines`) and a centred help overlay
-listing the keys (:meth:`Hud.set_help`, shown with :meth:`Hud.toggle_help`). Each panel is
-rasterised into an RGBA texture only when its text changes, so an unchanged HUD costs one
-textured quad per frame.
+Panels: the status lines in a corner (:meth:`Hud.set_lines`); amber badges at the top centre
+for states that are not normal play, such as pause, slow time or a free camera
+(:meth:`Hud.set_badges`); messages for the player at the bottom centre
+(:meth:`Hud.set_messages`); the keys held, as key caps at the bottom left
+(:meth:`Hud.set_keys`); and a centred help overlay (:meth:`Hud.set_help`, with extra
+sections such as a colour legend and :meth:`Hud.set_bindings`, shown with
+:meth:`Hud.toggle_help`). The surfaces are drawn by :mod:`game.render.panels`. Each panel is
+rasterised into an RGBA texture only when its content changes, so an unchanged HUD costs one
+textured quad per panel per frame.
 
 Only ``pygame.font`` and ``pygame.image``/``Surface`` are used here (no display or event
 access), and OpenGL is imported lazily through :func:`game.render.glsl.gl`. The quad
@@ -20,7 +25,9 @@ from typing import Any
 
 import numpy as np
 
+from game.render import panels
 from game.render.glsl import RendererError, gl, load_program, uniform_locations
+from game.render.panels import HelpKey, HelpSection
 
 log = logging.getLogger(__name__)
 
@@ -74,9 +81,16 @@ class Hud:
         self.show_help = False
         self.upload_count = 0
         self._lines: tuple[str, ...] = ()
-        self._help: tuple[tuple[str, str], ...] = ()
-        self._status = _Panel()
-        self._help_panel = _Panel()
+        self._help: tuple[tuple[HelpKey, str], ...] = ()
+        self._sections: tuple[HelpSection, ...] = ()
+        self._bindings: tuple[tuple[str, str], ...] = ()
+        self._bindings_title = "Actions"
+        self._footer = ""
+        self._badges: tuple[str, ...] = ()
+        self._messages: tuple[str, ...] = ()
+        self._keys: tuple[str, ...] = ()
+        self._panels = {name: _Panel() for name in
+                        ("status", "help", "badges", "messages", "keys")}
         self._ready = False
 
     # ----------------------------------------------------------------- content
@@ -84,18 +98,55 @@ class Hud:
         """Set the status lines (cheap when they equal the current ones)."""
         self._lines = tuple(str(s) for s in lines)
 
-    def set_help(self, entries: Sequence[tuple[str, str] | str]) -> None:
-        """Set the help overlay entries.
+    def set_help(self, entries: Sequence[tuple[str, str] | str],
+                 sections: Sequence[HelpSection] = (), footer: str = "") -> None:
+        """Set the help overlay: the keys, further sections in a second column, a footer.
 
         Parameters
         ----------
         entries : sequence of (key, description) pairs or plain strings
             E.g. ``[("arrows", "steer"), ("click", "walk to a point"), ("h", "help")]``.
+        sections : sequence of (title, entries)
+            Drawn beside the keys. An entry's key may be an sRGB colour (r, g, b) in [0, 1],
+            drawn as a swatch: a legend of the scene's colours.
+        footer : str
+            One line under the columns (e.g. how to close the help).
         """
         out = []
         for e in entries:
             out.append((str(e[0]), str(e[1])) if isinstance(e, tuple) else ("", str(e)))
         self._help = tuple(out)
+        self._sections = tuple((str(t), tuple((k, str(d)) for k, d in rows))
+                               for t, rows in sections)
+        self._footer = str(footer)
+
+    def set_bindings(self, entries: Sequence[tuple[str, str]], title: str = "Actions") -> None:
+        """Extra key bindings (key, description), shown in the help under ``title`` after
+        the other sections (an empty list removes the section)."""
+        self._bindings = tuple((str(k), str(d)) for k, d in entries)
+        self._bindings_title = str(title)
+
+    def set_badges(self, badges: Sequence[str]) -> None:
+        """The state badges at the top centre (empty: none)."""
+        self._badges = tuple(str(b) for b in badges)
+
+    def set_messages(self, messages: Sequence[str]) -> None:
+        """The messages at the bottom centre, one per line (empty: none)."""
+        self._messages = tuple(str(m) for m in messages)
+
+    def set_keys(self, names: Sequence[str]) -> None:
+        """The held-key indicator at the bottom left (empty: none)."""
+        self._keys = tuple(str(n) for n in names)
+
+    def help_columns(self) -> list[list[HelpSection]]:
+        """The help's columns as drawn: the keys, then the other sections and the bindings."""
+        columns: list[list[HelpSection]] = [[("Keys and mouse", self._help)]]
+        extra = list(self._sections)
+        if self._bindings:
+            extra.append((self._bindings_title, self._bindings))
+        if extra:
+            columns.append(extra)
+        return columns
 
     def toggle(self) -> bool:
         """Show or hide the status panel; returns the new visibility."""
@@ -131,7 +182,7 @@ class Hud:
         if not self._ready:
             return
         g = gl()
-        for panel in (self._status, self._help_panel):
+        for panel in self._panels.values():
             if panel.texture is not None:
                 g.glDeleteTextures([panel.texture])
                 panel.texture, panel.key = None, None
@@ -163,44 +214,13 @@ class Hud:
             panel.size = (w, h)
         self.upload_count += 1
 
-    def _status_surface(self) -> Any:
-        pg = self._pygame
-        lines = self._lines or ("",)
-        rendered = [self._font.render(s, True, (240, 244, 250)) for s in lines]
-        shadows = [self._font.render(s, True, (0, 0, 0)) for s in lines]
-        pad = 10
-        line_h = self._font.get_linesize()
-        # Widths step in 24 px so the panel does not twitch (nor the texture reallocate)
-        # every time a digit in an fps counter changes.
-        w = -(-(max(r.get_width() for r in rendered) + 2 * pad) // 24) * 24
-        h = line_h * len(lines) + 2 * pad
-        surf = pg.Surface((w, h), pg.SRCALPHA)
-        pg.draw.rect(surf, (18, 24, 34, 165), surf.get_rect(), border_radius=8)
-        for i, (text, shadow) in enumerate(zip(rendered, shadows, strict=True)):
-            surf.blit(shadow, (pad + 1, pad + i * line_h + 1))
-            surf.blit(text, (pad, pad + i * line_h))
-        return surf
-
-    def _help_surface(self) -> Any:
-        pg = self._pygame
-        pad, gap = 22, 28
-        title = self._title_font.render("Controls", True, (255, 255, 255))
-        keys = [self._help_font.render(k, True, (255, 205, 120)) for k, _ in self._help]
-        descs = [self._help_font.render(d, True, (235, 240, 248)) for _, d in self._help]
-        line_h = self._help_font.get_linesize() + 4
-        key_w = max((k.get_width() for k in keys), default=0)
-        desc_w = max((d.get_width() for d in descs), default=0)
-        w = max(title.get_width(), key_w + gap + desc_w) + 2 * pad
-        h = 2 * pad + title.get_height() + 14 + line_h * len(keys)
-        surf = pg.Surface((w, h), pg.SRCALPHA)
-        pg.draw.rect(surf, (14, 18, 28, 215), surf.get_rect(), border_radius=12)
-        pg.draw.rect(surf, (255, 205, 120, 140), surf.get_rect(), width=2, border_radius=12)
-        surf.blit(title, ((w - title.get_width()) // 2, pad))
-        y0 = pad + title.get_height() + 14
-        for i, (k, d) in enumerate(zip(keys, descs, strict=True)):
-            surf.blit(k, (pad + key_w - k.get_width(), y0 + i * line_h))  # keys right-aligned
-            surf.blit(d, (pad + key_w + gap, y0 + i * line_h))
-        return surf
+    def _panel(self, name: str, content: tuple, build: Any) -> _Panel:
+        """The panel ``name`` with its texture up to date for ``content``."""
+        panel = self._panels[name]
+        if content != panel.key:
+            self._upload(panel, build())
+            panel.key = content
+        return panel
 
     def draw(self, width: int, height: int) -> None:
         """Draw the visible panels over the current frame.
@@ -212,7 +232,8 @@ class Hud:
         """
         if not self._ready:
             raise RendererError("Hud.draw called before init_gl()")
-        if not (self.visible and self._lines) and not self.show_help:
+        shown = self.visible and (self._lines or self._badges or self._messages or self._keys)
+        if not shown and not self.show_help:
             return
         g = gl()
         g.glDisable(g.GL_DEPTH_TEST)
@@ -225,28 +246,45 @@ class Hud:
         g.glUniform1i(self._u["u_tex"], 0)
         g.glActiveTexture(g.GL_TEXTURE0)
         g.glBindVertexArray(self._vao)
+        pg, m = self._pygame, self.margin
         if self.visible and self._lines:
-            key = ("status", self._lines)
-            if key != self._status.key:
-                self._upload(self._status, self._status_surface())
-                self._status.key = key
-            w, h = self._status.size
-            m = self.margin
+            p = self._panel("status", self._lines,
+                            lambda: panels.status_surface(pg, self._font, self._lines))
+            w, h = p.size
             x0 = m if self.corner.endswith("left") else width - m - w
             y0 = m if self.corner.startswith("top") else height - m - h
-            self._quad(x0, y0, w, h, self._status.texture)
+            self._quad(x0, y0, w, h, p.texture)
+        bottom = height - m
+        if self.visible and self._keys:
+            p = self._panel("keys", self._keys,
+                            lambda: panels.keys_surface(pg, self._font, self._keys))
+            w, h = p.size
+            self._quad(m, bottom - h, w, h, p.texture)
+            bottom -= h + m
+        if self.visible and self._messages:
+            room = max(width - 2 * m, 80)
+            p = self._panel("messages", (self._messages, room),
+                            lambda: panels.messages_surface(pg, self._help_font, self._messages,
+                                                            room))
+            w, h = p.size
+            self._quad((width - w) // 2, bottom - h, w, h, p.texture)
         if self.show_help:
             # Dim the scene so the help reads as a modal overlay.
             g.glUniform1f(self._u["u_textured"], 0.0)
             g.glUniform4f(self._u["u_colour"], 0.0, 0.0, 0.0, 0.45)
             g.glUniform4f(self._u["u_rect"], 0.0, 0.0, float(width), float(height))
             g.glDrawArrays(g.GL_TRIANGLE_STRIP, 0, 4)
-            key = ("help", self._help)
-            if key != self._help_panel.key:
-                self._upload(self._help_panel, self._help_surface())
-                self._help_panel.key = key
-            w, h = self._help_panel.size
-            self._quad((width - w) // 2, (height - h) // 2, w, h, self._help_panel.texture)
+            columns = self.help_columns()
+            p = self._panel("help", (tuple(map(tuple, columns)), self._footer),
+                            lambda: panels.help_surface(pg, self._title_font, self._help_font,
+                                                        columns, self._footer))
+            w, h = p.size
+            self._quad((width - w) // 2, max(0, (height - h) // 2), w, h, p.texture)
+        if self.visible and self._badges:  # over the help: the state stays readable
+            p = self._panel("badges", self._badges,
+                            lambda: panels.badges_surface(pg, self._help_font, self._badges))
+            w, h = p.size
+            self._quad((width - w) // 2, m, w, h, p.texture)
         g.glBindVertexArray(0)
         g.glUseProgram(0)
         g.glDisable(g.GL_BLEND)

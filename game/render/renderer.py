@@ -136,8 +136,9 @@ class Scene:
         Walk target (x, z) on the floor, metres: drawn as a pulsing ring and a flag.
     path : (P, 3) float or None
         Planned path polyline, metres, drawn dashed on the floor.
-    in_transition : bool
-        Tint the figure with ``RenderParams.transition`` (e.g. while blending between clips).
+    in_transition : bool or float
+        Tint the figure with ``RenderParams.transition`` (e.g. while blending between clips):
+        True, or how much in [0, 1] (1 = True), so that a tint can fade in and out.
     time : float
         Seconds, for the marker animation only (injected: the renderer reads no clock).
     figures : tuple of Scene
@@ -155,7 +156,7 @@ class Scene:
     trail: np.ndarray | None = None
     target: tuple[float, float] | None = None
     path: np.ndarray | None = None
-    in_transition: bool = False
+    in_transition: bool | float = False
     time: float = 0.0
     figures: tuple[Scene, ...] = ()
 
