@@ -430,7 +430,7 @@ class GameApp:
         distance = (None if target is None else
                     math.hypot(target[0] - positions[0][0], target[1] - positions[0][2]))
         now = self.clock()
-        if now - self._status_at >= STATUS_S or self.waiting:
+        if now - self._status_at >= STATUS_S:
             # text re-rendered at most 10 times a second, not at every frame
             self._status_at = now
             self.hud.set_lines(status.status_lines(

@@ -268,6 +268,12 @@ class Hud:
                                                             room))
             w, h = p.size
             self._quad((width - w) // 2, bottom - h, w, h, p.texture)
+        top = m  # the help goes under the badges
+        badges = None
+        if self.visible and self._badges:
+            badges = self._panel("badges", self._badges,
+                                 lambda: panels.badges_surface(pg, self._help_font, self._badges))
+            top += badges.size[1] + m
         if self.show_help:
             # Dim the scene so the help reads as a modal overlay.
             g.glUniform1f(self._u["u_textured"], 0.0)
@@ -275,16 +281,16 @@ class Hud:
             g.glUniform4f(self._u["u_rect"], 0.0, 0.0, float(width), float(height))
             g.glDrawArrays(g.GL_TRIANGLE_STRIP, 0, 4)
             columns = self.help_columns()
-            p = self._panel("help", (tuple(map(tuple, columns)), self._footer),
-                            lambda: panels.help_surface(pg, self._title_font, self._help_font,
-                                                        columns, self._footer))
+            room = (max(width - 2 * m, 64), max(height - top - m, 64))
+            p = self._panel("help", (tuple(map(tuple, columns)), self._footer, room),
+                            lambda: panels.fit(pg, panels.help_surface(
+                                pg, self._title_font, self._help_font, columns, self._footer),
+                                *room))
             w, h = p.size
-            self._quad((width - w) // 2, max(0, (height - h) // 2), w, h, p.texture)
-        if self.visible and self._badges:  # over the help: the state stays readable
-            p = self._panel("badges", self._badges,
-                            lambda: panels.badges_surface(pg, self._help_font, self._badges))
-            w, h = p.size
-            self._quad((width - w) // 2, m, w, h, p.texture)
+            self._quad((width - w) // 2, max(top, (height - h) // 2), w, h, p.texture)
+        if badges is not None:  # over the help: the state stays readable
+            w, h = badges.size
+            self._quad((width - w) // 2, m, w, h, badges.texture)
         g.glBindVertexArray(0)
         g.glUseProgram(0)
         g.glDisable(g.GL_BLEND)

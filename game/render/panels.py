@@ -113,6 +113,15 @@ def keys_surface(pg: Any, font: Any, names: Sequence[str]) -> Any:
     return surf
 
 
+def fit(pg: Any, surface: Any, max_width: int, max_height: int) -> Any:
+    """``surface`` scaled down (smoothly, keeping its aspect) to fit the given pixels."""
+    w, h = surface.get_size()
+    scale = min(1.0, max_width / max(w, 1), max_height / max(h, 1))
+    if scale >= 1.0:
+        return surface
+    return pg.transform.smoothscale(surface, (max(1, int(w * scale)), max(1, int(h * scale))))
+
+
 def help_surface(pg: Any, title_font: Any, font: Any, columns: Sequence[Sequence[HelpSection]],
                  footer: str = "") -> Any:
     """The help overlay: a title, then columns of titled sections of (key, description)

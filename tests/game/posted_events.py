@@ -23,10 +23,10 @@ from motiongraph.runtime.graph import MotionGraph  # noqa: E402
 class Driver:
     """The app with a clock that advances 1/60 s per frame."""
 
-    def __init__(self, graph: Path, out: Path) -> None:
+    def __init__(self, graph: Path, out: Path, size: tuple[int, int] = (640, 360)) -> None:
         self.now = 0.0
         self.log = out / "play.jsonl"
-        self.app = GameApp(MotionGraph.load(graph), size=(640, 360), offscreen=True,
+        self.app = GameApp(MotionGraph.load(graph), size=size, offscreen=True,
                            log_path=str(self.log), clock=lambda: self.now)
         self.app.open()
 
