@@ -222,6 +222,7 @@ def test_the_character_is_drawn_where_its_projected_joints_are(app, tmp_path):
     far = mask.copy()
     far[int(max(lo[1], 0)) : int(hi[1]), int(max(lo[0], 0)) : int(hi[0])] = False
     far[:120, :320] = False  # the HUD panel
+    far[:60] = False  # the HUD's badges ("PAUSED")
     assert far.sum() < 0.001 * far.size
     assert app.stop() == 0
     rec_motion = read_bvh(app.record)
