@@ -261,6 +261,7 @@ class EventTranslator:
         try:
             from pygame._sdl2 import controller
 
+            controller.init()
             if controller.is_controller(index):
                 pad = controller.Controller(index)
                 self.controllers.add(int(pad.as_joystick().get_instance_id()))

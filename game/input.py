@@ -6,6 +6,8 @@ The keys the character obeys are the controller's :data:`~motiongraph.runtime.co
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 from game.events import (
     GamepadAxisEvent,
     GamepadButtonEvent,
@@ -115,8 +117,14 @@ class InputState:
         return keys
 
     def held_names(self) -> list[str]:
-        """What the player holds, for the HUD's held-key indicator: keys (capitalised, in
-        a fixed order), mouse drags and the gamepad."""
-        order = {k: i for i, k in enumerate(("shift", "up", "down", "left", "right", "space"))}
-        keys = sorted(self.held, key=lambda k: (order.get(k, 99), k))
-        return [k.capitalize() for k in keys] + self.pad.held_names()
+        """What the player holds, for the HUD's held-key indicator: the keys
+        (:func:`key_caps`), then the gamepad's sticks and buttons."""
+        return key_caps(self.held) + self.pad.held_names()
+
+
+def key_caps(keys: Iterable[str]) -> list[str]:
+    """Key names as the held-key indicator shows them: capitalised, modifiers first, then
+    the arrows in a fixed order, then the rest alphabetically."""
+    order = {k: i for i, k in enumerate(("ctrl", "alt", "shift", "up", "down", "left",
+                                         "right", "space"))}
+    return [k.capitalize() for k in sorted(keys, key=lambda k: (order.get(k, 99), k))]

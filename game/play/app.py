@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from game.input import InputState
+from game.input import InputState, key_caps
 from game.play import status
 from game.play.frames import FrameTimer
 from game.play.live import LiveInput, ScriptRecorder
@@ -240,7 +240,7 @@ class GameApp:
         self.recorder = ScriptRecorder() if self.save_script_path and not self.script else None
         source: CommandSource
         if self.script is not None:
-            source = ScriptPlayer(self.script)
+            source = self.source = ScriptPlayer(self.script)
         else:
             source = LiveInput(self.inputs, self._pick_floor, self.recorder)
         # replayable runs (scripted, or saved for replay) bound search by expansions, not time
@@ -439,7 +439,8 @@ class GameApp:
         self.hud.set_badges(status.badges(self.paused, self.hud.show_help, self.time_scale,
                                           self.camera.follow))
         self.hud.set_messages(self.messages.current(now))
-        self.hud.set_keys(self.inputs.held_names())
+        self.hud.set_keys(self.inputs.held_names() if self.script is None
+                          else key_caps(self.source.keys))
         self.hud.draw(w, h)
 
     # -- screenshots and the end -----------------------------------------------------------
