@@ -1,7 +1,8 @@
 """Input events of the game windows: small dataclasses with key names from one namespace.
 
-:class:`game.window.Window` turns pygame's events into these with :class:`EventTranslator`,
-so the rest of the game never sees a pygame constant. Keys are named by :data:`KEY_NAMES`;
+:class:`game.window.Window` turns pygame's events into these with :class:`EventTranslator`
+(used by the window alone: it reads the window size on a resize and opens pads as they
+connect), so the rest of the game never sees a pygame constant. Keys are named by :data:`KEY_NAMES`;
 gamepads are read through SDL's joystick events (``JOYAXISMOTION``, ``JOYBUTTONDOWN``/``UP``)
 and, where SDL knows the pad as a game controller, its controller events
 (``CONTROLLERAXISMOTION``, ``CONTROLLERBUTTONDOWN``/``UP``), both normalised to

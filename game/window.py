@@ -1,8 +1,9 @@
 """The platform edge: the only module that touches ``pygame.display`` and ``pygame.event``.
 
-It creates the OpenGL window (or an offscreen GL surface), turns pygame events into small
-:class:`InputEvent` dataclasses with key names from one namespace (:data:`KEY_NAMES`), swaps
-buffers and reads pixels back.
+It creates the OpenGL window (or an offscreen GL surface), drains pygame's event queue into
+the small :data:`~game.events.InputEvent` dataclasses of :mod:`game.events` (keys named from
+one namespace, :data:`KEY_NAMES`; gamepads as named axes and buttons, opened as they
+connect), toggles fullscreen (F11), swaps buffers and reads pixels back.
 
 Platform selection
 ------------------

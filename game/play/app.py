@@ -113,7 +113,10 @@ class GameApp:
     params : ControllerParams, optional
     video : (path, ffmpeg program), optional
         Write the frames shown to this video file with this ffmpeg
-        (:mod:`game.play.video`; ``--record-video``).
+        (:mod:`game.play.video`; ``--record-video``). A scripted run recorded to video
+        advances one tick per frame, as fast as it renders rather than in real time, so that
+        each video frame is a frame drawn (a live run repeats frames where it renders slower
+        than the video's rate).
     bindings : sequence of (key, description), optional
         Extra key bindings listed in the help's "Actions" section.
 
@@ -205,6 +208,8 @@ class GameApp:
         """Play one frame: events, camera, ticks, drawing, saving, swap. False when the game
         is over (the player quit or the duration was reached)."""
         frame_dt = self.frames.start_frame(self.sim.time)
+        if self.video is not None and self.script is not None:
+            frame_dt = DT  # a scripted video: one tick per frame, however long frames take
         if not self._handle_events():
             return False
         self._move_camera_by_input(frame_dt)

@@ -6,7 +6,9 @@ any window opens. Each rendered frame is read back (``glReadPixels``, before the
 written to ffmpeg's standard input as raw RGB; ffmpeg encodes H.264 (``yuv420p``, which
 every player plays) at :data:`VIDEO_FPS`. Frames are written at that rate of *simulated*
 time: when the game renders faster, frames are skipped, and when it renders slower, the
-last one is repeated, so the video plays at the game's speed whatever the machine.
+last one is repeated, so the video plays at the game's speed whatever the machine. (A
+scripted run recorded to video ticks once per frame instead, so nothing is repeated: see
+:class:`game.play.app.GameApp`.)
 """
 
 from __future__ import annotations
