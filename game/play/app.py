@@ -276,7 +276,7 @@ class GameApp:
             "help": self.hud.toggle_help,
             "hud": self.hud.toggle,
             "follow": self.camera.toggle_follow,
-            "fullscreen": self.window.toggle_fullscreen,
+            "fullscreen": self._toggle_fullscreen,
             "screenshot": self._screenshot,
         }
         self._look_at_new_character()
@@ -328,6 +328,12 @@ class GameApp:
         """Show a message on screen for a few seconds (and in the terminal)."""
         log.warning("%s", text)
         self.messages.add(text, self.clock())
+
+    def _toggle_fullscreen(self) -> None:
+        if self.window.offscreen:
+            self._say("fullscreen needs a window: this run is offscreen")
+        else:
+            self.window.toggle_fullscreen()
 
     def _toggle_pause(self) -> None:
         self.paused = not self.paused

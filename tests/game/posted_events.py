@@ -111,6 +111,9 @@ def drop(d: Driver, other: Path) -> dict:
     rgb = img.astype(int)
     amber = (rgb[..., 0] > 230) & (abs(rgb[..., 1] - 190) < 25) & (rgb[..., 2] < 110)
     out["space"]["amber_rows"] = sorted({int(y) for y in amber.nonzero()[0]})[:1]
+    d.key(pygame.K_F11)  # no fullscreen offscreen: said on screen, the game goes on
+    d.frames(5)
+    out["f11"] = {"messages": list(d.app.hud._messages)}
     return out
 
 

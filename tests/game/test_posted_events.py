@@ -72,3 +72,4 @@ def test_a_dropped_graph_is_played_and_a_bad_file_is_reported_on_screen(default_
     # the controller's note about Space reaches the screen, in the message panel
     assert facts["space"]["messages"][-1] == "this graph has no jump motion: Space is ignored"
     assert facts["space"]["amber_rows"] and facts["space"]["amber_rows"][0] > 180
+    assert facts["f11"]["messages"][-1] == "fullscreen needs a window: this run is offscreen"
