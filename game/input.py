@@ -19,7 +19,7 @@ from game.events import (
     WheelEvent,
 )
 from game.play.gamepad import Gamepad
-from motiongraph.runtime.controller import KEYS
+from motiongraph.runtime.controller import ACTION_KEYS, KEYS
 
 #: One-shot actions by key. ``back`` closes the help if it is open, else quits.
 ACTIONS = {
@@ -43,8 +43,9 @@ PAD_ACTIONS = {
 }
 #: The game keys that steer; the steering frame is latched while the set held stays the same.
 ARROW_KEYS = frozenset({"up", "down", "left", "right"})
-#: Game keys that act on their press alone: a tap shorter than a frame still reaches a tick.
-ONE_SHOT_KEYS = frozenset({"space"})
+#: Game keys whose press counts even if let go before the next tick (a tap shorter than a
+#: frame): Space and the action keys 1-9.
+ONE_SHOT_KEYS = frozenset({"space", *ACTION_KEYS})
 #: A press shorter than this many pixels of travel is a click, not a drag.
 CLICK_SLOP_PX = 4
 

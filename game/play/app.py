@@ -36,7 +36,8 @@ from game.window import FileDropEvent, Window
 from motiongraph.core.atomic import atomic_write_text
 from motiongraph.core.errors import MotionGraphError
 from motiongraph.mocap.save import save_motion
-from motiongraph.runtime.controller import Command, ControllerParams
+from motiongraph.runtime.control.actions import offered_actions
+from motiongraph.runtime.controller import ACTION_KEYS, Command, ControllerParams
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.sim.commands import CommandSource, ScriptPlayer
 from motiongraph.sim.loop import DT, FixedStep, Simulation
@@ -58,6 +59,7 @@ HELP = [
     ("Arrow keys", "steer (relative to the camera at the press)"),
     ("Shift", "run"),
     ("Space", "jump"),
+    ("1 - 9", "the graph's actions (listed under Actions)"),
     ("Left click", "walk to that floor point"),
     ("Right drag", "orbit the camera"),
     ("Middle drag", "pan"),
@@ -167,6 +169,8 @@ class GameApp:
         self.graph = graph
         self.parents = graph.skeleton.parents
         self.radii = bone_radii(graph.skeleton)
+        keys = offered_actions(graph, self.params.action_min_s)[: len(ACTION_KEYS)]
+        self.key_bindings = status.action_bindings(keys)
 
     def run(self) -> int:
         """Open the window and play until Esc, the window closes or the duration ends."""
@@ -193,7 +197,7 @@ class GameApp:
             self.hud.set_help(HELP, [("Gamepad", PAD_HELP), ("On screen", scene_legend())],
                               footer="The game waits while this help is open. "
                                      "H or Esc closes it.")
-            self.hud.set_bindings(self.bindings)
+            self.hud.set_bindings(self.key_bindings + self.bindings)
             self.camera = FollowCamera()
             self._start()
             if self.video_target is not None:
@@ -319,6 +323,7 @@ class GameApp:
             self._say(f"cannot play {name}: {reason[:160]}")
             return
         self._set_graph(graph)
+        self.hud.set_bindings(self.key_bindings + self.bindings)
         self.sim.graph = graph
         self.sim.reset()
         self._look_at_new_character()

@@ -129,7 +129,8 @@ def status_lines(frame_line: str, record: dict, search: str, follow: bool,
     target_m : float or None
         Distance to the click target, metres.
     actions : sequence of str
-        The graph's actions.
+        The graph's actions: walk, run and jump (Shift, Space) when it has them, then
+        those of the keys 1, 2, … (:attr:`Controller.key_actions`, after them).
     """
     lines = [
         frame_line,
@@ -141,5 +142,16 @@ def status_lines(frame_line: str, record: dict, search: str, follow: bool,
     ]
     if target_m is not None:
         lines.append(f"target {target_m:.2f} m away")
-    lines.append(f"actions: {', '.join(actions) or 'none'}   H: help")
+    keyed = [a for a in actions if a not in ("walk", "run", "jump")]
+    moves = [a for a in actions if a in ("walk", "run", "jump")]
+    lines.append(f"actions: {', '.join(moves) or 'none'}   H: help")
+    if keyed:
+        lines.append("keys: " + "  ".join(f"{i + 1} {a}" for i, a in enumerate(keyed)))
     return lines
+
+
+def action_bindings(key_actions: Sequence[str]) -> list[tuple[str, str]]:
+    """The help's "Actions" entries for the graph's action keys: ("1", "sneak (hold; tap
+    plays it once)"), …"""
+    return [(str(i + 1), f"{name} (hold it; a tap plays it once)")
+            for i, name in enumerate(key_actions)]

@@ -3,14 +3,16 @@
 Some motions come close to nothing else: another actor's style, a duck under a bar, a
 sprint no run of the set is fast enough for. Under the threshold they have no transition in
 or out, and pruning to the strongly connected component drops them, and with them the
-actions they are the only data for. :func:`join_clips` gives each such label segment (a
-run of one label in a clip) its least visible way in from the graph and out to it: of the
-transition candidates (local minima of the distance image under the bridge limit), an
-arrival in its clip at or before the segment ends, from a frame the pruned graph plays, and
-a later departure at or after the segment starts, to such a frame, the pair whose worse
-cost is lowest, with a few more of the best arrivals and departures that fit. Joined
-segments can carry others, so it repeats until none is added. Their cost is stored like
-any transition's, so search weighs it.
+actions they are the only data for. :func:`join_clips` gives each label that pruning
+would lose one of its segments (a run of that label in a clip) back: the segment with the
+least visible way in from the graph and out to it, of the transition candidates (local
+minima of the distance image under the bridge limit): an arrival in its clip at or before
+the segment ends, from a frame the pruned graph plays, and a later departure at or after
+the segment starts, to such a frame, the pair whose worse cost is lowest, with a few more
+of the best arrivals and departures that fit. Only lost labels are joined, so that the
+motions the graph has anyway keep only transitions under the threshold (and the label
+bridges). A joined label can carry others, so it repeats until none is added. Their cost
+is stored like any transition's, so search weighs it.
 """
 
 from __future__ import annotations
@@ -54,8 +56,8 @@ def join_clips(
     window: int,
     per_clip: int,
 ) -> np.ndarray:
-    """(T,) bool: ``kept`` with the transitions that join otherwise pruned label segments
-    (a run of one label in a clip; a whole clip when it has one label).
+    """(T,) bool: ``kept`` with the transitions that give each label pruning would lose one
+    segment (a run of that label in a clip) in the graph.
 
     Parameters
     ----------
@@ -81,12 +83,13 @@ def join_clips(
     for _ in range(MAX_ROUNDS):
         graph, _ = prune(build_structure(clips, candidates.take(keep), window))
         played = played_frames(graph, clips.num_frames)
-        seg_played = np.zeros(int(seg_of.max()) + 1, dtype=bool)
-        seg_played[seg_of[played]] = True
-        added = 0
-        for g in np.flatnonzero(~seg_played):
+        label_played = np.zeros(len(clips.label_names), dtype=bool)
+        label_played[clips.frame_labels[played]] = True
+        best: dict[int, tuple[float, np.ndarray, int]] = {}  # label -> (cost, chosen, frame)
+        for g in np.unique(seg_of[~label_played[clips.frame_labels]]):
             frames = np.flatnonzero(seg_of == g)
             lo, hi = int(frames[0]), int(frames[-1])
+            lab = int(clips.frame_labels[lo])
             c = frame_clip[lo]
             # into the clip at or before the segment's end, from a frame the graph plays;
             # out of it at or after the segment's start, to a frame the graph plays
@@ -100,16 +103,20 @@ def join_clips(
                 continue
             worse = np.where(ok, np.maximum(cost[ins][:, None], cost[outs][None, :]), np.inf)
             i, o = np.unravel_index(int(np.argmin(worse)), worse.shape)
+            if lab in best and best[lab][0] <= worse[i, o]:
+                continue
             before = ins[arrive[ins] <= leave[outs[o]]]
             after = outs[leave[outs] >= arrive[ins[i]]]
             chosen = np.concatenate([[ins[i], outs[o]],
                                      before[np.argsort(cost[before], kind="stable")[:per_clip]],
                                      after[np.argsort(cost[after], kind="stable")[:per_clip]]])
+            best[lab] = (float(worse[i, o]), chosen, lo)
+        added = 0
+        for lab, (worst, chosen, lo) in sorted(best.items()):
             keep[chosen] = True
             added += 1
-            log.info("joined %s of clip %s (transitions of %.1f cm at worst)",
-                     clips.frame_label_names()[lo], clips.clip_names[c],
-                     float(worse[i, o]) * 100)
+            log.info("joined %s in clip %s (transitions of %.1f cm at worst)",
+                     clips.label_names[lab], clips.clip_names[frame_clip[lo]], worst * 100)
         if not added:
             break
     return keep

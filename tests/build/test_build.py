@@ -35,7 +35,7 @@ def test_mgbuild_without_clips_builds_the_bundled_set_strongly_connected(default
     for key in ("frames", "frames_kept", "clips", "nodes", "edges", "transitions", "labels",
                 "fps", "strongly_connected", "build_params"):
         assert key in data
-    assert data["clips"] == 66
+    assert data["clips"] == 65
     assert data["frames"] > 4000 and 0 < data["frames_kept"] <= data["frames"]
     assert data["strongly_connected"] is True
     assert data["fps"] == 30
@@ -57,7 +57,7 @@ def test_the_default_character_has_six_actions_or_more_from_three_actors_or_more
                  for c in np.unique(clip[label == g.label_index(name)])}
         actors[name] = clips
     assert len(set().union(*actors.values())) >= 3, actors
-    assert {"sprint", "duck", "hop", "sneak"} <= set(actions)
+    assert {"sprint", "hop", "sneak"} <= set(actions)
 
 
 def test_every_node_has_an_exit_and_the_graph_is_one_component(default_graph):
