@@ -31,13 +31,15 @@ bone's ``l`` is the stretch of its children along its direction.
 
 from __future__ import annotations
 
+import io
 import os
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 
 from motiongraph.core import quat
-from motiongraph.core.atomic import atomic_open
+from motiongraph.core.atomic import atomic_open_group
 from motiongraph.core.motion import Motion
 from motiongraph.mocap.amc import FPS_COMMENT
 from motiongraph.mocap.asf import AsfFile
@@ -48,6 +50,9 @@ from motiongraph.mocap.channel_values import (
     format_rows,
     raw_rotation_values,
 )
+
+#: Frames formatted and written at a time.
+CHUNK_FRAMES = 512
 
 
 def amc_values(motion: Motion, plan: AsfPlan) -> tuple[list[tuple[str, int]], np.ndarray]:
@@ -145,10 +150,20 @@ def _stretch(motion: Motion, j: int, direction: np.ndarray, dof_of: dict) -> np.
 
 
 def amc_text(motion: Motion, plan: AsfPlan, precision: int = 6, asf_name: str = "") -> str:
-    """The AMC file text of a clip.
+    """The AMC file text of a clip, as one string (see :func:`write_amc_text`)."""
+    out = io.StringIO()
+    write_amc_text(out, motion, plan, precision, asf_name)
+    return out.getvalue()
+
+
+def write_amc_text(
+    handle: TextIO, motion: Motion, plan: AsfPlan, precision: int = 6, asf_name: str = ""
+) -> None:
+    """Write the AMC text of a clip to an open text file, :data:`CHUNK_FRAMES` frames at a time.
 
     Parameters
     ----------
+    handle : text file
     motion : Motion
     plan : AsfPlan
         The skeleton's ASF mapping (:func:`motiongraph.mocap.asf_writer.plan_asf`).
@@ -160,20 +175,28 @@ def amc_text(motion: Motion, plan: AsfPlan, precision: int = 6, asf_name: str = 
     The header's ``# motiongraph: fps RATE`` comment holds ``motion.fps`` exactly (the
     shortest decimal that reads back as the same float: 30 is ``30``, 1 / 0.0333 s is
     ``30.03003003003003``).
+
+    All values are computed and checked before the first character is written; their text
+    is formatted one chunk of frames at a time, so memory beyond the ``(F, C)`` values stays
+    flat however long the clip.
     """
     lines, values = amc_values(motion, plan)
-    rows = format_rows(values, precision)
     rate = np.format_float_positional(float(motion.fps), trim="-")
-    out = [f"#!OML:ASF {asf_name}" if asf_name else "#!OML:ASF", f"{FPS_COMMENT} {rate}",
-           ":FULLY-SPECIFIED", ":DEGREES"]
-    for frame, row in enumerate(rows, start=1):
-        out.append(str(frame))
-        k = 0
-        for name, n in lines:
-            out.append(" ".join([name, *row[k : k + n]]))
-            k += n
-    out.append("")
-    return "\n".join(out)
+    head = [f"#!OML:ASF {asf_name}" if asf_name else "#!OML:ASF", f"{FPS_COMMENT} {rate}",
+            ":FULLY-SPECIFIED", ":DEGREES"]
+    handle.write("\n".join(head) + "\n")
+    # per bone line: its name and the slice of a frame's values it holds
+    spans, k = [], 0
+    for name, n in lines:
+        spans.append((name + " " if n else name, k, k + n))
+        k += n
+    for start in range(0, values.shape[0], CHUNK_FRAMES):
+        out = []
+        for frame, row in enumerate(format_rows(values[start : start + CHUNK_FRAMES],
+                                                precision), start=start + 1):
+            out.append(f"{frame}\n")
+            out.extend(name + " ".join(row[a:b]) + "\n" for name, a, b in spans)
+        handle.write("".join(out))
 
 
 def write_amc(
@@ -218,8 +241,12 @@ def write_amc(
 
     Notes
     -----
-    Both files are complete in memory before either is opened; each is written to a
-    temporary file and renamed, so a failure leaves no partial output.
+    Both files are written to temporary files beside their targets (the AMC as it is
+    formatted, :data:`CHUNK_FRAMES` frames at a time) and renamed only when both are
+    complete, the ASF first (:func:`motiongraph.core.atomic.atomic_open_group`): any error
+    leaves neither new file and no temporary file, and at no moment is a new AMC beside an
+    old or missing ASF. A kill between the two renames can leave the new ASF beside the
+    old AMC (or none).
 
     Examples
     --------
@@ -233,14 +260,9 @@ def write_amc(
     plan = plan_asf(motion.skeleton, unit, source_asf, motion)
     asf_name = Path(asf_path).name if asf_path is not None else (
         Path(source_asf.path).name if source_asf is not None else "")
-    amc = amc_text(motion, plan, precision, asf_name)
-    if asf_path is None:
-        with atomic_open(path, "w", newline="\n") as handle:
-            handle.write(amc)
-        return plan
-    asf = asf_text(plan, precision)
-    with atomic_open(path, "w", newline="\n") as h_amc, \
-            atomic_open(asf_path, "w", newline="\n") as h_asf:
-        h_amc.write(amc)
-        h_asf.write(asf)
+    paths = [path] if asf_path is None else [asf_path, path]
+    with atomic_open_group(paths, "w", newline="\n") as handles:
+        if asf_path is not None:
+            handles[0].write(asf_text(plan, precision))
+        write_amc_text(handles[-1], motion, plan, precision, asf_name)
     return plan

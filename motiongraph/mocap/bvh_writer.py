@@ -27,8 +27,10 @@ Units: lengths are written in ``unit_m`` metres per unit, centimetres by default
 
 from __future__ import annotations
 
+import io
 import os
 import re
+from typing import TextIO
 
 import numpy as np
 
@@ -44,6 +46,8 @@ from motiongraph.mocap.channel_values import (
     raw_rotation_values,
 )
 
+#: Frames formatted and written at a time by the streaming writers.
+CHUNK_FRAMES = 512
 #: Rotation channel listing for joints without three rotation channels of their own.
 DEFAULT_CHANNEL_ORDER = "zyx"
 _BAD_NAME = re.compile(r"[\s{}]")
@@ -81,7 +85,43 @@ def bvh_text(
     precision: int = 6,
     channel_order: str | None = None,
 ) -> str:
-    """The BVH file text of a clip (see :func:`write_bvh`)."""
+    """The BVH file text of a clip (see :func:`write_bvh`), as one string."""
+    out = io.StringIO()
+    write_bvh_text(out, motion, unit_m, precision, channel_order)
+    return out.getvalue()
+
+
+def write_bvh_text(
+    handle: TextIO,
+    motion: Motion,
+    unit_m: float = conventions.BVH_DEFAULT_UNIT_M,
+    precision: int = 6,
+    channel_order: str | None = None,
+) -> None:
+    """Write the BVH text of a clip to an open text file, :data:`CHUNK_FRAMES` frames at a time.
+
+    Parameters are those of :func:`write_bvh`. Every check (finite values, options) is
+    done before the first character is written, and the frame lines are formatted one
+    chunk at a time, so memory beyond the clip's own arrays stays flat however long the
+    clip: the ``(F, C)`` channel values (8 bytes a number) are built whole, their text
+    (some 60 bytes a number as Python strings) never is.
+    """
+    head, values = _bvh_layout(motion, unit_m, precision, channel_order)
+    handle.write("\n".join(head) + "\n")
+    _write_rows(handle, values, precision)
+
+
+def _write_rows(handle: TextIO, values: np.ndarray, precision: int) -> None:
+    """Write ``(F, C)`` values as F lines of C numbers (:func:`format_rows`), in chunks."""
+    for start in range(0, values.shape[0], CHUNK_FRAMES):
+        rows = format_rows(values[start : start + CHUNK_FRAMES], precision)
+        handle.write("".join(" ".join(r) + "\n" for r in rows))
+
+
+def _bvh_layout(
+    motion: Motion, unit_m: float, precision: int, channel_order: str | None
+) -> tuple[list[str], np.ndarray]:
+    """The lines up to ``Frame Time`` and the ``(F, C)`` channel values of the frames."""
     if not unit_m > 0:
         raise ValueError(f"unit_m must be positive, got {unit_m}")
     if channel_order is not None:
@@ -146,8 +186,7 @@ def bvh_text(
     if not np.all(np.isfinite(values)):
         raise ValueError(f"{motion.name or 'motion'}: non-finite values cannot be written")
     head += ["MOTION", f"Frames: {f}", f"Frame Time: {1.0 / motion.fps:.10g}"]
-    rows = format_rows(values, precision)
-    return "\n".join(head + [" ".join(r) for r in rows]) + "\n"
+    return head, values
 
 
 def _rotation_channels(motion: Motion, listing: dict[int, str]) -> dict[int, np.ndarray]:
@@ -212,10 +251,12 @@ def write_bvh(
     positions to the printed precision; end sites get the reader's names
     (``{parent}_end``).
 
+    The file is written as it is formatted, :data:`CHUNK_FRAMES` frames at a time
+    (:func:`write_bvh_text`), into a temporary file renamed over ``path`` at the end.
+
     Examples
     --------
     >>> write_bvh("16_15.bvh", load_motion("16_15.amc"))  # doctest: +SKIP
     """
-    text = bvh_text(motion, unit_m, precision, channel_order)
     with atomic_open(path, "w", newline="\n") as handle:
-        handle.write(text)
+        write_bvh_text(handle, motion, unit_m, precision, channel_order)
