@@ -1,17 +1,22 @@
-"""Atomic output files: the umask's mode, errors naming the target, output checks."""
+"""Atomic output files: the umask's mode, errors naming the target, output checks, groups
+of files renamed together."""
 
 from __future__ import annotations
 
 import os
 import stat
+from pathlib import Path
 
 import pytest
 
+from motiongraph.core import atomic
 from motiongraph.core.atomic import (
     atomic_open,
+    atomic_open_group,
     atomic_write_text,
     check_output_folder,
     check_output_path,
+    failed_write,
 )
 from motiongraph.core.errors import MotionGraphError
 
@@ -96,3 +101,97 @@ def test_check_output_folder_accepts_a_folder_to_be_made_and_refuses_a_file(tmp_
         check_output_folder(tmp_path / "f", "--out")
     with pytest.raises(MotionGraphError, match="cannot be made"):
         check_output_folder(tmp_path / "f" / "sub", "--out")
+
+
+# -- groups of files ------------------------------------------------------------------------
+
+
+def _failing_nth_replace(monkeypatch, n: int | None) -> list[tuple[str, str]]:
+    """Make the ``n``-th os.replace of the atomic module fail (ENOSPC; None: none fails);
+    the calls, in order."""
+    calls: list[tuple[str, str]] = []
+    real = os.replace
+
+    def replace(src, dst):
+        calls.append((os.fspath(src), os.fspath(dst)))
+        if len(calls) == n:
+            raise OSError(28, "No space left on device", os.fspath(src))
+        real(src, dst)
+
+    monkeypatch.setattr(atomic.os, "replace", replace)
+    return calls
+
+
+def test_a_group_appears_only_when_every_file_is_written(tmp_path):
+    a, b = tmp_path / "x.asf", tmp_path / "x.amc"
+    with atomic_open_group([a, b]) as (ha, hb):
+        ha.write("skeleton\n")
+        assert list(tmp_path.glob("x.*")) == []  # nothing renamed while writing
+        hb.write("motion\n")
+    assert (a.read_text(), b.read_text()) == ("skeleton\n", "motion\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.amc", "x.asf"]
+
+
+def test_a_group_is_renamed_in_the_order_given(tmp_path, monkeypatch):
+    calls = _failing_nth_replace(monkeypatch, None)
+    with atomic_open_group([tmp_path / "x.asf", tmp_path / "x.amc"]) as handles:
+        for h in handles:
+            h.write("x")
+    assert [Path(dst).name for _, dst in calls] == ["x.asf", "x.amc"]
+
+
+def test_an_error_while_writing_a_group_leaves_no_file(tmp_path):
+    (tmp_path / "x.asf").write_text("old skeleton")
+    with pytest.raises(RuntimeError, match="writer failed"):
+        with atomic_open_group([tmp_path / "x.asf", tmp_path / "x.amc"]) as (ha, _):
+            ha.write("new skeleton")
+            raise RuntimeError("writer failed")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.asf"]
+    assert (tmp_path / "x.asf").read_text() == "old skeleton"
+
+
+def test_a_failed_second_rename_removes_the_first_new_file(tmp_path, monkeypatch):
+    a, b = tmp_path / "x.asf", tmp_path / "x.amc"
+    _failing_nth_replace(monkeypatch, 2)
+    with pytest.raises(OSError, match="No space left") as info:
+        with atomic_open_group([a, b]) as (ha, hb):
+            ha.write("new skeleton")
+            hb.write("new motion")
+    assert info.value.filename == str(b)
+    assert failed_write(info.value)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_failed_second_rename_restores_the_old_first_file(tmp_path, monkeypatch):
+    a, b = tmp_path / "x.asf", tmp_path / "x.amc"
+    a.write_text("old skeleton")
+    b.write_text("old motion")
+    _failing_nth_replace(monkeypatch, 2)
+    with pytest.raises(OSError, match="No space left"):
+        with atomic_open_group([a, b]) as (ha, hb):
+            ha.write("new skeleton")
+            hb.write("new motion")
+    assert (a.read_text(), b.read_text()) == ("old skeleton", "old motion")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.amc", "x.asf"]
+
+
+def test_a_full_disk_while_writing_a_group_names_its_last_target(tmp_path):
+    with pytest.raises(OSError) as info:
+        with atomic_open_group([tmp_path / "x.asf", tmp_path / "x.amc"]):
+            raise OSError(28, "No space left on device")
+    assert info.value.filename == str(tmp_path / "x.amc")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_group_refuses_the_same_target_twice(tmp_path):
+    with pytest.raises(ValueError, match="same target twice"):
+        with atomic_open_group([tmp_path / "x.amc", tmp_path / "." / "x.amc"]):
+            pass
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_group_files_get_the_umask_mode(tmp_path, umask_022):
+    with atomic_open_group([tmp_path / "a", tmp_path / "b"], "wb") as handles:
+        for h in handles:
+            h.write(b"x")
+    assert {stat.S_IMODE(p.stat().st_mode) for p in tmp_path.iterdir()} == {0o644}

@@ -12,6 +12,7 @@ from motiongraph.core import quat
 from motiongraph.core.motion import Motion
 from motiongraph.core.resample import resample
 from motiongraph.core.skeleton import make_skeleton
+from motiongraph.mocap import amc_writer, bvh_writer
 from motiongraph.mocap.amc import read_amc
 from motiongraph.mocap.amc_writer import write_amc
 from motiongraph.mocap.asf import read_asf
@@ -284,3 +285,41 @@ def test_the_deepest_skeleton_the_reader_accepts_is_written_and_read_back(tmp_pa
     back = read_bvh(path)
     assert back.skeleton.num_joints == levels
     np.testing.assert_allclose(back.positions(), motion.positions(), atol=1e-6)
+
+
+@pytest.mark.parametrize("old_pair", [False, True], ids=["no files", "an old pair"])
+def test_a_failure_between_the_asf_and_the_amc_leaves_neither_new_file(
+    tmp_path, amc_16_15, cmu_asf, monkeypatch, old_pair
+):
+    asf, amc = tmp_path / "x.asf", tmp_path / "x.amc"
+    if old_pair:
+        asf.write_text("old skeleton")
+        amc.write_text("old motion")
+
+    def fail(*args, **kwargs):
+        raise RuntimeError("killed between the ASF and the AMC")
+
+    # the ASF is written (to its temporary file) before the AMC's frames
+    monkeypatch.setattr(amc_writer, "write_amc_text", fail)
+    with pytest.raises(RuntimeError, match="between the ASF and the AMC"):
+        write_amc(amc, amc_16_15, asf, source_asf=cmu_asf)
+    if old_pair:
+        assert (asf.read_text(), amc.read_text()) == ("old skeleton", "old motion")
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["x.amc", "x.asf"] if old_pair
+                                                           else [])
+
+
+def test_streamed_text_does_not_depend_on_the_chunk_size(tmp_path, amc_16_15, cmu_asf,
+                                                          monkeypatch):
+    write_bvh(tmp_path / "whole.bvh", amc_16_15)
+    write_amc(tmp_path / "whole.amc", amc_16_15, tmp_path / "whole.asf", source_asf=cmu_asf)
+    # 471 frames in chunks of 7: 67 full chunks and a last one of 2 frames
+    monkeypatch.setattr(bvh_writer, "CHUNK_FRAMES", 7)
+    monkeypatch.setattr(amc_writer, "CHUNK_FRAMES", 7)
+    write_bvh(tmp_path / "chunks.bvh", amc_16_15)
+    write_amc(tmp_path / "chunks.amc", amc_16_15, tmp_path / "whole.asf", source_asf=cmu_asf)
+    assert (tmp_path / "chunks.bvh").read_bytes() == (tmp_path / "whole.bvh").read_bytes()
+    assert (tmp_path / "chunks.amc").read_bytes() == (tmp_path / "whole.amc").read_bytes()
+    back = read_amc(tmp_path / "chunks.amc", read_asf(tmp_path / "whole.asf"))
+    assert back.num_frames == 471
+    assert max_error_cm(back, amc_16_15) < 1e-3

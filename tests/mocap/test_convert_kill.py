@@ -1,0 +1,67 @@
+"""mgconvert killed (SIGKILL) at random moments never leaves an AMC without its ASF."""
+
+from __future__ import annotations
+
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from tests.paths import ROOT
+
+BVH = ROOT / "assets" / "mocap" / "bvh" / "16_15.bvh"
+
+
+def convert(out: Path, *options: str) -> subprocess.Popen:
+    """mgconvert of the bundled BVH take to ``out`` (an .amc, so with its .asf), started."""
+    return subprocess.Popen([sys.executable, "-m", "motiongraph.cli.convert", str(BVH), "-o",
+                             str(out), *options], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+
+
+def state(path: Path, old: bytes, new: bytes) -> str:
+    """'missing', 'old', 'new' or 'other' (a partial or foreign file under the name)."""
+    if not path.exists():
+        return "missing"
+    data = path.read_bytes()
+    return "old" if data == old else "new" if data == new else "other"
+
+
+def test_a_killed_mgconvert_never_leaves_a_new_amc_beside_an_old_or_missing_asf(tmp_path):
+    ref, stale = tmp_path / "ref", tmp_path / "stale"
+    ref.mkdir()
+    stale.mkdir()
+    start = time.monotonic()
+    assert convert(ref / "walk.amc").wait(timeout=120) == 0
+    seconds = time.monotonic() - start
+    # the old pair: the same take at another rate and scale (other bytes in both files)
+    assert convert(stale / "walk.amc", "--fps", "30", "--scale", "0.5").wait(timeout=120) == 0
+    new = {s: (ref / f"walk{s}").read_bytes() for s in (".asf", ".amc")}
+    old = {s: (stale / f"walk{s}").read_bytes() for s in (".asf", ".amc")}
+    assert all(new[s] != old[s] for s in new)
+    rng = random.Random(12)
+    seen = set()
+    for run in range(6):
+        out = tmp_path / f"run{run}"
+        out.mkdir()
+        if run % 2:  # odd runs replace an old pair, even ones write into an empty folder
+            for s in (".asf", ".amc"):
+                shutil.copy(stale / f"walk{s}", out / f"walk{s}")
+        proc = convert(out / "walk.amc")
+        time.sleep(rng.uniform(0.3, 1.05) * seconds)
+        proc.send_signal(signal.SIGKILL)
+        code = proc.wait(timeout=60)
+        asf = state(out / "walk.asf", old[".asf"], new[".asf"])
+        amc = state(out / "walk.amc", old[".amc"], new[".amc"])
+        seen.add((code == -signal.SIGKILL, asf, amc))
+        assert "other" not in (asf, amc), f"run {run}: a partial file under a target name"
+        if amc == "new":
+            assert asf == "new", f"run {run}: a new AMC beside a {asf} ASF"
+        if run % 2 == 0:
+            assert amc == "missing" or asf == "new", f"run {run}: an AMC without its ASF"
+    # most kills land while the files are written (the renames take microseconds); the
+    # order of the renames themselves is tested in tests/core/test_atomic.py
+    assert any(killed for killed, _, _ in seen), "no run was killed"
