@@ -17,8 +17,11 @@ beside it (unless that is the input skeleton itself, or the ``--skeleton`` file,
 kept). ``--skeleton FILE`` retargets the clip onto that skeleton first (an ``.asf``, or a
 ``.bvh`` whose hierarchy is used; see :mod:`motiongraph.retarget`), ``--joint-map`` says
 which clip joint drives which target joint. Outputs are written
-atomically: on any error no output file is left. Malformed input exits with status 2 and
-one line on stderr.
+atomically: on any error no output file is left. An ``.amc`` and its ``.asf`` are written
+as a pair (:func:`motiongraph.core.atomic.atomic_open_group`): both go to temporary files
+first, then the ``.asf`` is renamed into place and the ``.amc`` after it, so even a killed
+run never leaves a new ``.amc`` beside an old or missing ``.asf``. Malformed input exits
+with status 2 and one line on stderr.
 """
 
 from __future__ import annotations

@@ -270,11 +270,14 @@ def test_the_ends_of_the_option_ranges_convert_and_read_back(tmp_path, capsys):
     assert read_amc(out, asf).num_frames >= 1
 
 
-def test_a_write_error_names_the_output_not_its_temp_file(capsys):
-    # /proc refuses new files (also to root), so the atomic writer's mkstemp fails there.
-    assert main([str(BVH), "-o", "/proc/walk.amc"]) == 2
+@pytest.mark.parametrize(("output", "named"), [("walk.bvh", "walk.bvh"),
+                                               ("walk.amc", "walk.asf")])
+def test_a_write_error_names_the_output_not_its_temp_file(capsys, output, named):
+    # /proc refuses new files (also to root), so the atomic writer's mkstemp fails there;
+    # of an .amc and its .asf, the .asf's temporary file is made first
+    assert main([str(BVH), "-o", f"/proc/{output}"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("mgconvert: error: /proc/walk.amc: cannot write")
+    assert err.startswith(f"mgconvert: error: /proc/{named}: cannot write")
     assert ".tmp" not in err
 
 
