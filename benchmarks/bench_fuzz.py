@@ -15,6 +15,10 @@ several lines) an *internal* error.
 Usage::
 
     python benchmarks/bench_fuzz.py [--seed 1] [--cases 30000] [--cli-cases 500] [--jobs 2]
+        [--sections reader cli graph] [--keep DIR] [--list-failures]
+
+``--keep DIR`` saves the input of every failed case, so it can be read again on its own
+(``read_bvh(DIR/.../w0.bvh)``, ``mgconvert ...``) once the cause is fixed.
 
 The graph section tampers with the content of a real graph file (the bundled set, built
 once into the project's cache folder) and writes it back with a *valid* checksum, as a buggy
@@ -235,11 +239,33 @@ class Tally:
     group: str
     counts: Counter = field(default_factory=Counter)
     examples: dict[str, str] = field(default_factory=dict)
+    failures: list[str] = field(default_factory=list)
 
-    def add(self, outcome: str, detail: str = "") -> None:
+    def add(self, outcome: str, detail: str = "", inputs: tuple[Path, ...] = ()) -> None:
+        """Count an outcome; a failure's ``inputs`` are copied to :data:`KEEP` if set."""
         self.counts[outcome] += 1
         if outcome not in ("accepted", "clean"):
             self.examples.setdefault(outcome, detail[:300])
+            self.failures.append(f"{outcome}: {detail[:300]}")
+            if KEEP is not None:
+                keep_case(self, outcome, detail, inputs)
+
+
+#: Where the inputs of failed cases are copied (``--keep``), or None.
+KEEP: Path | None = None
+
+
+def keep_case(tally: Tally, outcome: str, detail: str, inputs: tuple[Path, ...]) -> None:
+    """Copy a failed case's input files and its detail into a folder of :data:`KEEP`."""
+    assert KEEP is not None
+    n = len(tally.failures)
+    folder = KEEP / re.sub(r"[^a-z0-9]+", "_", f"{tally.section} {tally.group}".lower()) / \
+        f"{n:04d}_{outcome}"
+    folder.mkdir(parents=True, exist_ok=True)
+    for f in inputs:
+        if f.is_file():
+            shutil.copy(f, folder / f.name)
+    (folder / "detail.txt").write_text(detail + "\n")
 
 
 def limit_memory() -> None:
@@ -304,6 +330,7 @@ class Worker:
         self.mode = mode
         self.proc: subprocess.Popen | None = None
         self.case: tuple[int, str] | None = None  # (case number, reader) in flight
+        self.path: Path | None = None  # its input file
         self.deadline = 0.0
 
     def send(self, k: int, reader: str, path: Path) -> None:
@@ -317,6 +344,7 @@ class Worker:
         self.proc.stdin.write(json.dumps({"reader": reader, "path": str(path)}) + "\n")
         self.proc.stdin.flush()
         self.case = (k, reader)
+        self.path = path
         self.deadline = time.monotonic() + self.timeout
 
     def stop(self) -> None:
@@ -360,8 +388,9 @@ def reader_section(args: argparse.Namespace) -> list[Tally]:
             for w in busy:
                 if w.proc.stdout in ready or time.monotonic() > w.deadline:
                     k, reader = w.case
+                    path = w.path
                     outcome, detail = w.receive()
-                    tallies[reader].add(outcome, f"case {k}: {detail}")
+                    tallies[reader].add(outcome, f"case {k}: {detail}", (path,))
                     done += 1
                     if args.progress and done % 1000 == 0:
                         print(f"  reader cases: {done}/{args.cases}", file=sys.stderr,
@@ -417,6 +446,12 @@ def cli_case(rng: random.Random, tmp: Path, k: int) -> tuple[str, list[str]]:
     return kind, ["--asf", str(skel), str(clip), "-o", str(out)]
 
 
+def inputs(argv: list[str]) -> tuple[Path, ...]:
+    """The mutated input files of an mgconvert command line (not the bundled ones)."""
+    return tuple(Path(a) for a in argv if a.startswith(tempfile.gettempdir())
+                 and Path(a).name.startswith(("in.", "clip.")))
+
+
 def cli_section(args: argparse.Namespace) -> list[Tally]:
     rng = random.Random(args.seed + 1)
     tallies = {r: Tally("mgconvert CLI", r) for r in ("asf", "amc", "bvh")}
@@ -430,20 +465,22 @@ def cli_section(args: argparse.Namespace) -> list[Tally]:
                                       timeout=args.cli_timeout, env=child_env(),
                                       preexec_fn=limit_memory, errors="replace")
             except subprocess.TimeoutExpired:
-                tallies[kind].add("hang", f"case {k}: over {args.cli_timeout:g} s")
+                tallies[kind].add("hang", f"case {k}: over {args.cli_timeout:g} s",
+                                  inputs(argv))
                 continue
             seconds = time.perf_counter() - start
             err = done.stderr.strip().split("\n") if done.stderr.strip() else []
             if "MemoryError" in done.stderr or done.returncode in (-signal.SIGKILL,
                                                                    -signal.SIGSEGV):
-                tallies[kind].add("memory", f"case {k}: {done.stderr[-300:]}")
+                tallies[kind].add("memory", f"case {k}: {done.stderr[-300:]}", inputs(argv))
             elif "Traceback" in done.stderr or done.returncode not in (0, 2):
                 tallies[kind].add("internal", f"case {k}: exit {done.returncode}: "
-                                  f"{done.stderr[-300:]}")
+                                  f"{done.stderr[-300:]}", inputs(argv))
             elif done.returncode == 2 and len(err) != 1:
-                tallies[kind].add("internal", f"case {k}: {len(err)} stderr lines")
+                tallies[kind].add("internal", f"case {k}: {len(err)} stderr lines: "
+                                  f"{done.stderr[-300:]}", inputs(argv))
             elif seconds > args.timeout:
-                tallies[kind].add("hang", f"case {k}: {seconds:.1f} s")
+                tallies[kind].add("hang", f"case {k}: {seconds:.1f} s", inputs(argv))
             else:
                 tallies[kind].add("accepted" if done.returncode == 0 else "clean")
             if args.progress and (k + 1) % 50 == 0:
@@ -576,7 +613,7 @@ def graph_section(args: argparse.Namespace) -> list[Tally]:
             assert worker.proc is not None and worker.proc.stdout is not None
             select.select([worker.proc.stdout], [], [], args.timeout)
             outcome, detail = worker.receive()
-            tally.add(outcome, f"case {k} ({what}): {detail}")
+            tally.add(outcome, f"case {k} ({what}): {detail}", (path,))
             if args.progress and (k + 1) % 50 == 0:
                 print(f"  graph cases: {k + 1}/{args.graph_cases}", file=sys.stderr,
                       flush=True)
@@ -622,6 +659,15 @@ def main() -> None:
     p.add_argument("--jobs", type=int, default=2, help="reader API worker processes")
     p.add_argument("--progress", action="store_true", help="progress lines on stderr")
     p.add_argument("--graph-cases", type=int, default=500, help="tampered graph files")
+    p.add_argument("--sections", nargs="+", choices=[f.__name__.removesuffix("_section")
+                                                      for f in SECTIONS],
+                   help="run only these sections (default: all)")
+    p.add_argument("--keep", type=Path, metavar="DIR",
+                   help="copy the input files of every failed case (internal, hang, memory) "
+                   "into DIR, one folder a case with its detail")
+    p.add_argument("--list-failures", action="store_true",
+                   help="list every failed case after the table, not only the first of each "
+                   "kind")
     p.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("--graph-worker", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
@@ -631,9 +677,17 @@ def main() -> None:
     if args.graph_worker:
         graph_worker()
         return
+    global KEEP
+    KEEP = args.keep
+    sections = [f for f in SECTIONS if args.sections is None
+                or f.__name__.removesuffix("_section") in args.sections]
     start = time.perf_counter()
-    tallies = [t for section in SECTIONS for t in section(args)]
+    tallies = [t for section in sections for t in section(args)]
     print(report(tallies, time.perf_counter() - start, args))
+    if args.list_failures:
+        for t in tallies:
+            for failure in t.failures:
+                print(f"{t.section}, {t.group}: {failure}")
 
 
 if __name__ == "__main__":
