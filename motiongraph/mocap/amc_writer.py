@@ -47,9 +47,9 @@ from motiongraph.mocap.asf_writer import AsfPlan, asf_text, length_unit_for, pla
 from motiongraph.mocap.channel_values import (
     check_finite,
     euler_continuous,
-    format_rows,
     raw_rotation_values,
 )
+from motiongraph.mocap.rows_text import percent_codes
 
 #: Frames formatted and written at a time.
 CHUNK_FRAMES = 512
@@ -185,18 +185,19 @@ def write_amc_text(
     head = [f"#!OML:ASF {asf_name}" if asf_name else "#!OML:ASF", f"{FPS_COMMENT} {rate}",
             ":FULLY-SPECIFIED", ":DEGREES"]
     handle.write("\n".join(head) + "\n")
-    # per bone line: its name and the slice of a frame's values it holds
+    # per bone line: its name (a literal of the '%' format) and the slice of a frame's
+    # values it holds
     spans, k = [], 0
     for name, n in lines:
-        spans.append((name + " " if n else name, k, k + n))
+        spans.append((name.replace("%", "%%") + (" " if n else ""), k, k + n))
         k += n
     for start in range(0, values.shape[0], CHUNK_FRAMES):
-        out = []
-        for frame, row in enumerate(format_rows(values[start : start + CHUNK_FRAMES],
-                                                precision), start=start + 1):
-            out.append(f"{frame}\n")
-            out.extend(name + " ".join(row[a:b]) + "\n" for name, a, b in spans)
-        handle.write("".join(out))
+        codes, numbers = percent_codes(values[start : start + CHUNK_FRAMES], precision)
+        fmt = "".join(
+            f"{frame}\n" + "".join(name + " ".join(row[a:b]) + "\n" for name, a, b in spans)
+            for frame, row in enumerate(codes, start=start + 1)
+        )
+        handle.write(fmt % tuple(numbers))
 
 
 def write_amc(

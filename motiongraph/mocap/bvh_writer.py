@@ -42,9 +42,9 @@ from motiongraph.mocap.channel_values import (
     check_finite,
     euler_continuous,
     format_number,
-    format_rows,
     raw_rotation_values,
 )
+from motiongraph.mocap.rows_text import rows_text
 
 #: Frames formatted and written at a time by the streaming writers.
 CHUNK_FRAMES = 512
@@ -112,10 +112,9 @@ def write_bvh_text(
 
 
 def _write_rows(handle: TextIO, values: np.ndarray, precision: int) -> None:
-    """Write ``(F, C)`` values as F lines of C numbers (:func:`format_rows`), in chunks."""
+    """Write ``(F, C)`` values as F lines of C numbers (:func:`rows_text`), in chunks."""
     for start in range(0, values.shape[0], CHUNK_FRAMES):
-        rows = format_rows(values[start : start + CHUNK_FRAMES], precision)
-        handle.write("".join(" ".join(r) + "\n" for r in rows))
+        handle.write(rows_text(values[start : start + CHUNK_FRAMES], precision))
 
 
 def _bvh_layout(
