@@ -65,3 +65,32 @@ def test_a_killed_mgconvert_never_leaves_a_new_amc_beside_an_old_or_missing_asf(
     # most kills land while the files are written (the renames take microseconds); the
     # order of the renames themselves is tested in tests/core/test_atomic.py
     assert any(killed for killed, _, _ in seen), "no run was killed"
+
+
+KILL_AFTER_FIRST_RENAME = """
+import os, signal, sys
+from motiongraph.core import atomic
+from motiongraph.cli.convert import main
+
+real = os.replace
+def replace(src, dst):
+    real(src, dst)
+    os.kill(os.getpid(), signal.SIGKILL)  # killed right after the first rename
+atomic.os.replace = replace
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_kill_between_the_two_renames_leaves_the_new_asf_beside_the_old_amc(tmp_path):
+    old_asf, old_amc = b"old skeleton\n", b"old motion\n"
+    (tmp_path / "walk.asf").write_bytes(old_asf)
+    (tmp_path / "walk.amc").write_bytes(old_amc)
+    proc = subprocess.run([sys.executable, "-c", KILL_AFTER_FIRST_RENAME, str(BVH), "-o",
+                           str(tmp_path / "walk.amc")], capture_output=True, timeout=120)
+    assert proc.returncode == -signal.SIGKILL
+    assert (tmp_path / "walk.asf").read_bytes().startswith(b"# ASF skeleton written by")
+    assert (tmp_path / "walk.amc").read_bytes() == old_amc
+    # left behind: the AMC's temporary file and the hard link that kept the old ASF
+    left = sorted(p.name for p in tmp_path.iterdir() if p.suffix == ".tmp")
+    assert [n.split(".")[1] for n in left] == ["walk", "walk"]
+    assert {n.split(".")[2] for n in left} == {"amc", "asf"}
