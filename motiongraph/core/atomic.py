@@ -85,9 +85,9 @@ def atomic_open_group(
 
     Each file is written to a temporary file beside its target. Only when every one is
     written and synced are they renamed over their targets, one after the other in the
-    order of ``paths``. So a reader who opens the files in reverse order of ``paths`` never
-    finds a new file beside an old or missing one earlier in the list: give the file the
-    others depend on first (the ASF, then the AMC that names it).
+    order of ``paths``. At any moment the targets already replaced are the first ones of
+    the list, so a file is never new beside an old or missing one before it: give the file
+    the others depend on first (the ASF, then the AMC that names it).
 
     Parameters
     ----------
@@ -107,7 +107,8 @@ def atomic_open_group(
     ------
     OSError
         Creating, writing or renaming failed; its ``filename`` is the target concerned, not
-        a temporary file. Any exception in the ``with`` body or in a rename leaves none of
+        a temporary file (the temporary files are made last target first, so a folder that
+        refuses files is reported on the last). Any exception in the ``with`` body or in a rename leaves none of
         the new files and no temporary file behind (see Notes).
     ValueError
         A bad ``mode``, no paths, or the same target twice.
@@ -139,21 +140,24 @@ def atomic_open_group(
                          + " ".join(map(str, targets)))
     if mode == "w":
         kwargs.setdefault("encoding", "utf-8")
-    temps: list[str] = []  # temps[k] belongs to targets[k]
-    handles: list[IO] = []
+    # made last target first (the file a tool was asked for, by the order above), so a
+    # folder that refuses new files is reported on it
+    temps: list[str] = [""] * len(targets)  # temps[k] belongs to targets[k]
+    handles: list[IO | None] = [None] * len(targets)
     try:
-        for target in targets:
+        for k in reversed(range(len(targets))):
+            target = targets[k]
             try:
                 fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
                                            dir=target.parent)
             except OSError as exc:
                 exc.atomic_target = target  # it names the temporary file mkstemp tried
                 raise
-            temps.append(tmp)
+            temps[k] = tmp
             try:
                 # mkstemp makes the file 0600; give it what open() would have
                 os.fchmod(fd, 0o666 & ~_umask())
-                handles.append(os.fdopen(fd, mode, **kwargs))
+                handles[k] = os.fdopen(fd, mode, **kwargs)
             except BaseException:
                 os.close(fd)
                 raise
@@ -169,28 +173,32 @@ def atomic_open_group(
         _replace_all(targets, temps)
     except BaseException as exc:
         for handle in handles:
-            with contextlib.suppress(OSError):
-                handle.close()
+            if handle is not None:
+                with contextlib.suppress(OSError):
+                    handle.close()
         for tmp in temps:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
+            if tmp:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(tmp)
         if isinstance(exc, OSError):
             raise _named(exc, targets, temps) from None
         raise
 
 
 def _named(exc: OSError, targets: list[Path], temps: list[str]) -> OSError:
-    """``exc`` named for its target: the one it was marked with, the one whose temporary
-    file it names, or (naming no file: a full disk while writing) the last target."""
+    """``exc`` reported on its target, marked for :func:`failed_write`.
+
+    The target is the one the error was marked with (``atomic_target``: creating, syncing
+    or renaming its file), the one whose temporary file it names, or, for an error that
+    names no file (a full disk while the body writes), the last target. An error about
+    another file (one the body opened) passes through unchanged.
+    """
     target = getattr(exc, "atomic_target", None)
-    if target is None and exc.filename is not None and exc.filename in temps:
+    if target is None and exc.filename is not None:
+        if not exc.filename or exc.filename not in temps:
+            return exc
         target = targets[temps.index(exc.filename)]
-    if target is None:
-        target = targets[-1]
-    if exc.filename is not None and exc.filename not in temps and \
-            not hasattr(exc, "atomic_target"):
-        return exc  # about another file the body opened
-    out = OSError(exc.errno, exc.strerror or str(exc), str(target))
+    out = OSError(exc.errno, exc.strerror or str(exc), str(target or targets[-1]))
     out.atomic_write_failed = True
     return out
 

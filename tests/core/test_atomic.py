@@ -195,3 +195,11 @@ def test_a_group_files_get_the_umask_mode(tmp_path, umask_022):
         for h in handles:
             h.write(b"x")
     assert {stat.S_IMODE(p.stat().st_mode) for p in tmp_path.iterdir()} == {0o644}
+
+
+def test_a_group_that_cannot_create_one_file_names_it_and_leaves_no_file(tmp_path):
+    with pytest.raises(FileNotFoundError) as info:
+        with atomic_open_group([tmp_path / "missing" / "x.asf", tmp_path / "x.amc"]):
+            pass
+    assert info.value.filename == str(tmp_path / "missing" / "x.asf")
+    assert list(tmp_path.iterdir()) == []

@@ -270,14 +270,13 @@ def test_the_ends_of_the_option_ranges_convert_and_read_back(tmp_path, capsys):
     assert read_amc(out, asf).num_frames >= 1
 
 
-@pytest.mark.parametrize(("output", "named"), [("walk.bvh", "walk.bvh"),
-                                               ("walk.amc", "walk.asf")])
-def test_a_write_error_names_the_output_not_its_temp_file(capsys, output, named):
-    # /proc refuses new files (also to root), so the atomic writer's mkstemp fails there;
-    # of an .amc and its .asf, the .asf's temporary file is made first
+@pytest.mark.parametrize("output", ["walk.bvh", "walk.amc"])
+def test_a_write_error_names_the_output_not_its_temp_file(capsys, output):
+    # /proc refuses new files (also to root), so the atomic writer's mkstemp fails there
+    # (of an .amc and its .asf, the .amc's temporary file is made first)
     assert main([str(BVH), "-o", f"/proc/{output}"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"mgconvert: error: /proc/{named}: cannot write")
+    assert err.startswith(f"mgconvert: error: /proc/{output}: cannot write")
     assert ".tmp" not in err
 
 
