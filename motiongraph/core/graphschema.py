@@ -12,6 +12,7 @@ expected and what was found.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -342,3 +343,18 @@ def _check_clips_and_skeleton(
         if not isinstance(sk.get(key), list) or len(sk[key]) != d.J:
             raise _fail(path, f"metadata skeleton[{key!r}] should list the {d.J} joints")
     _in_range(path, "leg_chains", a["leg_chains"].reshape(-1), 0, d.J, "joint")
+    _check_leg_chains(a["leg_chains"], a["skel_parents"], d, path)
+
+
+def _check_leg_chains(chains: np.ndarray, parents: np.ndarray, d: GraphDims, path: str) -> None:
+    """Each leg is a run of non-root joints from parent to child (hip, knee, ankle, toe, toe
+    end), as the foot locker needs; all zeros stands for a skeleton without legs."""
+    if not np.any(chains):
+        return
+    _in_range(path, "leg_chains", chains.reshape(-1), 1, d.J, "non-root joint")
+    for side, leg in enumerate(chains.tolist()):
+        for parent, child in itertools.pairwise(leg):
+            if int(parents[child]) != parent:
+                raise _fail(path, f"leg_chains[{side}] = {leg} is not a run of joints from "
+                                  f"parent to child (joint {child}'s parent is "
+                                  f"{int(parents[child])}, not {parent})")
