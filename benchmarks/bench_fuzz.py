@@ -627,8 +627,10 @@ SECTIONS: list[Callable[[argparse.Namespace], list[Tally]]] = [reader_section, c
 
 
 def report(tallies: list[Tally], seconds: float, args: argparse.Namespace) -> str:
-    lines = [f"seed {args.seed}, {args.cases} reader API cases, {args.cli_cases} CLI cases, "
-             f"{seconds / 60:.1f} min", "",
+    tried = {"reader": f"{args.cases} reader API cases", "cli": f"{args.cli_cases} CLI cases",
+             "graph": f"{args.graph_cases} tampered graphs"}
+    run = [tried[s] for s in (args.sections or tried)]
+    lines = [f"seed {args.seed}, {', '.join(run)}, {seconds / 60:.1f} min", "",
              "| section | group | tried | " + " | ".join(OUTCOMES) + " |",
              "|---|---|---:|" + "---:|" * len(OUTCOMES)]
     for t in tallies:
