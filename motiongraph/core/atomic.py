@@ -108,8 +108,8 @@ def atomic_open_group(
     OSError
         Creating, writing or renaming failed; its ``filename`` is the target concerned, not
         a temporary file (the temporary files are made last target first, so a folder that
-        refuses files is reported on the last). Any exception in the ``with`` body or in a rename leaves none of
-        the new files and no temporary file behind (see Notes).
+        refuses files is reported on the last). Any exception in the ``with`` body or in
+        a rename leaves none of the new files and no temporary file behind (see Notes).
     ValueError
         A bad ``mode``, no paths, or the same target twice.
 
