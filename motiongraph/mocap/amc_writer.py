@@ -176,9 +176,9 @@ def write_amc_text(
     shortest decimal that reads back as the same float: 30 is ``30``, 1 / 0.0333 s is
     ``30.03003003003003``).
 
-    All values are computed and checked before the first character is written; their text
-    is formatted one chunk of frames at a time, so memory beyond the ``(F, C)`` values stays
-    flat however long the clip.
+    All values are computed and checked before the first character is written (the
+    ``(F, C)`` numbers, 8 bytes each, and the temporaries of their decomposition); their text
+    is formatted one chunk of frames at a time and never held whole.
     """
     lines, values = amc_values(motion, plan)
     rate = np.format_float_positional(float(motion.fps), trim="-")

@@ -102,9 +102,8 @@ def write_bvh_text(
 
     Parameters are those of :func:`write_bvh`. Every check (finite values, options) is
     done before the first character is written, and the frame lines are formatted one
-    chunk at a time, so memory beyond the clip's own arrays stays flat however long the
-    clip: the ``(F, C)`` channel values (8 bytes a number) are built whole, their text
-    (some 60 bytes a number as Python strings) never is.
+    chunk at a time: the ``(F, C)`` channel values (8 bytes a number, plus the temporaries
+    of their Euler decomposition) are built whole, their text never is.
     """
     head, values = _bvh_layout(motion, unit_m, precision, channel_order)
     handle.write("\n".join(head) + "\n")
