@@ -69,7 +69,10 @@ class Posing:
         self.inertia = (
             Inertializer(params.inertia_halflife_s) if params.blend == "inertialize" else None
         )
-        self.locker = FootLocker(graph.skeleton, chains) if params.foot_lock else None
+        # all-zero leg chains: a skeleton without legs (toy graphs), no feet to lock
+        has_legs = bool(np.any(chains))
+        self.locker = (FootLocker(graph.skeleton, chains) if params.foot_lock and has_legs
+                       else None)
 
     def switch(self, segment: PlacedEdge, shown: Pose) -> None:
         """A segment starts: with inertialization, a transition edge switches from the pose

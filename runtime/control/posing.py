@@ -1,0 +1,128 @@
+"""The posing stage: the playhead's frame to the pose shown, through the heading assist,
+inertialization and foot locking."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from motiongraph.core import planar, quat
+from motiongraph.core.graphschema import CLIP
+from motiongraph.runtime.assist import (
+    AssistParams,
+    apply_to_pose,
+    assist_on_edge,
+    turn_about_planted,
+)
+from motiongraph.runtime.control.params import ControllerParams
+from motiongraph.runtime.control.playhead import Playhead
+from motiongraph.runtime.footlock import FootLocker, fk_pose
+from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.inertialize import Inertializer
+from motiongraph.runtime.playback import PlacedEdge
+
+
+@dataclass
+class Pose:
+    """The character this tick.
+
+    Attributes
+    ----------
+    root : (3,) float64, metres (world)
+    rotations : (J, 4) float64, local; the root's is in the world
+    positions : (J, 3) float64, world joint positions, metres
+    heading : float, radians
+    contacts : (2,) bool, planted feet (left, right)
+    """
+
+    root: np.ndarray
+    rotations: np.ndarray
+    positions: np.ndarray
+    heading: float
+    contacts: np.ndarray | None = None
+
+
+class Posing:
+    """Turns the playhead's frame into the pose shown.
+
+    Parameters
+    ----------
+    graph : MotionGraph
+    params : ControllerParams
+        Uses ``blend``, ``inertia_halflife_s``, ``foot_lock`` and the heading assist's
+        ``heading_assist_deg_s``, ``heading_assist_halflife_s``, ``assist_full_speed_m_s``.
+    """
+
+    def __init__(self, graph: MotionGraph, params: ControllerParams) -> None:
+        self.graph = graph
+        self._a = graph.arrays
+        self._fps = graph.fps
+        self._jump = graph.label_index("jump")
+        chains = np.asarray(self._a["leg_chains"], dtype=np.int64)
+        self._toes = chains[:, 3]
+        self.assist_params = AssistParams(
+            params.heading_assist_deg_s, params.heading_assist_halflife_s,
+            params.assist_full_speed_m_s,
+        )
+        #: the inertializer of ``blend="inertialize"`` (None: crossfades)
+        self.inertia = (
+            Inertializer(params.inertia_halflife_s) if params.blend == "inertialize" else None
+        )
+        # all-zero leg chains: a skeleton without legs (toy graphs), no feet to lock
+        has_legs = bool(np.any(chains))
+        self.locker = (FootLocker(graph.skeleton, chains) if params.foot_lock and has_legs
+                       else None)
+
+    def switch(self, segment: PlacedEdge, shown: Pose) -> None:
+        """A segment starts: with inertialization, a transition edge switches from the pose
+        ``shown`` to its first frame and the offset decays from there."""
+        if self.inertia is not None and self._a["edge_kind"][segment.edge] != CLIP:
+            self.inertia.transition(
+                shown.root, shown.rotations, None, None,
+                segment.roots[0], segment.rots[0], None, None,
+            )
+
+    def assist(self, playhead: Playhead, wanted: float | None, shown: Pose, dt: float) -> None:
+        """Turn toward ``wanted`` (radians; None: not steering), on top of the graph, about
+        the planted foot of the pose ``shown``; the turn accumulates in ``playhead.adjust``.
+
+        The heading closes its error to ``wanted`` as an exact damper with half-life
+        ``heading_assist_halflife_s``; the assist supplies what the motion's own turn lacks
+        (or holds back an overshooting turn), capped at ``heading_assist_deg_s`` scaled by
+        the motion's ground speed up to ``assist_full_speed_m_s``. It never acts during a
+        jump."""
+        if self.assist_params.rate_deg_s <= 0 or wanted is None:
+            return
+        seg = playhead.segment
+        if self._jump is not None and self._a["edge_label"][seg.edge] == self._jump:
+            return
+        i0, u = playhead.frame_point()
+        step = assist_on_edge(wanted, seg.headings, seg.roots, i0, u,
+                              float(playhead.adjust[0]), self._fps, dt, self.assist_params)
+        if step != 0.0:
+            playhead.adjust = turn_about_planted(playhead.adjust, step, shown.positions,
+                                                 self._toes, shown.contacts, shown.root)
+
+    def pose(self, playhead: Playhead, dt: float) -> Pose:
+        """The pose at the playhead, ``dt`` seconds after the previous one (the decay and
+        the foot lock advance by it)."""
+        seg = playhead.segment
+        i0, u = playhead.frame_point()
+        root = seg.roots[i0] * (1 - u) + seg.roots[i0 + 1] * u
+        rot = quat.slerp(seg.rots[i0], seg.rots[i0 + 1], u)
+        heading = seg.headings[i0] * (1 - u) + seg.headings[i0 + 1] * u
+        adj = playhead.adjust
+        if adj.any():
+            rot = rot.copy()
+            root, rot[0] = apply_to_pose(adj, root, rot[0])
+            heading += float(adj[0])
+        heading = float(planar.wrap(heading))
+        if self.inertia is not None and self.inertia.active:
+            root, rot = self.inertia.apply(root, rot, dt)
+        contacts = seg.contacts[i0] if u < 0.5 else seg.contacts[i0 + 1]
+        if self.locker is not None:
+            rot, positions = self.locker.apply(root, rot, contacts, dt)
+        else:
+            positions = fk_pose(self.graph.skeleton, root, rot)[0]
+        return Pose(root, rot, positions, heading, contacts.copy())
