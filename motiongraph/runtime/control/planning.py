@@ -110,9 +110,12 @@ class PlanScheduler:
         self.last_astar_t = -1e9
         self._weights = planner.PlanWeights(
             transition_weight=params.plan_transition_weight,
-            # going to a point walks or runs: standing, jumps and the actions are priced
-            label_cost=tuple(0.0 if n in ("walk", "run", "motion") else params.plan_label_cost_s
-                             for n in graph.labels),
+            # going to a point walks or runs: stopping and jumps are priced, and the
+            # actions of the action keys far more (A* then leaves their branches early)
+            label_cost=tuple(
+                0.0 if n in ("walk", "run", "motion") else
+                params.plan_label_cost_s if n in ("stop", "stand", "jump") else
+                params.plan_action_cost_s for n in graph.labels),
         )
 
     # -- jobs ------------------------------------------------------------------------------
