@@ -26,6 +26,7 @@ beyond the physical cap.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -48,7 +49,11 @@ class ThresholdRule:
     Attributes
     ----------
     percentile : float
-        Percentile (0–100) of the windows' best-match distances.
+        Percentile (0–100) of the windows' best-match distances, for the threshold of
+        transitions between labels (and of unlabelled sets).
+    label_percentile : float
+        The same within one label, over that label's own windows: its motions are of one
+        kind, so a larger share of their best matches makes seamless transitions.
     floor_m : float
         Lowest threshold, metres RMS: transitions this close always look seamless, so the
         threshold never asks for better (it would only throw good transitions away).
@@ -62,6 +67,7 @@ class ThresholdRule:
     floor_m: float = 0.04
     cap_m: float = 0.08
     min_label_windows: int = 20
+    label_percentile: float = 90.0
 
     def describe(self) -> str:
         """One line, for reports: ``"p75 of best matches, within 4–8 cm"``."""
@@ -215,6 +221,7 @@ def choose_threshold(
     if not 0 < rule.floor_m <= rule.cap_m:
         raise ValueError(f"need 0 < floor_m ≤ cap_m, got {rule.floor_m}, {rule.cap_m}")
     thr, reason = _clamped(best, rule)
+    label_rule = dataclasses.replace(rule, percentile=rule.label_percentile)
     per_label: dict[int, float] = {}
     if labels is not None:
         lab = np.asarray(labels)
@@ -223,7 +230,7 @@ def choose_threshold(
         for code in np.unique(lab):
             own = best[lab == code]
             per_label[int(code)] = (
-                _clamped(own, rule)[0] if own.size >= rule.min_label_windows else thr
+                _clamped(own, label_rule)[0] if own.size >= rule.min_label_windows else thr
             )
     return ThresholdChoice(threshold_m=thr, label_threshold_m=per_label, reason=reason)
 

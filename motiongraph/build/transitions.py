@@ -40,8 +40,9 @@ class TransitionParams:
         (:mod:`motiongraph.build.threshold`): this percentile of the windows' best-match
         distances, within ``threshold_floor_m`` … ``threshold_cap_m``, for all windows
         and for each label's own.
-    threshold_percentile : float
-        Percentile (0–100) of the best-match distances.
+    threshold_percentile, threshold_label_percentile : float
+        Percentile (0–100) of the best-match distances, of all windows and of each label's
+        own windows (:class:`motiongraph.build.threshold.ThresholdRule`).
     threshold_floor_m, threshold_cap_m : float
         Bounds of the threshold from the data, metres RMS.
     diag_band_s : float
@@ -67,6 +68,7 @@ class TransitionParams:
     window_s: float = 1.0 / 3.0
     threshold_m: float | None = None
     threshold_percentile: float = 75.0
+    threshold_label_percentile: float = 90.0
     threshold_floor_m: float = 0.04
     threshold_cap_m: float = 0.08
     diag_band_s: float = 0.5
@@ -170,7 +172,8 @@ def find_transitions(
         label_thr = {lab: thr_m for lab in clips.labels}
     else:
         rule = ThresholdRule(params.threshold_percentile, params.threshold_floor_m,
-                             params.threshold_cap_m)
+                             params.threshold_cap_m,
+                             label_percentile=params.threshold_label_percentile)
         best, rows = sample_best_matches(feats, band, rng=0)
         names = list(clips.labels)
         code = np.array([names.index(lab) for lab in labels], dtype=np.int64)

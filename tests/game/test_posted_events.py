@@ -67,8 +67,8 @@ def test_a_dropped_graph_is_played_and_a_bad_file_is_reported_on_screen(default_
                                "with b'not a gr', which looks like a text file"]
     assert "walk" in bad["labels"] and bad["ticks_after"] >= 29  # the game went on
     good = facts["good"]
-    assert good["labels"] == ["motion"]
-    assert good["messages"][-1] == "playing walk.bin (motions: motion)"
+    assert good["labels"] == ["walk"]  # a walk clip, labelled from its motion
+    assert good["messages"][-1] == "playing walk.bin (motions: walk)"
     # the controller's note about Space reaches the screen, in the message panel
     assert facts["space"]["messages"][-1] == "this graph has no jump motion: Space is ignored"
     assert facts["space"]["amber_rows"] and facts["space"]["amber_rows"][0] > 180

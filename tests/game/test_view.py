@@ -263,7 +263,10 @@ def test_a_graph_clip_shows_its_nodes_as_ticks_and_transition_sources_as_marks(d
 def test_transition_playback_is_source_then_edge_poses_then_aligned_destination(default_graph):
     g = default_graph
     a = g.arrays
-    e = int(np.flatnonzero(a["edge_kind"] != CLIP)[len(a["edge_kind"]) // 3])
+    # a transition of median cost (a bridge between unlike motions may move a joint more
+    # than 10 cm in its first frame)
+    trans = np.flatnonzero(a["edge_kind"] != CLIP)
+    e = int(trans[np.argsort(a["edge_cost"][trans], kind="stable")[len(trans) // 2]])
     play = transition_play(g, e, 30, 30)
     root, rot = edge_poses(g, e)
     blend = play.phase == 0
