@@ -152,7 +152,7 @@ def takeoff(graph, approach: str, trials: int, rng) -> list[float]:
 def action_latency(graph, key: int, trials: int, rng) -> tuple[list[float], list[float]]:
     """Seconds from pressing action key ``key`` (1-based) after 2.5-3.5 s of walking (Up) to
     the "action" event, inf when none within 8 s; and seconds from letting it go (after
-    3 s of the action) to a walk edge playing, inf when none within 8 s."""
+    0.5 s of the action) to a walk edge playing, inf when none within 8 s."""
     walk = graph.label_index("walk")
     walk_edges = np.flatnonzero(graph.arrays["edge_label"] == walk)
     press, back = [], []
@@ -169,7 +169,7 @@ def action_latency(graph, key: int, trials: int, rng) -> tuple[list[float], list
             s += DT
             if not math.isfinite(took) and any(n == "action" for _, n in ctl.events[seen:]):
                 took = s
-            if s - took >= 3.0:
+            if s - took >= 0.5:  # let go while the action plays
                 break
         press.append(took)
         again, s = math.inf, 0.0
