@@ -196,7 +196,9 @@ def test_a_recorded_run_read_by_an_independent_bvh_reader_shows_the_logged_motio
 
     pybvh = pytest.importorskip("pybvh")
     script = tmp_path / "run.json"
-    script.write_text(json.dumps({"duration": 34.0, "camera_heading": 0.0, "events": [
+    # (the default character runs further in the 3 s of Shift than subject 16 alone, so the
+    # walk back to the origin takes longer: it stands there after 43.5 s, not 22 s)
+    script.write_text(json.dumps({"duration": 50.0, "camera_heading": 0.0, "events": [
         {"t": 0.0, "key": "up", "down": True}, {"t": 2.0, "key": "left", "down": True},
         {"t": 4.0, "key": "left", "down": False}, {"t": 4.0, "key": "shift", "down": True},
         {"t": 7.0, "key": "shift", "down": False}, {"t": 7.0, "key": "up", "down": False},
