@@ -133,7 +133,6 @@ class TransitionSearch:
     features: WindowFeatures
     pairs: int
     seconds: float
-    sample_costs: np.ndarray
 
 
 def find_transitions(
@@ -163,9 +162,6 @@ def find_transitions(
         )
     wt = feats.total_weight
     band = max(1, round(params.diag_band_s * clips.fps))
-    # random pairs, for the report's histogram and the message when nothing is found
-    d = sample_pair_distances(feats, 40000, rng=0, diag_band=band)
-    sample = np.sqrt(np.maximum(d, 0) / wt)
     labels = window_labels(clips, feats)
     if params.threshold_m is not None:
         thr_m = float(params.threshold_m)
@@ -210,7 +206,9 @@ def find_transitions(
     )
     minima = minima[keep]
     if len(minima) == 0:
-        suggestion = float(np.percentile(sample, 5.0))
+        # a threshold near the closest 5 % of random window pairs (sampled only here)
+        d = sample_pair_distances(feats, 40000, rng=0, diag_band=band)
+        suggestion = float(np.percentile(np.sqrt(np.maximum(d, 0) / wt), 5.0))
         raise BuildError(
             f"no transition found under the threshold of {thr_m * 100:.1f} cm; "
             f"try --threshold {max(suggestion, thr_m * 1.5):.3f} (metres)"
@@ -227,7 +225,6 @@ def find_transitions(
         features=feats,
         pairs=n * n,
         seconds=seconds,
-        sample_costs=sample,
     )
 
 
