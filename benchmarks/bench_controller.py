@@ -15,7 +15,10 @@ Measures, with fixed seeds, and prints each figure against its target:
   event) from walking, running and standing, against the graph's own limit;
 - action-key latency: for each action key the graph offers (labels beyond walk, run and
   jump), seconds from pressing it while walking to the action's first edge (the "action"
-  event), target p50 ≤ 2 s, and seconds from letting it go to walking again.
+  event), target p50 ≤ 2 s, and seconds from letting it go to walking again;
+- Shift latency: seconds from pressing Shift while walking to a run edge playing, and from
+  letting it go after 4-6 s of running to a walk edge playing (target p50 ≤ 2 s), against
+  the graph's own limits (the quickest routes from an edge's end).
 
 Writes ``controller_eval.json`` and ``controller_eval.png`` (trajectories) into ``--out``.
 Usage: ``python benchmarks/bench_controller.py [graph.bin] [--clicks 100] [--out DIR]``.
@@ -181,6 +184,49 @@ def action_latency(graph, key: int, trials: int, rng) -> tuple[list[float], list
                 break
         back.append(again)
     return press, back
+
+
+def shift_latency(graph, trials: int, rng) -> tuple[list[float], list[float]]:
+    """Seconds from pressing Shift after 2.5-3.5 s of walking (Up) to a run edge playing,
+    and from letting it go after a further 4-6 s (Up still held) to a walk edge playing;
+    inf when none within 8 s."""
+    walk, run = graph.label_index("walk"), graph.label_index("run")
+    walk_edges = np.flatnonzero(graph.arrays["edge_label"] == walk)
+    press, release = [], []
+
+    def until(ctl, keys, label, limit):
+        s = 0.0
+        while s < limit:
+            ctl.step(DT, Command(frozenset(keys), None, 0.0))
+            s += DT
+            if graph.arrays["edge_label"][ctl.playhead.segment.edge] == label:
+                return s
+        return math.inf
+
+    for _ in range(trials):
+        ctl = Controller(graph, start_edge=int(rng.choice(walk_edges)))
+        for _ in range(round(rng.uniform(2.5, 3.5) / DT)):
+            ctl.step(DT, Command(frozenset({"up"}), None, 0.0))
+        press.append(until(ctl, {"up", "shift"}, run, 8.0))
+        for _ in range(round(rng.uniform(4.0, 6.0) / DT)):
+            ctl.step(DT, Command(frozenset({"up", "shift"}), None, 0.0))
+        running = graph.arrays["edge_label"][ctl.playhead.segment.edge] == run
+        release.append(until(ctl, {"up"}, walk, 8.0) if running else math.nan)
+    return press, release
+
+
+def route_lower_bound(graph, edges: np.ndarray, goal_edges: np.ndarray) -> list[float]:
+    """The graph's own limit: for every edge in ``edges`` ((E,) bool), the least time from
+    its end to the start of an edge in ``goal_edges`` ((E,) bool), by edge durations."""
+    from motiongraph.runtime.routes import quickest_routes
+
+    a = graph.arrays
+    src = np.asarray(a["edge_src"], dtype=np.int64)
+    dst = np.asarray(a["edge_dst"], dtype=np.int64)
+    goal = np.zeros(graph.num_nodes, dtype=bool)
+    goal[src[goal_edges]] = True
+    cost, _, _ = quickest_routes(src, dst, np.asarray(a["edge_duration"]), goal)
+    return cost[dst[edges]].tolist()
 
 
 def takeoff_lower_bound(graph, edges: np.ndarray) -> list[float]:
@@ -374,6 +420,16 @@ def main(argv=None) -> int:
             "never": int(sum(not np.isfinite(x) for x in v)),
             "graph_limit_from_edge_end_p50_s": pct(bound, 50),
             "graph_limit_from_edge_end_p95_s": pct(bound, 95)}
+    press, release = shift_latency(graph, args.trials, np.random.default_rng(5))
+    walking, running = labels == graph.label_index("walk"), labels == graph.label_index("run")
+    res["shift"] = {
+        "press_p50_s": pct(press, 50), "press_p95_s": pct(press, 95),
+        "release_p50_s": pct(release, 50), "release_p95_s": pct(release, 95),
+        "release_never": int(sum(x == math.inf for x in release)),
+        "release_not_running": int(sum(x != x for x in release)),
+        "graph_limit_walk_to_run_p50_s": pct(route_lower_bound(graph, walking, running), 50),
+        "graph_limit_run_to_walk_p50_s": pct(route_lower_bound(graph, running, walking), 50),
+        "graph_limit_run_to_walk_p95_s": pct(route_lower_bound(graph, running, walking), 95)}
     for i, name in enumerate(Controller(graph).key_actions):
         v, back = action_latency(graph, i + 1, args.trials, np.random.default_rng(11 + i))
         res[f"action {name}"] = {"key": str(i + 1), "p50_s": pct(v, 50), "p95_s": pct(v, 95),
@@ -461,10 +517,20 @@ def report(res: dict) -> None:
          tj <= q["source_max_jump_m"])
     for approach in ("walk", "run", "stand"):
         r = res[f"takeoff from {approach}"]
-        line(f"Space to takeoff from {approach}ing",
+        line(f"Space to takeoff from {approach}{'n' if approach == 'run' else ''}ing",
              f"p50 {r['p50_s']:.2f} s, p95 {r['p95_s']:.2f} s, never {r['never']}; graph limit "
              f"from an edge's end p50 {r['graph_limit_from_edge_end_p50_s']:.2f} s, "
              f"p95 {r['graph_limit_from_edge_end_p95_s']:.2f} s", "(reported)", True)
+    r = res["shift"]
+    line("Shift pressed while walking → running",
+         f"p50 {r['press_p50_s']:.2f} s, p95 {r['press_p95_s']:.2f} s; graph limit from an "
+         f"edge's end p50 {r['graph_limit_walk_to_run_p50_s']:.2f} s", "(reported)", True)
+    line("Shift let go while running → walking",
+         f"p50 {r['release_p50_s']:.2f} s, p95 {r['release_p95_s']:.2f} s, never "
+         f"{r['release_never']} (not yet running {r['release_not_running']}); graph limit "
+         f"p50 {r['graph_limit_run_to_walk_p50_s']:.2f} s, "
+         f"p95 {r['graph_limit_run_to_walk_p95_s']:.2f} s", "p50 ≤ 2 s",
+         r["release_p50_s"] <= 2.0)
     for key in [k for k in res if k.startswith("action ")]:
         r = res[key]
         line(f"key {r['key']} to {key[7:]} while walking",

@@ -1,17 +1,34 @@
-"""Joining clips that no transition under the threshold reaches.
+"""Bridges: the transitions above the threshold that a controllable graph needs.
 
-Some motions come close to nothing else: another actor's style, a duck under a bar, a
-sprint no run of the set is fast enough for. Under the threshold they have no transition in
-or out, and pruning to the strongly connected component drops them, and with them the
-actions they are the only data for. :func:`join_clips` gives each label that pruning
-would lose one of its segments (a run of that label in a clip) back: the segment with the
-least visible way in from the graph and out to it, of the transition candidates (local
-minima of the distance image under the bridge limit): an arrival in its clip at or before
-the segment ends, from a frame the pruned graph plays, and a later departure at or after
-the segment starts, to such a frame, the pair whose worse cost is lowest, with a few more
-of the best arrivals and departures that fit. Only lost labels are joined, so that the
-motions the graph has anyway keep only transitions under the threshold (and the label
-bridges). A joined label can carry others, so it repeats until none is added. Their cost
+Transitions under the threshold (:mod:`motiongraph.build.transitions`) join motions of one
+kind seamlessly, but they leave two holes that a player feels at once:
+
+1. **Lost motions.** Some motions come close to nothing else: another actor's style, a
+   duck under a bar, a sprint no run of the set is fast enough for. Under the threshold
+   they have no transition in or out, and pruning to the strongly connected component
+   drops them, and with them the actions they are the only data for. :func:`join_clips`
+   gives each label that pruning would lose one of its segments (a run of that label in a
+   clip) back: the segment with the least visible way in from the graph and out to it, of
+   the transition candidates (local minima of the distance image under the bridge limit):
+   an arrival in its clip at or before the segment ends, from a frame the pruned graph
+   plays, and a later departure at or after the segment starts, to such a frame, the pair
+   whose worse cost is lowest, with a few more of the best arrivals and departures that
+   fit. A joined label can carry others, so it repeats until none is added.
+2. **Slow ways between labels.** Walking and running never come within the threshold, so
+   the few label bridges of :mod:`motiongraph.build.transitions` are all there is between
+   them, and every way out of running ran through one frame of one run clip into a stop
+   clip (2 s and more from letting Shift go to walking); every way into a jump's flight ran
+   through a stop and the jump clip's standing start. :func:`quick_ways` adds, along every
+   clip segment, a *way out into walking* every :data:`EXIT_SPACING_S` seconds of it, a
+   *way into each other label* from walking every :data:`ENTRY_SPACING_S` of each walk
+   segment, and a *way into a jump's takeoff* (arriving at most :data:`TAKEOFF_S` before
+   the flight) from walking and running every :data:`ENTRY_SPACING_S`: in each such
+   stretch the cheapest candidate under the bridge limit, if there is one.
+
+No bridge *slides* (:func:`slides`): a blend whose root moves faster than both motions it
+joins is a misaligned pair (the root is dragged across the gap), visible as a skate, and it
+would also raise the graph's top speed, which A*'s heuristic divides by. No way out into
+walking leaves a jump (it plays to its landing, whose standing frames lead on). Their cost
 is stored like any transition's, so search weighs it.
 """
 
@@ -23,12 +40,38 @@ import numpy as np
 
 from motiongraph.build.clipset import ClipSet
 from motiongraph.build.structure import GraphStructure, Transitions, build_structure, prune
+from motiongraph.core import planar
+from motiongraph.core.blend import blend_weight
+from motiongraph.core.contacts import foot_contacts, leg_chains
 from motiongraph.core.graphschema import CLIP
 
 log = logging.getLogger(__name__)
 
 #: Rounds of joining at most (each can make the clips it joined carry others).
 MAX_ROUNDS = 8
+#: The label every other label should lead back into quickly (the default locomotion).
+HUB = "walk"
+#: The label whose flights :func:`quick_ways` gives takeoffs into.
+JUMP = "jump"
+#: Labels whose segments get a way into a jump's takeoff.
+TAKEOFF_FROM = ("walk", "run")
+#: A segment of any label but walking and jumping has a way out into walking in every
+#: stretch of this many seconds (where a candidate exists), seconds.
+EXIT_SPACING_S = 0.5
+#: A walking segment has a way into each other label, and into a takeoff, in every stretch
+#: of this many seconds, seconds.
+ENTRY_SPACING_S = 1.0
+#: A takeoff bridge arrives at most this long before the flight starts, seconds (the
+#: blend itself lasts a window, 1/3 s).
+TAKEOFF_S = 1.0
+#: A blend slides when its root moves faster than this many times the faster of the two
+#: windows it joins ...
+SLIDE_RATIO = 1.1
+#: ... plus this much, m/s (two standing windows a few centimetres apart do not slide).
+SLIDE_SLACK_M_S = 0.2
+#: A flight is both feet off the ground for at least this many frames (as
+#: :func:`motiongraph.runtime.routes.flight_edges` reads a baked graph).
+FLIGHT_FRAMES = 3
 
 
 def played_frames(graph: GraphStructure, num_frames: int) -> np.ndarray:
@@ -49,6 +92,62 @@ def _segments(clips: ClipSet) -> np.ndarray:
     return np.cumsum(change) - 1
 
 
+def window_speed(clips: ClipSet, frames: np.ndarray, window: int) -> np.ndarray:
+    """(T,) the largest root floor speed over the ``window`` frame steps from each of
+    ``frames`` ((T,) int, table frames whose window lies inside their clip), m/s."""
+    xz = clips.root_positions[:, [0, 2]]
+    steps = np.asarray(frames, dtype=np.int64)[:, None] + np.arange(window + 1)
+    steps = np.minimum(steps, len(xz) - 1)
+    path = xz[steps]  # (T, k+1, 2)
+    return np.linalg.norm(np.diff(path, axis=1), axis=2).max(axis=1) * clips.fps
+
+
+def blend_speed(clips: ClipSet, candidates: Transitions, window: int) -> np.ndarray:
+    """(T,) the largest root floor speed along each candidate's blend, m/s: Kovar's weights
+    over source frames A_{i+p} and aligned destination frames B_{j+p}, p = 0 … k-1, then
+    the arrival frame B_{j+k} (as :func:`motiongraph.build.structure.edge_search_data`
+    places it)."""
+    xz = clips.root_positions[:, [0, 2]]
+    p = np.arange(window + 1)
+    last = len(xz) - 1
+    a = xz[np.minimum(candidates.src[:, None] + p, last)]
+    b = planar.apply_xz(np.asarray(candidates.align, dtype=np.float64)[:, None, :],
+                        xz[np.minimum(candidates.dst[:, None] + p, last)])
+    w = np.where(p < window, blend_weight(p, window), 0.0)[None, :, None]
+    path = w * a + (1 - w) * b
+    return np.linalg.norm(np.diff(path, axis=1), axis=2).max(axis=1) * clips.fps
+
+
+def slides(clips: ClipSet, candidates: Transitions, window: int) -> np.ndarray:
+    """(T,) bool: candidates whose blend moves the root faster than both windows it joins
+    (by :data:`SLIDE_RATIO` and :data:`SLIDE_SLACK_M_S`): the root is dragged across a
+    misalignment."""
+    own = np.maximum(window_speed(clips, candidates.src, window),
+                     window_speed(clips, candidates.dst, window))
+    return blend_speed(clips, candidates, window) > SLIDE_RATIO * own + SLIDE_SLACK_M_S
+
+
+def flight_starts(clips: ClipSet, label: int) -> np.ndarray:
+    """(F,) bool: first frames of flights (no foot planted, by
+    :func:`motiongraph.core.contacts.foot_contacts`, for at least :data:`FLIGHT_FRAMES`
+    frames of one clip) in frames of label index ``label``; none for a skeleton without
+    legs."""
+    out = np.zeros(clips.num_frames, dtype=bool)
+    try:
+        chains = leg_chains(clips.skeleton)
+    except ValueError:
+        return out
+    air = ~foot_contacts(clips.positions, clips.starts, clips.stops, clips.fps,
+                         chains[:, 3]).any(axis=1)
+    for a, b in zip(clips.starts, clips.stops, strict=True):
+        run = 0
+        for f in range(a, b):
+            run = run + 1 if air[f] else 0
+            if run == FLIGHT_FRAMES and clips.frame_labels[f] == label:
+                out[f - FLIGHT_FRAMES + 1] = True
+    return out
+
+
 def join_clips(
     clips: ClipSet,
     candidates: Transitions,
@@ -56,8 +155,9 @@ def join_clips(
     window: int,
     per_clip: int,
 ) -> np.ndarray:
-    """(T,) bool: ``kept`` with the transitions that give each label pruning would lose one
-    segment (a run of that label in a clip) in the graph.
+    """(T,) bool: ``kept`` with the bridges of this module: the transitions that give each
+    label pruning would lose one segment (a run of that label in a clip) in the graph, then
+    the quick ways between labels (:func:`quick_ways`).
 
     Parameters
     ----------
@@ -69,11 +169,20 @@ def join_clips(
     window : int
         k, frames in a blend (a transition into window B_j goes on from frame j + k).
     per_clip : int
-        Arrivals and departures kept for each joined clip (0: join nothing).
+        Arrivals and departures kept for each joined clip (0: no bridges at all).
     """
     keep = np.asarray(kept, dtype=bool).copy()
     if per_clip <= 0 or not len(candidates):
         return keep
+    usable = ~slides(clips, candidates, window)
+    keep = _join_lost(clips, candidates, keep, usable, window, per_clip)
+    return quick_ways(clips, candidates, keep, usable, window)
+
+
+def _join_lost(clips: ClipSet, candidates: Transitions, keep: np.ndarray,
+               usable: np.ndarray, window: int, per_clip: int) -> np.ndarray:
+    """``keep`` with the joins of the labels pruning would lose (see the module notes)."""
+    keep = keep.copy()
     frame_clip = clips.frame_clip()
     seg_of = _segments(clips)
     leave = candidates.src
@@ -93,9 +202,11 @@ def join_clips(
             c = frame_clip[lo]
             # into the clip at or before the segment's end, from a frame the graph plays;
             # out of it at or after the segment's start, to a frame the graph plays
-            ins = np.flatnonzero((frame_clip[arrive] == c) & (arrive <= hi) & played[leave]
+            ins = np.flatnonzero(usable & (frame_clip[arrive] == c) & (arrive <= hi)
+                                 & played[leave]
                                  & ~(same_clip & (leave >= lo) & (leave <= hi)))
-            outs = np.flatnonzero((frame_clip[leave] == c) & (leave >= lo) & played[arrive])
+            outs = np.flatnonzero(usable & (frame_clip[leave] == c) & (leave >= lo)
+                                  & played[arrive])
             if not len(ins) or not len(outs):
                 continue
             ok = arrive[ins][:, None] <= leave[outs][None, :]
@@ -120,37 +231,93 @@ def join_clips(
         if not added:
             break
     return keep
-    frame_clip = clips.frame_clip()
-    ca = frame_clip[candidates.src]
-    cb = frame_clip[candidates.dst]
+
+
+def quick_ways(
+    clips: ClipSet,
+    candidates: Transitions,
+    kept: np.ndarray,
+    usable: np.ndarray,
+    window: int,
+) -> np.ndarray:
+    """(T,) bool: ``kept`` with quick ways between labels: out into walking along every
+    segment of another label (but jumps), into every other label along walking, and into
+    a jump's takeoff along walking and running (see the module notes). A set without a
+    walk label gets none.
+
+    Parameters
+    ----------
+    clips : ClipSet
+    candidates : Transitions
+    kept : (T,) bool
+    usable : (T,) bool
+        Candidates that may become bridges (:func:`slides` is False).
+    window : int
+        k, frames in a blend.
+    """
+    keep = np.asarray(kept, dtype=bool).copy()
+    names = list(clips.label_names)
+    if HUB not in names:
+        return keep
+    hub = names.index(HUB)
+    jump = names.index(JUMP) if JUMP in names else -1
+    labels = clips.frame_labels.astype(np.int64)
     leave = candidates.src
     arrive = candidates.dst + window
-    cost = candidates.cost
-    for _ in range(MAX_ROUNDS):
-        graph, _ = prune(build_structure(clips, candidates.take(keep), window))
-        played = played_frames(graph, clips.num_frames)
-        in_graph = np.zeros(len(clips.starts), dtype=bool)
-        in_graph[frame_clip[graph.node_frame]] = True
-        added = 0
-        for c in np.flatnonzero(~in_graph):
-            ins = np.flatnonzero((cb == c) & (ca != c) & played[leave])
-            outs = np.flatnonzero((ca == c) & (cb != c) & played[arrive])
-            if not len(ins) or not len(outs):
-                continue
-            ok = arrive[ins][:, None] <= leave[outs][None, :]
-            if not ok.any():
-                continue
-            worse = np.where(ok, np.maximum(cost[ins][:, None], cost[outs][None, :]), np.inf)
-            i, o = np.unravel_index(int(np.argmin(worse)), worse.shape)
-            before = ins[arrive[ins] <= leave[outs[o]]]
-            after = outs[leave[outs] >= arrive[ins[i]]]
-            chosen = np.concatenate([[ins[i], outs[o]],
-                                     before[np.argsort(cost[before], kind="stable")[:per_clip]],
-                                     after[np.argsort(cost[after], kind="stable")[:per_clip]]])
-            keep[chosen] = True
-            added += 1
-            log.info("joined clip %s (transitions of %.1f cm at worst)", clips.clip_names[c],
-                     float(worse[i, o]) * 100)
-        if not added:
-            break
+    ok = usable
+    seg = _segments(clips)
+    seg_start = np.zeros(int(seg.max()) + 1, dtype=np.int64)
+    seg_start[seg[::-1]] = np.arange(clips.num_frames)[::-1]  # each segment's first frame
+    src_label, dst_label = labels[leave], labels[arrive]
+    before = _before_flight(clips, jump) if jump >= 0 else None
+    ways = {
+        "out into walking": (ok & (src_label != hub) & (src_label != jump)
+                             & (dst_label == hub), EXIT_SPACING_S, None),
+        "from walking": (ok & (src_label == hub) & (dst_label != hub) & (dst_label != jump),
+                         ENTRY_SPACING_S, dst_label),
+    }
+    if before is not None:
+        takeoff_from = [names.index(n) for n in TAKEOFF_FROM if n in names]
+        ways["into a takeoff"] = (ok & np.isin(src_label, takeoff_from)
+                                  & (before[arrive] <= TAKEOFF_S - window / clips.fps),
+                                  ENTRY_SPACING_S, None)
+    for what, (mask, spacing_s, kind) in ways.items():
+        chosen = _cheapest_per_stretch(candidates.cost, leave, mask, seg, seg_start,
+                                       max(1, round(spacing_s * clips.fps)), kind)
+        added = chosen[~keep[chosen]]
+        keep[chosen] = True
+        if len(added):
+            log.info("%d bridges %s (%.1f cm at worst)", len(added), what,
+                     float(candidates.cost[added].max()) * 100)
     return keep
+
+
+def _before_flight(clips: ClipSet, jump: int) -> np.ndarray:
+    """(F,) seconds from each frame to the next flight start of a jump in its clip (inf:
+    none)."""
+    starts = flight_starts(clips, jump)
+    out = np.full(clips.num_frames, np.inf)
+    for a, b in zip(clips.starts, clips.stops, strict=True):
+        nxt = np.inf
+        for f in range(b - 1, a - 1, -1):
+            nxt = 0.0 if starts[f] else nxt + 1.0 / clips.fps
+            out[f] = nxt
+    return out
+
+
+def _cheapest_per_stretch(cost: np.ndarray, leave: np.ndarray, mask: np.ndarray,
+                          seg: np.ndarray, seg_start: np.ndarray, spacing: int,
+                          kind: np.ndarray | None) -> np.ndarray:
+    """Indices of the cheapest of the ``mask`` candidates in each stretch of ``spacing``
+    frames of each source segment (and, with ``kind``, for each of its values)."""
+    idx = np.flatnonzero(mask)
+    if not len(idx):
+        return idx
+    s = seg[leave[idx]]
+    stretch = (leave[idx] - seg_start[s]) // spacing
+    group = np.stack([s, stretch, kind[idx] if kind is not None else np.zeros_like(s)], 1)
+    order = np.lexsort((idx, cost[idx], group[:, 2], group[:, 1], group[:, 0]))
+    g = group[order]
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = np.any(g[1:] != g[:-1], axis=1)
+    return np.sort(idx[order[first]])

@@ -131,8 +131,16 @@ class Controller:
     def _assist_goal(self) -> float | None:
         """The heading the assist turns toward: the held one itself while steering (the
         assist has its own half-life, and chasing the spring-smoothed heading would hold
-        back a quick graph turn), else None."""
-        return None if self.wanted_heading() is None else self.intent.hold_heading
+        back a quick graph turn); while going to a point with no plan that reaches it yet
+        (seeking), the bearing of the point; else None (a complete plan is played as the
+        graph made it)."""
+        if self.wanted_heading() is not None:
+            return self.intent.hold_heading
+        goal = self.mode.goal
+        if goal is not None and not self.scheduler.complete:
+            root = self.pose.root
+            return math.atan2(goal.point[0] - root[0], goal.point[1] - root[2])
+        return None
 
     # -- public API ------------------------------------------------------------------------
     @property

@@ -2,13 +2,20 @@
 run edge, to a walk edge and to each of the graph's other actions (:func:`offered_actions`:
 labels such as crouch or sidestep with enough motion behind them). They depend only on the
 graph, so they are kept with it (:meth:`MotionGraph.derived`) and shared by every controller
-on it."""
+on it.
+
+A route to a label leads into that label's *core* (:func:`label_core`): its edges that can
+be played one after another for as long as wanted. A bridge may join a short segment of a
+label (a run clip whose only way on is back into walking), and a route that ended there
+would have the character run for half a second and walk again with Shift still held."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.routes import flight_edges, quickest_routes
@@ -22,8 +29,9 @@ class ActionRoutes:
         Jump edges: a jump is its flight, not the standing frames around it in the same
         clip (None: the graph has no jump label).
     jump_hops, run_hops, walk_hops : (N,) int64 or None
-        For each node, the first edge of the quickest route to a jump edge, to a run edge
-        and to a walk edge (-1: none; None: no such label).
+        For each node, the first edge of the quickest route to a jump edge, to an edge of
+        the run core and to an edge of the walk core (:func:`label_core`; -1: none; None:
+        no such label).
     """
 
     jump_edges: np.ndarray | None
@@ -34,11 +42,10 @@ class ActionRoutes:
     _label_hops: dict[int, np.ndarray] = field(default_factory=dict, repr=False)
 
     def hops_to(self, graph: MotionGraph, label: int) -> np.ndarray:
-        """(N,) for each node, the first edge of the quickest route to an edge of label
-        index ``label`` (-1: none), computed on first use."""
+        """(N,) for each node, the first edge of the quickest route to an edge of the core
+        of label index ``label`` (:func:`label_core`; -1: none), computed on first use."""
         if label not in self._label_hops:
-            goal = np.asarray(graph.arrays["edge_label"]) == label
-            self._label_hops[label] = label_routes(graph, goal)
+            self._label_hops[label] = label_routes(graph, label_core(graph, label))
         return self._label_hops[label]
 
 
@@ -79,9 +86,39 @@ def _compute(graph: MotionGraph) -> ActionRoutes:
     label = np.asarray(a["edge_label"])
     jump_edges = (label == jump) & flight_edges(a) if jump is not None else None
     jump_hops = label_routes(graph, jump_edges) if jump is not None else None
-    run_hops = label_routes(graph, label == run) if run is not None else None
-    walk_hops = label_routes(graph, label == walk) if walk is not None else None
+    run_hops = label_routes(graph, label_core(graph, run)) if run is not None else None
+    walk_hops = label_routes(graph, label_core(graph, walk)) if walk is not None else None
     return ActionRoutes(jump_edges, jump_hops, run_hops, walk_hops)
+
+
+def label_core(graph: MotionGraph, label: int) -> np.ndarray:
+    """(E,) bool: the core of a label: its edges inside the largest strongly connected set
+    of its edges (the most edges), where the motion can go on as long as wanted; all of its
+    edges when none of them forms a cycle (a clip that plays once).
+
+    Parameters
+    ----------
+    graph : MotionGraph
+    label : int
+        Label index.
+    """
+    a = graph.arrays
+    edges = np.asarray(a["edge_label"]) == label
+    sel = np.flatnonzero(edges)
+    if not len(sel):
+        return edges
+    src = np.asarray(a["edge_src"], dtype=np.int64)[sel]
+    dst = np.asarray(a["edge_dst"], dtype=np.int64)[sel]
+    n = graph.num_nodes
+    adj = coo_matrix((np.ones(len(sel)), (src, dst)), shape=(n, n))
+    _, comp = connected_components(adj, directed=True, connection="strong")
+    inside = comp[src] == comp[dst]
+    if not inside.any():
+        return edges
+    biggest = int(np.argmax(np.bincount(comp[src[inside]])))
+    core = np.zeros_like(edges)
+    core[sel[inside & (comp[src] == biggest)]] = True
+    return core
 
 
 def label_routes(graph: MotionGraph, goal: np.ndarray) -> np.ndarray:

@@ -38,6 +38,11 @@ from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.idle import IdleRoutes
 from motiongraph.runtime.playback import PlacedEdge
 
+#: After walking through a click's target on a plan that does not end standing, plans that
+#: come back to stand there are tried for this long before the character stops where it
+#: is, seconds.
+COME_BACK_S = 5.0
+
 
 class Mode(enum.Enum):
     """What the character is doing."""
@@ -60,10 +65,13 @@ class Idle(enum.Enum):
 
 @dataclass
 class Goal:
-    """A floor target (x, z metres), and whether "arrived" was announced for it."""
+    """A floor target (x, z metres), whether "arrived" was announced for it, and when the
+    character, having walked through it on a plan that did not end standing, began to come
+    back to stand there (seconds; None: not coming back)."""
 
     point: tuple[float, float]
     arrived: bool = False
+    back_t: float | None = None
 
 
 @dataclass(frozen=True)
@@ -238,8 +246,11 @@ class ModeStage:
 
     def check_arrival(self, pose: Pose, intent: Intent, now: float) -> None:
         """Click-to-go: "arrived" when the root first comes within the radius; with a plan
-        that ends standing, the goal is done when it has run out on the standing loop, else
-        at once; the character then stops where the graph can stand."""
+        that ends standing, the goal is done when it has run out on the standing loop.
+        A plan that walks through the target (it arrives much sooner than any plan found
+        that stands there) is followed by plans that come back to stand there, for up to
+        :data:`COME_BACK_S`; failing that, and on a graph that cannot stand, the goal is
+        done at arrival and the character stops where the graph can stand."""
         goal = self.goal
         if goal is None:
             return
@@ -250,10 +261,17 @@ class ModeStage:
         sched = self.scheduler
         # a plan that ends standing is done when it has run out on the standing loop (not
         # when it passes over a loop edge, nor at the click of a character standing there)
-        done = (
-            (not self.playhead.queue and self.on_loop())
-            if sched.ends_standing and sched.complete else goal.arrived
-        )
+        if sched.ends_standing and sched.complete:
+            done = not self.playhead.queue and self.on_loop()
+        elif goal.back_t is not None:
+            done = now - goal.back_t > COME_BACK_S
+        else:
+            done = goal.arrived
+            if done and self.idle_routes is not None:
+                # walked through: come back and stand there (A* plans that end standing)
+                goal.back_t = now
+                sched.new_goal(stand_only=True)
+                done = False
         if not done:
             return
         intent.hold(pose.heading)

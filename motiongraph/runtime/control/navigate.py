@@ -203,8 +203,10 @@ class Navigator:
         target = np.array(self.mode.goal.point)
         reached = False
         edges: list[int] = []
-        gated = not (ph.queue == [] or now - sched.last_astar_t >= self.params.plan_interval_s
-                     or sched.fresh)
+        # (an empty queue does not lift the gate: after an A* that found only a partial
+        # plan, the edge playing may end before anything is queued, and a second A* at
+        # once would plan twice in one tick; seeking fills the queue instead)
+        gated = not (now - sched.last_astar_t >= self.params.plan_interval_s or sched.fresh)
         if gated and sched.complete and ph.queue:
             return  # a complete A* plan is being followed: keep it (and refine it)
         if not gated:

@@ -58,8 +58,11 @@ class ControllerParams:
         A*'s price of a transition, seconds per metre of RMS transition cost.
     plan_label_cost_s : float
         A*'s price of a stop, stand or jump edge, seconds per second of edge (1: it counts
-        twice its duration). Running is not priced: running to a far target gets there
-        sooner.
+        twice its duration).
+    plan_run_cost_s : float
+        A*'s price of a run edge, seconds per second of edge: a click walks to a near
+        target and runs only where that saves much (a run stops in 2 to 3 s and several
+        metres, which a plan through the target does not count).
     plan_action_cost_s : float
         A*'s price of an edge of an action-key action (sneak, sprint, hop, …), seconds per
         second of edge: going to a point walks there.
@@ -146,6 +149,7 @@ class ControllerParams:
     action_min_s: float = 0.5
     plan_transition_weight: float = 1.0
     plan_label_cost_s: float = 1.0
+    plan_run_cost_s: float = 1.0
     plan_action_cost_s: float = 10.0
     max_expansions: int = 200_000
     plan_expansions: int = 1_000_000
@@ -201,8 +205,8 @@ _COUNTS = frozenset({"max_expansions", "plan_expansions", "refine_expansions_div
                      "segment_cache_edges"})
 #: Fields that may be 0 (the rest of the numbers must be positive).
 _MAY_BE_ZERO = frozenset({"transition_weight", "steer_label_cost", "plan_transition_weight",
-                          "plan_label_cost_s", "plan_action_cost_s", "heading_weight",
-                          "heading_assist_deg_s",
+                          "plan_label_cost_s", "plan_run_cost_s", "plan_action_cost_s",
+                          "heading_weight", "heading_assist_deg_s",
                           "stand_delay_s", "replan_interval_s", "settle_s",
                           "plan_interval_s", "refine_gain_s"})
 

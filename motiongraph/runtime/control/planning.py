@@ -104,26 +104,34 @@ class PlanScheduler:
         self.ends_standing = False
         #: a click not yet planned for (A* runs at once, not gated by plan_interval_s)
         self.fresh = False
+        #: the click's plans only end standing (the character has passed through the
+        #: target and comes back to stand there)
+        self.stand_only = False
         #: absolute arrival time of the plan, seconds
         self.eta = math.inf
         #: when A* last started, seconds
         self.last_astar_t = -1e9
         self._weights = planner.PlanWeights(
             transition_weight=params.plan_transition_weight,
-            # going to a point walks or runs: stopping and jumps are priced, and the
-            # actions of the action keys far more (A* then leaves their branches early)
+            # going to a point walks (or runs, where that saves much): stopping and jumps
+            # are priced, and the actions of the action keys far more (A* then leaves
+            # their branches early)
             label_cost=tuple(
-                0.0 if n in ("walk", "run", "motion") else
+                0.0 if n in ("walk", "motion") else
+                params.plan_run_cost_s if n == "run" else
                 params.plan_label_cost_s if n in ("stop", "stand", "jump") else
                 params.plan_action_cost_s for n in graph.labels),
         )
 
     # -- jobs ------------------------------------------------------------------------------
-    def new_goal(self) -> None:
-        """A click: drop the plan in progress; the next plan is for the new target."""
+    def new_goal(self, stand_only: bool = False) -> None:
+        """A click: drop the plan in progress; the next plan is for the new target
+        (``stand_only``: it must end standing there; see :attr:`stand_only`)."""
         self.drop()
         self.fresh = True
         self.ends_standing = False
+        self.complete = False
+        self.stand_only = stand_only and self.idle is not None
 
     def drop(self) -> None:
         """Abandon the plan in progress, if any."""
@@ -245,6 +253,9 @@ class PlanScheduler:
         share = p.stand_plan_share
         stand = None
         left_n = expansions
+        if self.stand_only:  # back to the target to stand there: all of it to that plan
+            stand = yield from self._astar(node, pose, goal, budget, expansions, True, clock)
+            return stand, stand
         if self.idle is not None:
             stand = yield from self._astar(node, pose, goal,
                                            budget * share.numerator / share.denominator,
