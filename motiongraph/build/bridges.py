@@ -92,14 +92,14 @@ def _segments(clips: ClipSet) -> np.ndarray:
     return np.cumsum(change) - 1
 
 
-def window_speed(clips: ClipSet, frames: np.ndarray, window: int) -> np.ndarray:
-    """(T,) the largest root floor speed over the ``window`` frame steps from each of
-    ``frames`` ((T,) int, table frames whose window lies inside their clip), m/s."""
+def window_speed(clips: ClipSet, frames: np.ndarray, steps: int) -> np.ndarray:
+    """(T,) the largest root floor speed over the ``steps`` frame steps from each of
+    ``frames`` ((T,) int, table frames with that many frames after them in their clip),
+    m/s."""
     xz = clips.root_positions[:, [0, 2]]
-    steps = np.asarray(frames, dtype=np.int64)[:, None] + np.arange(window + 1)
-    steps = np.minimum(steps, len(xz) - 1)
-    path = xz[steps]  # (T, k+1, 2)
-    return np.linalg.norm(np.diff(path, axis=1), axis=2).max(axis=1) * clips.fps
+    at = np.minimum(np.asarray(frames, dtype=np.int64)[:, None] + np.arange(steps + 1),
+                    len(xz) - 1)
+    return np.linalg.norm(np.diff(xz[at], axis=1), axis=2).max(axis=1) * clips.fps
 
 
 def blend_speed(clips: ClipSet, candidates: Transitions, window: int) -> np.ndarray:
@@ -122,7 +122,8 @@ def slides(clips: ClipSet, candidates: Transitions, window: int) -> np.ndarray:
     """(T,) bool: candidates whose blend moves the root faster than both windows it joins
     (by :data:`SLIDE_RATIO` and :data:`SLIDE_SLACK_M_S`): the root is dragged across a
     misalignment."""
-    own = np.maximum(window_speed(clips, candidates.src, window),
+    # the source window is A_i … A_{i+k-1}; the destination's runs on to the arrival B_{j+k}
+    own = np.maximum(window_speed(clips, candidates.src, window - 1),
                      window_speed(clips, candidates.dst, window))
     return blend_speed(clips, candidates, window) > SLIDE_RATIO * own + SLIDE_SLACK_M_S
 

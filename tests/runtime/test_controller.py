@@ -196,9 +196,10 @@ def test_a_recorded_run_read_by_an_independent_bvh_reader_shows_the_logged_motio
 
     pybvh = pytest.importorskip("pybvh")
     script = tmp_path / "run.json"
-    # (the default character runs further in the 3 s of Shift than subject 16 alone, so the
-    # walk back to the origin takes longer: it stands there after 43.5 s, not 22 s)
-    script.write_text(json.dumps({"duration": 50.0, "camera_heading": 0.0, "events": [
+    # (the default character starts running as soon as Shift is pressed, where subject 16
+    # alone took 2.4 s, so it is 18 m out at the click and stands at the origin after
+    # 34.5 s, not 22 s)
+    script.write_text(json.dumps({"duration": 40.0, "camera_heading": 0.0, "events": [
         {"t": 0.0, "key": "up", "down": True}, {"t": 2.0, "key": "left", "down": True},
         {"t": 4.0, "key": "left", "down": False}, {"t": 4.0, "key": "shift", "down": True},
         {"t": 7.0, "key": "shift", "down": False}, {"t": 7.0, "key": "up", "down": False},
@@ -240,6 +241,69 @@ def test_releasing_shift_walks_again_within_two_seconds(default_graph):
         ctl.step(1 / 60, Command(frozenset(keys), None, 0.0))
         gaits.append(ctl.log_record()["gait"])
     assert "run" in gaits[: 6 * 60]
-    # 1.6 s on subject 16 alone, 2.3 s on the default character (README, Known limits)
-    assert "walk" in gaits[6 * 60 : round(8.5 * 60)]
+    assert "walk" in gaits[6 * 60 : 8 * 60]
     assert gaits[-1] == "walk"
+
+
+# -- Shift and Space answer at once (issue 11, items 2 and 4) --------------------------------
+STEADY = ControllerParams(max_expansions=400)  # with a still clock: the same on any machine
+
+
+def _label_at(ctl: Controller) -> str:
+    return ctl.graph.labels[int(ctl.graph.arrays["edge_label"][ctl.playhead.segment.edge])]
+
+
+@pytest.mark.parametrize("run_s", [3.0, 3.4, 3.9, 4.5])
+def test_releasing_shift_mid_run_walks_within_two_seconds_on_the_default_graph(default_graph,
+                                                                               run_s):
+    """Let go of Shift at several phases of the run: a walk edge plays within 2 s each time
+    (a way out into walking leaves every half second of each run clip)."""
+    ctl = Controller(default_graph, STEADY, clock=lambda: 0.0)
+    drive(ctl, 2.0, keys={"up"})
+    drive(ctl, run_s, keys={"up", "shift"})
+    assert _label_at(ctl) == "run"
+    for _ in range(round(2.0 * 60)):
+        ctl.step(1 / 60, Command(frozenset({"up"})))
+        if _label_at(ctl) == "walk":
+            break
+    assert _label_at(ctl) == "walk", f"still {_label_at(ctl)} 2 s after letting Shift go"
+
+
+def test_holding_shift_runs_on_and_does_not_drop_back_to_walking(default_graph):
+    """Shift's route leads into the run edges that go on into each other, not into a short
+    run clip whose only way on is back into walking."""
+    ctl = Controller(default_graph, STEADY, clock=lambda: 0.0)
+    drive(ctl, 2.0, keys={"up"})
+    labels = []
+    for _ in range(round(7.0 * 60)):
+        ctl.step(1 / 60, Command(frozenset({"up", "shift"})))
+        labels.append(_label_at(ctl))
+    first = labels.index("run")
+    assert first < 90  # running within 1.5 s of pressing Shift (2.4 s before the bridges)
+    assert "walk" not in labels[first:]
+
+
+@pytest.mark.parametrize("walk_s", [2.5, 2.8, 3.1, 3.4])
+def test_space_while_walking_takes_off_within_a_second_and_a_half(default_graph, walk_s):
+    """Space while walking takes the quickest way into a jump's takeoff: a bridge from
+    walking into the jump clip's approach, not a stop and the standing start."""
+    ctl = Controller(default_graph, STEADY, clock=lambda: 0.0)
+    drive(ctl, walk_s, keys={"up"})
+    assert _label_at(ctl) == "walk"
+    pressed = ctl.time
+    drive(ctl, 0.1, keys={"up", "space"})
+    drive(ctl, 1.4, keys={"up"})
+    jumps = [t for t, e in ctl.events if e == "jump"]
+    assert jumps and jumps[0] - pressed <= 1.5
+
+
+def test_space_while_running_takes_off_within_three_seconds(default_graph):
+    ctl = Controller(default_graph, STEADY, clock=lambda: 0.0)
+    drive(ctl, 2.0, keys={"up"})
+    drive(ctl, 3.0, keys={"up", "shift"})
+    assert _label_at(ctl) == "run"
+    pressed = ctl.time
+    drive(ctl, 0.1, keys={"up", "shift", "space"})
+    drive(ctl, 2.9, keys={"up", "shift"})
+    jumps = [t for t, e in ctl.events if e == "jump"]
+    assert jumps and jumps[0] - pressed <= 3.0

@@ -124,9 +124,8 @@ def test_a_plan_on_the_bundled_graph_ends_standing_within_the_radius(default_gra
     for _ in range(5):
         r, th = rng.uniform(2, 8), rng.uniform(-math.pi, math.pi)
         target = (pose[1] + r * math.sin(th), pose[2] + r * math.cos(th))
-        # (the default character needs up to 60,000 expansions here; subject 16 alone, 20,000)
         res = plan_to_target(default_graph, node, pose, target, radius=0.4,
-                             max_expansions=60_000, budget_s=math.inf, finish=idle)
+                             max_expansions=20_000, budget_s=math.inf, finish=idle)
         assert res.reached
         end = pose
         for e in res.edges:
@@ -196,9 +195,10 @@ class _CountingClock:
         return self.t
 
 
-@pytest.mark.xfail(strict=True, reason="known regression on the default character: the "
-                   "click's plan is finished unbudgeted when the edge playing ends first "
-                   "(its edges are shorter: nodes at label changes), 92 ms against 45")
+@pytest.mark.xfail(strict=True, reason="known limit on the default character: A*'s heuristic "
+                   "divides by the graph's top speed, 5.1 m/s with the sprint (3.3 on subject "
+                   "16 alone), so the click's first plan does not arrive within its 45 ms and "
+                   "the click plans again a second later (85 ms of planning in all)")
 def test_refinements_run_a_slice_a_tick_and_the_click_still_ends_standing(default_graph):
     params = ControllerParams(max_expansions=400, plan_budget_s=0.045, plan_slice_s=0.008,
                               refine_budget_s=0.02)
@@ -219,9 +219,7 @@ def test_refinements_run_a_slice_a_tick_and_the_click_still_ends_standing(defaul
         if ctl.standing:
             break
     assert ctl.standing
-    # within 0.5 m on subject 16 alone; the default character's larger graph leaves this
-    # budget's plan 0.9 m off (a known limit: README, Known limits)
-    assert math.hypot(ctl.pose.root[0] - target[0], ctl.pose.root[2] - target[1]) <= 1.0
+    assert math.hypot(ctl.pose.root[0] - target[0], ctl.pose.root[2] - target[1]) <= 0.5
     assert spanning >= 1  # a refinement went on over ticks
     # no refinement tick planned for much longer than a slice (a few clock reads over),
     # and the click's plan kept to its budget however it was spread
@@ -255,3 +253,50 @@ def test_a_jump_from_standing_lands_into_standing_again(default_graph):
     assert events.index("jump") < len(events) - 1 and events[-1] == "standing"
     assert ctl.standing
     assert math.hypot(*(ctl.pose.root[[0, 2]] - here[[0, 2]])) < 1.5
+
+
+def test_a_click_behind_is_sought_by_turning_toward_it_while_no_plan_arrives(default_graph):
+    """With A* allowed one expansion (it plans only from within the radius) and a steering
+    search starved as on a busy machine (10 expansions), the character seeks the point: the
+    turn assist turns it toward the point's bearing, so a point 4 m behind is reached
+    instead of walked away from (without the assist it ends 6 to 8 m off)."""
+    params = ControllerParams(max_expansions=10, plan_expansions=1)
+    ctl = Controller(default_graph, params, clock=lambda: 0.0)
+    drive(ctl, 2.0, keys={"up"})
+    root, h = ctl.pose.root, ctl.pose.heading
+    target = (float(root[0] - 4.0 * math.sin(h)), float(root[2] - 4.0 * math.cos(h)))
+    poses = drive(ctl, 10.0, click=target)
+    off = [math.hypot(p.root[0] - target[0], p.root[2] - target[1]) for p in poses]
+    assert "arrived" in [e for _, e in ctl.events]
+    assert max(off) < 6.0  # it turned back within 2 m of walking on
+
+
+def test_a_walk_through_the_target_comes_back_to_stand_there(default_graph):
+    """With stand_delay_s = 0 a click takes the quickest walk through the point; on arrival
+    plans that end standing bring the character back, and it stands within the radius."""
+    params = ControllerParams(max_expansions=400, plan_expansions=20_000, stand_delay_s=0.0)
+    ctl = Controller(default_graph, params, clock=lambda: 0.0)
+    start = ctl.pose.root
+    target = (float(start[0]) + 1.0, float(start[2]) + 4.0)
+    drive(ctl, 20.0, click=target)
+    events = [e for _, e in ctl.events]
+    assert "arrived" in events and "standing" in events and ctl.standing
+    assert math.hypot(ctl.pose.root[0] - target[0], ctl.pose.root[2] - target[1]) <= 0.5
+
+
+def test_no_tick_plans_for_longer_than_one_click_budget(default_graph):
+    """A click whose first A* finds only a partial plan seeks until A* may run again; the
+    edge playing ending meanwhile does not start a second A* in the same tick."""
+    params = ControllerParams(max_expansions=400, plan_budget_s=0.045, plan_slice_s=0.008,
+                              refine_budget_s=0.02)
+    clock = _CountingClock(2e-5)
+    ctl = Controller(default_graph, params, clock=clock)
+    start = ctl.pose.root
+    target = (float(start[0]) - 1.5, float(start[2]) + 7.0)
+    ticks = []
+    for i in range(round(12.0 / DT)):
+        before = clock.t
+        ctl.step(DT, Command(frozenset(), target if i == 0 else None, 0.0))
+        ticks.append(clock.t - before)
+    # a click's A* (45 ms), or a refinement's slice, plus one seek (4 ms) and a few reads
+    assert max(ticks) < 0.045 + 0.004 + 0.004

@@ -1,0 +1,90 @@
+"""Bridges: no sliding blends, quick ways out of running into walking and into a takeoff."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from motiongraph.build.bridges import EXIT_SPACING_S, TAKEOFF_S, blend_speed, slides
+from motiongraph.build.clipset import load_clipset
+from motiongraph.build.manifest import ClipSpec
+from motiongraph.build.pipeline import BuildParams, build
+from motiongraph.build.structure import Transitions
+from motiongraph.build.transitions import TransitionParams
+from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.routes import flight_edges, quickest_routes
+from tests.paths import MOCAP
+
+ASF = MOCAP / "cmu16" / "16.asf"
+
+
+def _specs(clips):
+    return [ClipSpec(path=MOCAP / "cmu16" / f"{n}.amc", label=lab, asf=ASF) for n, lab in clips]
+
+
+def _route_times(graph: MotionGraph, starts: np.ndarray, goal_edges: np.ndarray) -> np.ndarray:
+    """Seconds from the end of each edge in ``starts`` to the start of a ``goal_edges`` edge."""
+    a = graph.arrays
+    src, dst = np.asarray(a["edge_src"]), np.asarray(a["edge_dst"])
+    goal = np.zeros(graph.num_nodes, dtype=bool)
+    goal[src[goal_edges]] = True
+    cost, _, _ = quickest_routes(src, dst, np.asarray(a["edge_duration"]), goal)
+    return cost[dst[starts]]
+
+
+@pytest.fixture(scope="module")
+def walk_clips():
+    return load_clipset(_specs([("16_15", "walk"), ("16_16", "walk")]), 30.0, min_frames=11)
+
+
+def test_a_blend_that_drags_the_root_across_a_gap_slides(walk_clips):
+    """Frame 40 of a walk blended into itself moves as the walk does; blended into itself
+    shifted 0.5 m sideways, the root is dragged 0.5 m in a third of a second on top."""
+    k = 10
+    same = Transitions(np.array([40, 40]), np.array([40, 40]), np.zeros(2),
+                       np.array([[0.0, 0.0, 0.0], [0.0, 0.5, 0.0]]))
+    speed = blend_speed(walk_clips, same, k)
+    xz = walk_clips.root_positions[40 : 40 + k + 1][:, [0, 2]]
+    own = np.linalg.norm(np.diff(xz, axis=0), axis=1).max() * walk_clips.fps
+    assert speed[0] == pytest.approx(own, rel=1e-9)
+    assert speed[1] > own + 1.0  # 0.5 m over the blend's steepest steps
+    np.testing.assert_array_equal(slides(walk_clips, same, k), [False, True])
+
+
+@pytest.fixture(scope="module")
+def walk_run_graph(tmp_path_factory):
+    """Two walks, two runs and a standing jump of subject 16, labelled (bridges up to 20 cm:
+    these walks and runs come no closer than 18 cm)."""
+    out = tmp_path_factory.mktemp("bridges") / "g.bin"
+    specs = _specs([("16_15", "walk"), ("16_16", "walk"), ("16_35", "run"), ("16_36", "run"),
+                    ("16_01", "jump")])
+    build(specs, BuildParams(transitions=TransitionParams(bridge_max_m=0.2)), out)
+    return MotionGraph.load(out)
+
+
+def test_every_run_edge_is_at_most_a_second_from_walking(walk_run_graph):
+    """A way out into walking leaves every half second of each run clip, so from the end of
+    any run edge a walk edge starts within two such stretches."""
+    g = walk_run_graph
+    label = np.asarray(g.arrays["edge_label"])
+    run, walk = label == g.label_index("run"), label == g.label_index("walk")
+    assert run.any()
+    times = _route_times(g, np.flatnonzero(run), walk)
+    assert times.max() <= 2 * EXIT_SPACING_S + 1e-9
+
+
+def test_walking_reaches_a_takeoff_without_stopping_first(walk_run_graph):
+    """A bridge from walking lands in the jump clip at most TAKEOFF_S before its flight: from
+    the end of a walk edge that leaves by one, the flight starts within TAKEOFF_S; without
+    such bridges every way into a flight ran through the jump clip's standing start."""
+    g = walk_run_graph
+    a = g.arrays
+    label = np.asarray(a["edge_label"])
+    flight = flight_edges(a) & (label == g.label_index("jump"))  # a jump's, not a step's
+    walk = label == g.label_index("walk")
+    into_jump = (np.asarray(a["edge_kind"]) != 0) & (label == g.label_index("jump"))
+    src = np.asarray(a["edge_src"])
+    leaves = np.isin(np.asarray(a["edge_dst"]), src[into_jump]) & walk
+    assert leaves.any()
+    times = _route_times(g, np.flatnonzero(leaves), flight)
+    assert times.min() <= TAKEOFF_S + 1e-9
