@@ -23,7 +23,8 @@ kind seamlessly, but they leave two holes that a player feels at once:
    *way into each other label* from walking every :data:`ENTRY_SPACING_S` of each walk
    segment, and a *way into a jump's takeoff* (arriving at most :data:`TAKEOFF_S` before
    the flight) from walking and running every :data:`ENTRY_SPACING_S`: in each such
-   stretch the cheapest candidate under the bridge limit, if there is one.
+   stretch the cheapest candidate under the bridge limit, if there is one, between frames
+   the graph plays already.
 
 No bridge *slides* (:func:`slides`): a blend whose root moves faster than both motions it
 joins is a misaligned pair (the root is dragged across the gap), visible as a skate, and it
@@ -265,7 +266,12 @@ def quick_ways(
     labels = clips.frame_labels.astype(np.int64)
     leave = candidates.src
     arrive = candidates.dst + window
-    ok = usable
+    # between frames the graph plays already: a quick way shortens a route, it brings in
+    # no clip (a run clip reached only by a way in from walking and a way out to it would
+    # run for half a second and force walking again with Shift held)
+    graph, _ = prune(build_structure(clips, candidates.take(keep), window))
+    played = played_frames(graph, clips.num_frames)
+    ok = usable & played[leave] & played[arrive]
     seg = _segments(clips)
     seg_start = np.zeros(int(seg.max()) + 1, dtype=np.int64)
     seg_start[seg[::-1]] = np.arange(clips.num_frames)[::-1]  # each segment's first frame

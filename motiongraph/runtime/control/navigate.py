@@ -162,6 +162,10 @@ class Navigator:
         if action is None:
             label_cost = search.steering_label_costs(self.graph.labels, run=self.intent.running,
                                                      cost=p.steer_label_cost)
+            if self.intent.running and self._walk is not None:
+                # with Shift held, a way out into walking is no way to turn
+                label_cost = tuple(p.steer_walk_cost_running if i == self._walk else c
+                                   for i, c in enumerate(label_cost))
         else:  # every label but the action's is priced
             label_cost = tuple(0.0 if i == action else p.steer_label_cost
                                for i in range(len(self.graph.labels)))
