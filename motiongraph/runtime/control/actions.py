@@ -45,7 +45,7 @@ class ActionRoutes:
         """(N,) for each node, the first edge of the quickest route to an edge of the core
         of label index ``label`` (:func:`label_core`; -1: none), computed on first use."""
         if label not in self._label_hops:
-            self._label_hops[label] = label_routes(graph, label_core(graph, label))
+            self._label_hops[label] = label_routes(graph, label_core(graph, label), label)
         return self._label_hops[label]
 
 
@@ -85,9 +85,9 @@ def _compute(graph: MotionGraph) -> ActionRoutes:
     jump, run, walk = (graph.label_index(k) for k in ("jump", "run", "walk"))
     label = np.asarray(a["edge_label"])
     jump_edges = (label == jump) & flight_edges(a) if jump is not None else None
-    jump_hops = label_routes(graph, jump_edges) if jump is not None else None
-    run_hops = label_routes(graph, label_core(graph, run)) if run is not None else None
-    walk_hops = label_routes(graph, label_core(graph, walk)) if walk is not None else None
+    jump_hops = label_routes(graph, jump_edges, jump) if jump is not None else None
+    run_hops = label_routes(graph, label_core(graph, run), run) if run is not None else None
+    walk_hops = label_routes(graph, label_core(graph, walk), walk) if walk is not None else None
     return ActionRoutes(jump_edges, jump_hops, run_hops, walk_hops)
 
 
@@ -121,9 +121,18 @@ def label_core(graph: MotionGraph, label: int) -> np.ndarray:
     return core
 
 
-def label_routes(graph: MotionGraph, goal: np.ndarray) -> np.ndarray:
+#: A route to a label prices the edges of every other label but walking and running at this
+#: many seconds per second on top of their duration, so that Shift does not run by way of a
+#: jump nor an action key reach its action through another one (a detour through them is
+#: taken only where it is five times quicker).
+DETOUR_PRICE = 5.0
+
+
+def label_routes(graph: MotionGraph, goal: np.ndarray, goal_label: int | None = None
+                 ) -> np.ndarray:
     """(N,) for each node, the first edge of the quickest route to an edge in ``goal``
-    ((E,) bool; -1: none), by edge durations: at a goal edge's source, that edge."""
+    ((E,) bool; -1: none), by edge durations, edges of labels other than walk, run and
+    ``goal_label`` priced by :data:`DETOUR_PRICE`: at a goal edge's source, that edge."""
     a = graph.arrays
     src = np.asarray(a["edge_src"], dtype=np.int64)
     nodes = np.zeros(graph.num_nodes, dtype=bool)
@@ -131,8 +140,13 @@ def label_routes(graph: MotionGraph, goal: np.ndarray) -> np.ndarray:
     for e in np.flatnonzero(goal)[::-1]:  # the lowest goal edge of a node wins
         nodes[src[e]] = True
         first[src[e]] = e
-    _, hop, _ = quickest_routes(src, np.asarray(a["edge_dst"], dtype=np.int64),
-                                np.asarray(a["edge_duration"]), nodes, first)
+    label = np.asarray(a["edge_label"])
+    on_the_way = np.isin(label, [i for i in (graph.label_index("walk"),
+                                             graph.label_index("run"), goal_label)
+                                 if i is not None])
+    price = np.asarray(a["edge_duration"]) * np.where(on_the_way, 1.0, 1.0 + DETOUR_PRICE)
+    _, hop, _ = quickest_routes(src, np.asarray(a["edge_dst"], dtype=np.int64), price,
+                                nodes, first)
     return hop
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from motiongraph.core.graphschema import CLIP
 from motiongraph.runtime import search
-from motiongraph.runtime.control.actions import ActionRoutes, follow
+from motiongraph.runtime.control.actions import LOCOMOTION_LABELS, ActionRoutes, follow
 from motiongraph.runtime.control.intent import Intent
 from motiongraph.runtime.control.mode import Mode, ModeStage
 from motiongraph.runtime.control.params import ControllerParams
@@ -60,6 +60,11 @@ class Navigator:
         self.clock = clock
         self._run = graph.label_index("run")
         self._walk = graph.label_index("walk")
+        self._jump = graph.label_index("jump")
+        #: label indices of the action keys' actions and other labels that are not
+        #: locomotion (sneak, hop, crouch, …)
+        self._actions = {i for i, n in enumerate(graph.labels)
+                         if n not in LOCOMOTION_LABELS and n != "other"}
         #: when steering (or seeking) last searched, seconds
         self.last_search_t = -1e9
 
@@ -162,10 +167,13 @@ class Navigator:
         if action is None:
             label_cost = search.steering_label_costs(self.graph.labels, run=self.intent.running,
                                                      cost=p.steer_label_cost)
-            if self.intent.running and self._walk is not None:
-                # with Shift held, a way out into walking is no way to turn
-                label_cost = tuple(p.steer_walk_cost_running if i == self._walk else c
-                                   for i, c in enumerate(label_cost))
+            # with Shift held a way out into walking is no way to turn (nor, without it, a
+            # way into running), and a bridge into a jump's takeoff or an action is never
+            # a way to follow the wanted direction: Space and the action keys take those
+            changes_gait = self._actions | {self._jump,
+                                            self._walk if self.intent.running else self._run}
+            label_cost = tuple(p.steer_gait_cost if i in changes_gait else c
+                               for i, c in enumerate(label_cost))
         else:  # every label but the action's is priced
             label_cost = tuple(0.0 if i == action else p.steer_label_cost
                                for i in range(len(self.graph.labels)))

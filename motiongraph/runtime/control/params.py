@@ -48,12 +48,15 @@ class ControllerParams:
     transition_weight : float
         Steering's weight of a transition's cost (metres RMS) against path error.
     steer_label_cost : float
-        Steering's price of an unwanted label (stop and jump edges unless asked for, walk
-        edges while Shift is held, else run), m² per second of edge.
-    steer_walk_cost_running : float
-        Steering's price of a walk edge while Shift is held, m² per second of edge: high,
-        so that running turns by running (a way out into walking, which the graph offers
-        every half second of a run, turns tighter but drops the run).
+        Steering's price of an unwanted label that does not change the gait (stop edges),
+        m² per second of edge; see ``steer_gait_cost`` for the others.
+    steer_gait_cost : float
+        Steering's price of an edge that changes the gait the keys ask for, m² per second
+        of edge: a walk edge while Shift is held, a run edge while it is not, and jump
+        and action edges (Space and the action keys take those). High, so that running
+        turns by running (a way out into walking, which the graph offers every half second
+        of a run, turns tighter but drops the run), and a walk never takes a bridge into a
+        jump's takeoff or a hop to follow the wanted direction.
     action_min_s : float
         A label becomes an action key's action (see
         :func:`motiongraph.runtime.control.actions.offered_actions`) with at least this
@@ -150,7 +153,7 @@ class ControllerParams:
     horizon_s: float = 1.0
     transition_weight: float = 0.1
     steer_label_cost: float = 1.0
-    steer_walk_cost_running: float = 20.0
+    steer_gait_cost: float = 20.0
     action_min_s: float = 0.5
     plan_transition_weight: float = 1.0
     plan_label_cost_s: float = 1.0
@@ -209,7 +212,7 @@ _COUNTS = frozenset({"max_expansions", "plan_expansions", "refine_expansions_div
                      "max_route_edges", "planned_path_edges", "prefetch_edges",
                      "segment_cache_edges"})
 #: Fields that may be 0 (the rest of the numbers must be positive).
-_MAY_BE_ZERO = frozenset({"transition_weight", "steer_label_cost", "steer_walk_cost_running",
+_MAY_BE_ZERO = frozenset({"transition_weight", "steer_label_cost", "steer_gait_cost",
                           "plan_transition_weight",
                           "plan_label_cost_s", "plan_run_cost_s", "plan_action_cost_s",
                           "heading_weight", "heading_assist_deg_s",
