@@ -45,7 +45,8 @@ class ActionRoutes:
         """(N,) for each node, the first edge of the quickest route to an edge of the core
         of label index ``label`` (:func:`label_core`; -1: none), computed on first use."""
         if label not in self._label_hops:
-            self._label_hops[label] = label_routes(graph, label_core(graph, label), label)
+            self._label_hops[label] = label_routes(
+                graph, label_core(graph, label), detours(graph, self.jump_edges, label))
         return self._label_hops[label]
 
 
@@ -85,9 +86,12 @@ def _compute(graph: MotionGraph) -> ActionRoutes:
     jump, run, walk = (graph.label_index(k) for k in ("jump", "run", "walk"))
     label = np.asarray(a["edge_label"])
     jump_edges = (label == jump) & flight_edges(a) if jump is not None else None
-    jump_hops = label_routes(graph, jump_edges, jump) if jump is not None else None
-    run_hops = label_routes(graph, label_core(graph, run), run) if run is not None else None
-    walk_hops = label_routes(graph, label_core(graph, walk), walk) if walk is not None else None
+    jump_hops = (label_routes(graph, jump_edges, detours(graph, jump_edges, None))
+                 if jump is not None else None)
+    run_hops = (label_routes(graph, label_core(graph, run), detours(graph, jump_edges, run))
+                if run is not None else None)
+    walk_hops = (label_routes(graph, label_core(graph, walk), detours(graph, jump_edges, walk))
+                 if walk is not None else None)
     return ActionRoutes(jump_edges, jump_hops, run_hops, walk_hops)
 
 
@@ -121,18 +125,19 @@ def label_core(graph: MotionGraph, label: int) -> np.ndarray:
     return core
 
 
-#: A route to a label prices the edges of every other label but walking and running at this
-#: many seconds per second on top of their duration, so that Shift does not run by way of a
-#: jump nor an action key reach its action through another one (a detour through them is
-#: taken only where it is five times quicker).
+#: A route to a label prices the flights of jumps and the edges of other actions (sneak, hop,
+#: …) at this many seconds per second on top of their duration, so that Shift does not run
+#: by way of a jump nor an action key reach its action through another one (such a detour
+#: is taken only where it is five times quicker). Standing and stopping frames, and the
+#: standing start of a jump clip, are on the way.
 DETOUR_PRICE = 5.0
 
 
-def label_routes(graph: MotionGraph, goal: np.ndarray, goal_label: int | None = None
+def label_routes(graph: MotionGraph, goal: np.ndarray, detours: np.ndarray | None = None
                  ) -> np.ndarray:
     """(N,) for each node, the first edge of the quickest route to an edge in ``goal``
-    ((E,) bool; -1: none), by edge durations, edges of labels other than walk, run and
-    ``goal_label`` priced by :data:`DETOUR_PRICE`: at a goal edge's source, that edge."""
+    ((E,) bool; -1: none), by edge durations, with the ``detours`` edges ((E,) bool)
+    priced by :data:`DETOUR_PRICE`: at a goal edge's source, that edge."""
     a = graph.arrays
     src = np.asarray(a["edge_src"], dtype=np.int64)
     nodes = np.zeros(graph.num_nodes, dtype=bool)
@@ -140,14 +145,26 @@ def label_routes(graph: MotionGraph, goal: np.ndarray, goal_label: int | None = 
     for e in np.flatnonzero(goal)[::-1]:  # the lowest goal edge of a node wins
         nodes[src[e]] = True
         first[src[e]] = e
-    label = np.asarray(a["edge_label"])
-    on_the_way = np.isin(label, [i for i in (graph.label_index("walk"),
-                                             graph.label_index("run"), goal_label)
-                                 if i is not None])
-    price = np.asarray(a["edge_duration"]) * np.where(on_the_way, 1.0, 1.0 + DETOUR_PRICE)
+    price = np.asarray(a["edge_duration"], dtype=np.float64)
+    if detours is not None:
+        price = price * np.where(detours, 1.0 + DETOUR_PRICE, 1.0)
     _, hop, _ = quickest_routes(src, np.asarray(a["edge_dst"], dtype=np.int64), price,
                                 nodes, first)
     return hop
+
+
+def detours(graph: MotionGraph, jump_edges: np.ndarray | None, goal_label: int | None
+            ) -> np.ndarray:
+    """(E,) bool: the edges a route to ``goal_label`` (None: a jump's flight) goes round: the
+    jump flights ``jump_edges`` (unless it is the route to them) and the edges of every
+    action label but the goal's (labels that are not locomotion, :data:`LOCOMOTION_LABELS`)."""
+    label = np.asarray(graph.arrays["edge_label"])
+    actions = [i for i, n in enumerate(graph.labels)
+               if n not in LOCOMOTION_LABELS and n != "other" and i != goal_label]
+    out = np.isin(label, actions)
+    if jump_edges is not None and goal_label is not None:
+        out |= jump_edges
+    return out
 
 
 def follow(graph: MotionGraph, hops: np.ndarray, node: int, goal: np.ndarray | int,
