@@ -61,7 +61,8 @@ def quickest_routes(
     return cost, hop, order
 
 
-def flight_edges(arrays: Mapping[str, np.ndarray], min_frames: int = 3) -> np.ndarray:
+def flight_edges(arrays: Mapping[str, np.ndarray], min_frames: int = 3,
+                 label: int | None = None) -> np.ndarray:
     """(E,) bool: edges of a baked graph with a flight phase, both feet off the ground for
     at least ``min_frames`` consecutive frames (the source's, and for a transition also
     the destination's). This is what tells a jump from the standing frames that the same
@@ -71,9 +72,16 @@ def flight_edges(arrays: Mapping[str, np.ndarray], min_frames: int = 3) -> np.nd
     ----------
     arrays : mapping of str to ndarray
         A graph's arrays (``MotionGraph.arrays``): ``frame_contact``, ``edge_frame``,
-        ``edge_length``, ``edge_kind``, ``edge_transition``, ``trans_dst``.
+        ``edge_length``, ``edge_kind``, ``edge_transition``, ``trans_dst`` (and
+        ``frame_label`` with ``label``).
+    label : int, optional
+        Only frames of this label index fly: a jump's flight, not the few frames of a
+        walking or running stride with no foot planted (a bridge from walking into a
+        jump's takeoff leaves from those and is no flight yet).
     """
     air = ~np.asarray(arrays["frame_contact"]).any(axis=1)
+    if label is not None:
+        air &= np.asarray(arrays["frame_label"]) == label
     f0 = np.asarray(arrays["edge_frame"])
     n = np.asarray(arrays["edge_length"])
     kind = np.asarray(arrays["edge_kind"])

@@ -288,13 +288,15 @@ def test_space_while_walking_takes_off_within_a_second_and_a_half(default_graph,
     """Space while walking takes the quickest way into a jump's takeoff: a bridge from
     walking into the jump clip's approach, not a stop and the standing start."""
     ctl = Controller(default_graph, STEADY, clock=lambda: 0.0)
-    drive(ctl, walk_s, keys={"up"})
+    walking = drive(ctl, walk_s, keys={"up"})
     assert _label_at(ctl) == "walk"
     pressed = ctl.time
-    drive(ctl, 0.1, keys={"up", "space"})
-    drive(ctl, 1.4, keys={"up"})
+    after = drive(ctl, 0.1, keys={"up", "space"}) + drive(ctl, 2.9, keys={"up"})
     jumps = [t for t, e in ctl.events if e == "jump"]
     assert jumps and jumps[0] - pressed <= 1.5
+    # a flight, played on to its landing while Up is held (not cut short into walking)
+    height = max(p.root[1] for p in walking[-60:])
+    assert max(p.root[1] for p in after) > height + 0.15
 
 
 def test_space_while_running_takes_off_within_three_seconds(default_graph):
@@ -307,3 +309,20 @@ def test_space_while_running_takes_off_within_three_seconds(default_graph):
     drive(ctl, 2.9, keys={"up", "shift"})
     jumps = [t for t, e in ctl.events if e == "jump"]
     assert jumps and jumps[0] - pressed <= 3.0
+
+
+def test_a_jump_from_walking_flies_to_its_landing_before_walking_on(default_graph):
+    """The input of a live window session (Up, Shift for 3.7 s, Space after walking again):
+    steering, which prices jump edges, must not leave the jump clip at its takeoff for a
+    cheaper way back to walking; the root rises above its walking height."""
+    sc = parse_script({"duration": 10.5, "camera_heading": 0.0, "events": [
+        {"t": 0.333333, "key": "up", "down": True}, {"t": 1.083333, "key": "shift", "down": True},
+        {"t": 4.816667, "key": "shift", "down": False},
+        {"t": 7.5, "key": "space", "down": True}, {"t": 7.583333, "key": "space", "down": False},
+        {"t": 9.983333, "key": "up", "down": False}]})
+    result = run_script(default_graph, sc, keep_records=True, record=False)
+    heights = np.array([r["root"][1] for r in result.records])
+    t = np.array([r["t"] for r in result.records])
+    assert "jump" in [e for _, e in result.events]
+    walking = heights[(t > 6.0) & (t < 7.5)].max()
+    assert heights[t > 7.5].max() > walking + 0.15

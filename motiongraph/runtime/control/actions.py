@@ -85,7 +85,7 @@ def _compute(graph: MotionGraph) -> ActionRoutes:
     a = graph.arrays
     jump, run, walk = (graph.label_index(k) for k in ("jump", "run", "walk"))
     label = np.asarray(a["edge_label"])
-    jump_edges = (label == jump) & flight_edges(a) if jump is not None else None
+    jump_edges = (label == jump) & flight_edges(a, label=jump) if jump is not None else None
     jump_hops = (label_routes(graph, jump_edges, detours(graph, jump_edges, None))
                  if jump is not None else None)
     run_hops = (label_routes(graph, label_core(graph, run), detours(graph, jump_edges, run))

@@ -42,6 +42,10 @@ from motiongraph.runtime.playback import PlacedEdge
 #: come back to stand there are tried for this long before the character stops where it
 #: is, seconds.
 COME_BACK_S = 5.0
+#: A jump taken while steering plays its clip's own jump edges on for up to this long after
+#: its first flight edge starts (the flights of the bundled jumps last 0.5 to 0.65 s, and
+#: the landing a few tenths more), seconds.
+LANDING_S = 1.0
 
 
 class Mode(enum.Enum):
@@ -142,6 +146,9 @@ class ModeStage:
         self.action: ActionRequest | None = None
         #: an action was let go and walking has not started again yet
         self.returning = False
+        #: a jump taken while steering plays its own clip on until this time (seconds), so
+        #: that the flight and the landing are not cut short by a cheaper way back to walking
+        self.landing_until = -math.inf
         self.idle = Idle.OFF
 
     @property
@@ -243,6 +250,8 @@ class ModeStage:
             self.telemetry.event(now, "jump")
             if stand_after and not steering and self.goal is None:
                 self.stand()
+            else:
+                self.landing_until = now + LANDING_S
 
     def check_arrival(self, pose: Pose, intent: Intent, now: float) -> None:
         """Click-to-go: "arrived" when the root first comes within the radius; with a plan

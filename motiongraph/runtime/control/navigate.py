@@ -103,6 +103,8 @@ class Navigator:
             self._act(due or settled or not queue)
         elif mode in (Mode.STOPPING, Mode.STANDING):
             pass  # the queue holds the way into the standing loop; next_edge loops in it
+        elif self._landing_edge(self.playhead.end_state()[0]) is not None:
+            self.playhead.queue.clear()  # the jump plays on to its landing (next_edge)
         elif self._wants_run_route():
             node, _ = self.playhead.end_state()
             self.playhead.queue = follow(self.graph, self.routes.run_hops, node, self._run,
@@ -134,6 +136,10 @@ class Navigator:
         if (not ph.queue and mode.goal is not None and sched.ends_standing
                 and sched.complete and mode.idle_routes.node[node]):
             e = self._idle_edge(node)  # a plan that ends standing has arrived: stand
+            if e is not None:
+                return e
+        if not ph.queue and mode.mode is Mode.STEERING:
+            e = self._landing_edge(node)
             if e is not None:
                 return e
         if not ph.queue:
@@ -298,6 +304,17 @@ class Navigator:
         node, _ = ph.end_state()
         ph.queue = follow(self.graph, hops, node, label, self.params.max_route_edges)
         self.last_search_t = ph.tick.now
+
+    def _landing_edge(self, node: int) -> int | None:
+        """While a jump taken while steering plays on (:attr:`ModeStage.landing_until`), the
+        jump clip's own next edge from ``node`` (a clip edge of the jump label), else None."""
+        if self._jump is None or self.playhead.tick.now >= self.mode.landing_until:
+            return None
+        a = self._a
+        for e in self.graph.out_edges(node):
+            if a["edge_kind"][e] == CLIP and int(a["edge_label"][e]) == self._jump:
+                return int(e)
+        return None
 
     def _idle_edge(self, node: int) -> int | None:
         """The edge to stand on from a node of the standing loop: the clip goes on where
