@@ -9,8 +9,14 @@ its motion (:mod:`motiongraph.build.autolabel`).
 from __future__ import annotations
 
 import logging
+import multiprocessing
+import os
+import sys
+import threading
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -113,6 +119,95 @@ class ClipSet:
         return self.source_first[clip] + local * (self.source_fps[clip] / self.fps)
 
 
+# Below this many bytes of clip files, worker processes cost more than they save.
+_PARALLEL_MIN_BYTES = 32 << 20
+
+
+def _read_clips(
+    specs: Sequence[ClipSpec],
+    fps: float,
+    min_frames: int,
+    progress: Callable[[int, int], None] | None,
+) -> list[tuple[ClipSpec, Motion, int, float]]:
+    """Read, trim and resample every clip, in worker processes when the set is large.
+
+    Returns ``(spec, motion at fps, first source frame, source rate)`` in ``specs``'
+    order, whatever the order the workers finish in; an error is that of the first
+    failing clip in that order.
+    """
+    workers = _reader_processes(specs)
+    out: list[tuple[ClipSpec, Motion, int, float]] = []
+    if workers <= 1:
+        asf_cache: dict[Path, AsfFile] = {}
+        for k, spec in enumerate(specs):
+            out.append((spec, *_read_clip(spec, fps, min_frames, asf_cache)))
+            if progress is not None:
+                progress(k + 1, len(specs))
+        return out
+    # Each worker keeps its own skeleton cache; results come back in submission order.
+    ctx = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+        results = pool.map(partial(_read_clip, fps=fps, min_frames=min_frames), specs,
+                           chunksize=1)
+        for k, (spec, result) in enumerate(zip(specs, results, strict=True)):
+            out.append((spec, *result))
+            if progress is not None:
+                progress(k + 1, len(specs))
+    return out
+
+
+def _reader_processes(specs: Sequence[ClipSpec]) -> int:
+    try:
+        size = sum(spec.path.stat().st_size for spec in specs)
+    except OSError:
+        return 1  # a missing file: read in order, so its error is the usual one
+    # Only "fork" starts workers without importing the caller's main module again (which
+    # "spawn" and "forkserver" do, and which fails in scripts without a main guard); it
+    # is safe only while this process runs no other Python thread.
+    if (len(specs) < 2 or size < _PARALLEL_MIN_BYTES or sys.platform != "linux"
+            or threading.active_count() > 1):
+        return 1
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cpus = os.cpu_count() or 1
+    return max(1, min(cpus, len(specs)))
+
+
+_WORKER_ASF: dict[Path, AsfFile] = {}
+
+
+def _read_clip(
+    spec: ClipSpec,
+    fps: float,
+    min_frames: int,
+    asf_cache: dict[Path, AsfFile] | None = None,
+) -> tuple[Motion, int, float]:
+    """One clip read, trimmed and resampled to ``fps``: (motion, first frame, source rate)."""
+    cache = _WORKER_ASF if asf_cache is None else asf_cache
+    asf = None
+    if spec.path.suffix.lower() == ".amc" and spec.asf is not None:
+        key = spec.asf.resolve()
+        if key not in cache:
+            cache[key] = read_asf(spec.asf)
+        asf = cache[key]
+    motion = load_motion(spec.path, asf=asf, fps=spec.fps)
+    n = motion.num_frames
+    first = 1 if spec.first is None else spec.first
+    last = n if spec.last is None else min(spec.last, n)
+    if first > n:
+        raise FormatError(spec.path, None, f"a trim inside its {n} frames", f"first = {first}")
+    source_rate = motion.fps
+    motion = resample(motion.slice(first - 1, last), fps)
+    if motion.num_frames < min_frames:
+        raise BuildError(
+            f"{spec.path}: {motion.num_frames} frames at {fps:g} Hz after trimming, shorter "
+            f"than the transition window of {min_frames} frames; drop the clip or use a "
+            "shorter --window"
+        )
+    return motion, first, source_rate
+
+
 def load_clipset(
     specs: Sequence[ClipSpec],
     fps: float,
@@ -159,32 +254,7 @@ def load_clipset(
     """
     if not specs:
         raise BuildError("no clips to build from: give AMC/BVH files, folders or a manifest")
-    asf_cache: dict[Path, AsfFile] = {}
-    loaded: list[tuple[ClipSpec, Motion, int, float]] = []
-    for k, spec in enumerate(specs):
-        asf = None
-        if spec.path.suffix.lower() == ".amc" and spec.asf is not None:
-            key = spec.asf.resolve()
-            if key not in asf_cache:
-                asf_cache[key] = read_asf(spec.asf)
-            asf = asf_cache[key]
-        motion = load_motion(spec.path, asf=asf, fps=spec.fps)
-        n = motion.num_frames
-        first = 1 if spec.first is None else spec.first
-        last = n if spec.last is None else min(spec.last, n)
-        if first > n:
-            raise FormatError(spec.path, None, f"a trim inside its {n} frames", f"first = {first}")
-        source_rate = motion.fps
-        motion = resample(motion.slice(first - 1, last), fps)
-        if motion.num_frames < min_frames:
-            raise BuildError(
-                f"{spec.path}: {motion.num_frames} frames at {fps:g} Hz after trimming, shorter "
-                f"than the transition window of {min_frames} frames; drop the clip or use a "
-                "shorter --window"
-            )
-        loaded.append((spec, motion, first, source_rate))
-        if progress is not None:
-            progress(k + 1, len(specs))
+    loaded = _read_clips(specs, fps, min_frames, progress)
     if target is None:
         target = loaded[0][1].skeleton
         target_name = target_name or f"the skeleton of {loaded[0][0].path.name}"

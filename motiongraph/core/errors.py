@@ -47,6 +47,11 @@ class FormatError(MotionGraphError, ValueError):
         where = self.path if line is None else f"{self.path}:{line}"
         super().__init__(f"{where}: expected {expected}, found {self.found}")
 
+    def __reduce__(self) -> tuple[type, tuple[str, int | None, str, str]]:
+        # Exceptions pickle as ``cls(*args)`` by default, which this signature does not
+        # take; builds that read clips in worker processes send these back.
+        return (type(self), (self.path, self.line, self.expected, self.found))
+
 
 class GraphFileError(MotionGraphError):
     """A graph file that cannot be used (wrong magic, newer version, truncated, corrupt)."""
