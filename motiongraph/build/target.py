@@ -1,4 +1,4 @@
-"""The graph file a build writes: one build at a time per target, no temp files left behind.
+"""The files a tool writes: one writer at a time per target, no temp files left behind.
 
 A graph file is written to a temporary file beside the target and renamed over it
 (:func:`motiongraph.core.atomic.atomic_open`), named ``.NAME.XXXXXXXX.tmp`` for a target
@@ -7,7 +7,8 @@ megabytes. :func:`claim_target` makes the next build of the same target remove t
 holds an exclusive ``flock`` on ``.NAME.mgbuild.lock`` beside the target for the whole
 build, so while a build holds it, a temp file of that target can only be left by a build
 that is no longer running. The kernel drops the lock of a killed process; the lock file
-is removed when a build ends.
+is removed when a build ends. ``mgconvert`` claims its outputs the same way
+(:func:`claim_targets`), with its own lock name.
 """
 
 from __future__ import annotations
@@ -17,18 +18,15 @@ import errno
 import fcntl
 import os
 import re
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from motiongraph.core.errors import BuildError
 
-#: The suffix of the lock file beside a target.
-LOCK_SUFFIX = ".mgbuild.lock"
 
-
-def lock_path(target: Path) -> Path:
-    """``.NAME.mgbuild.lock`` beside ``target``."""
-    return target.with_name(f".{target.name}{LOCK_SUFFIX}")
+def lock_path(target: Path, tool: str = "mgbuild") -> Path:
+    """``.NAME.TOOL.lock`` beside ``target`` (``.NAME.mgbuild.lock`` for builds)."""
+    return target.with_name(f".{target.name}.{tool}.lock")
 
 
 def stale_temp_files(target: Path) -> list[Path]:
@@ -48,13 +46,35 @@ def stale_temp_files(target: Path) -> list[Path]:
 
 
 @contextlib.contextmanager
-def claim_target(target: str | os.PathLike[str]) -> Iterator[list[Path]]:
-    """Hold the build lock of ``target`` and remove temp files left by dead builds.
+def claim_targets(
+    targets: Sequence[str | os.PathLike[str]], tool: str
+) -> Iterator[list[Path]]:
+    """:func:`claim_target` for several files at once (taken in sorted order).
+
+    Yields
+    ------
+    list of Path
+        The stale temp files of all targets that were removed.
+    """
+    with contextlib.ExitStack() as stack:
+        removed: list[Path] = []
+        for target in sorted({Path(t).resolve() for t in targets}):
+            removed += stack.enter_context(claim_target(target, tool))
+        yield removed
+
+
+@contextlib.contextmanager
+def claim_target(
+    target: str | os.PathLike[str], tool: str = "mgbuild"
+) -> Iterator[list[Path]]:
+    """Hold the write lock of ``target`` and remove temp files left by dead writers.
 
     Parameters
     ----------
     target : path-like
-        The graph file about to be written; its folder must exist.
+        The file about to be written; its folder must exist.
+    tool : str
+        The writing tool, for the lock's name and the message.
 
     Yields
     ------
@@ -64,11 +84,11 @@ def claim_target(target: str | os.PathLike[str]) -> Iterator[list[Path]]:
     Raises
     ------
     BuildError
-        Another build is writing the same target, or the lock cannot be created (the
-        message names the target, not the lock file).
+        Another run of ``tool`` is writing the same target, or the lock cannot be created
+        (the message names the target, not the lock file).
     """
     target = Path(target)
-    lock = lock_path(target)
+    lock = lock_path(target, tool)
     while True:
         try:
             fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
@@ -80,7 +100,7 @@ def claim_target(target: str | os.PathLike[str]) -> Iterator[list[Path]]:
             os.close(fd)
             if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
                 raise BuildError(
-                    f"{target}: another mgbuild is writing this file; wait for it to finish"
+                    f"{target}: another {tool} is writing this file; wait for it to finish"
                 ) from None
             raise BuildError(f"{target}: cannot lock for writing: {exc.strerror}") from None
         # The lock file may have been replaced between open and flock: only a lock on the

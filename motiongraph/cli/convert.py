@@ -32,6 +32,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
+from motiongraph.build.target import claim_targets
 from motiongraph.cli.common import ToolParser, bounded_float, bounded_int, run_cli
 from motiongraph.core import conventions
 from motiongraph.core.errors import FormatError, MotionGraphError
@@ -178,8 +179,13 @@ def convert(args: argparse.Namespace) -> str:
     motion = scale_motion(motion, args.scale)
     if args.fps is not None:
         motion = resample(motion, args.fps)
+    outputs = [out] if kind == ".bvh" else [out, out.with_suffix(".asf")]
     try:
-        written = _write(out, kind, motion, asf, args)
+        with claim_targets(outputs, PROG) as removed:
+            for tmp in removed:
+                print(f"{PROG}: removed {tmp.name}, left by a run that was killed",
+                      file=sys.stderr)
+            written = _write(out, kind, motion, asf, args)
     except OSError as exc:
         if exc.filename is not None:  # run_cli names its target (the temp file's, mapped)
             raise

@@ -94,3 +94,20 @@ def test_a_kill_between_the_two_renames_leaves_the_new_asf_beside_the_old_amc(tm
     left = sorted(p.name for p in tmp_path.iterdir() if p.suffix == ".tmp")
     assert [n.split(".")[1] for n in left] == ["walk", "walk"]
     assert {n.split(".")[2] for n in left} == {"amc", "asf"}
+
+
+def test_the_next_mgconvert_removes_the_temporary_files_a_killed_one_left(tmp_path):
+    (tmp_path / "walk.asf").write_bytes(b"old skeleton\n")
+    (tmp_path / "walk.amc").write_bytes(b"old motion\n")
+    killed = subprocess.run([sys.executable, "-c", KILL_AFTER_FIRST_RENAME, str(BVH), "-o",
+                             str(tmp_path / "walk.amc")], capture_output=True, timeout=120)
+    assert killed.returncode == -signal.SIGKILL
+    assert len([p for p in tmp_path.iterdir() if p.suffix == ".tmp"]) == 2
+    again = subprocess.run([sys.executable, "-m", "motiongraph.cli.convert", str(BVH), "-o",
+                            str(tmp_path / "walk.amc")], capture_output=True, text=True,
+                           timeout=120)
+    assert again.returncode == 0, again.stderr
+    assert again.stderr.count("left by a run that was killed") == 2
+    # only the new pair is left: no temporary file, no lock file
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["walk.amc", "walk.asf"]
+    assert (tmp_path / "walk.amc").read_bytes().startswith(b"#")
