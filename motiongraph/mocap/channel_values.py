@@ -111,8 +111,8 @@ def euler_continuous(q: np.ndarray, order: str) -> np.ndarray:
         full, keep = _complete_order(order)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            angles = quat.to_euler(q, full)
-        out = np.unwrap(angles[..., keep], axis=0)
+            angles = _by_frames(lambda x: quat.to_euler(x, full)[..., keep], q)
+        out = np.unwrap(angles, axis=0)
     return out[:, 0] if single else out
 
 
@@ -122,10 +122,24 @@ def _complete_order(order: str) -> tuple[str, list[int]]:
     return order[0] + missing + order[1], [0, 2]
 
 
+# Frames per block of the element-wise decompositions: their temporaries (rotation
+# matrices of every frame and joint) stay a few tens of MB however long the clip is.
+_FRAME_BLOCK = 4096
+
+
+def _by_frames(fn, *arrays: np.ndarray) -> np.ndarray:
+    """``fn(*arrays)`` for a function that works frame by frame, in blocks of frames."""
+    n = arrays[0].shape[0]
+    if n <= _FRAME_BLOCK:
+        return fn(*arrays)
+    return np.concatenate([fn(*(a[i : i + _FRAME_BLOCK] for a in arrays))
+                           for i in range(0, n, _FRAME_BLOCK)])
+
+
 def _euler3_continuous(q: np.ndarray, order: str) -> np.ndarray:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        principal = quat.to_euler(q, order)  # (F, K, 3)
+        principal = _by_frames(lambda x: quat.to_euler(x, order), q)  # (F, K, 3)
     alt = np.stack(
         [principal[..., 0] + math.pi, math.pi - principal[..., 1], principal[..., 2] + math.pi],
         axis=-1,
@@ -134,10 +148,13 @@ def _euler3_continuous(q: np.ndarray, order: str) -> np.ndarray:
     # In gimbal lock only a + s·c is determined; find s (±1) per order and sign of b.
     sign = np.ones(q.shape[:2])
     if np.any(gimbal):
-        probe = principal.copy()
-        probe[..., 0] += 0.1
-        probe[..., 2] += 0.1
-        same = quat.angle_between(quat.from_euler(probe, order), q) < 1e-6
+        def same_family(p: np.ndarray, qq: np.ndarray) -> np.ndarray:
+            probe = p.copy()
+            probe[..., 0] += 0.1
+            probe[..., 2] += 0.1
+            return quat.angle_between(quat.from_euler(probe, order), qq) < 1e-6
+
+        same = _by_frames(same_family, principal, q)
         sign = np.where(same, 1.0, -1.0)
     out = np.empty_like(principal)
     out[0] = principal[0]

@@ -65,3 +65,19 @@ def test_format_number_keeps_digits_and_drops_noise():
 def test_format_rows_formats_every_cell_like_format_number():
     values = np.array([[1.22935, -0.0628092], [20.0, -4.49798e-15]])
     assert format_rows(values) == [["1.22935", "-0.0628092"], ["20", "0"]]
+
+
+@pytest.mark.parametrize("order", ["xyz", "zx", "y"])
+def test_long_clips_decompose_in_blocks_of_frames_to_the_same_angles(monkeypatch, order):
+    from motiongraph.mocap import channel_values
+
+    rng = np.random.default_rng(3)
+    n = 3 * channel_values._FRAME_BLOCK + 17
+    # smooth random rotations of 4 joints, two frames in gimbal lock
+    angles = np.cumsum(rng.normal(0, 0.05, (n, 4, 3)), axis=0)
+    angles[5000:5002, 1, 1] = np.pi / 2
+    q = quat.from_euler(angles, "xyz")
+    blocked = euler_continuous(q, order)
+    monkeypatch.setattr(channel_values, "_FRAME_BLOCK", 10 * n)
+    whole = euler_continuous(q, order)
+    np.testing.assert_array_equal(blocked, whole)
