@@ -42,7 +42,19 @@ def test_core_and_runtime_never_import_the_build_side_or_the_mocap_readers(folde
 
 
 def test_core_imports_nothing_above_it():
-    assert _offences("core", ("motiongraph.runtime",)) == []
+    assert _offences("core", ("motiongraph.runtime", "motiongraph.scene")) == []
+
+
+def test_scenes_are_core_level_so_the_runtime_may_use_them():
+    assert _offences("scene", ("motiongraph.build", "motiongraph.runtime", "motiongraph.sim",
+                               "motiongraph.mocap", "motiongraph.retarget",
+                               "motiongraph.cli")) == []
+    for path in sorted((LIB / "scene").rglob("*.py")):
+        for line, mod, _ in _imports(path):
+            if mod.split(".")[0] not in ("numpy", "scipy", "motiongraph", "__future__", "math",
+                                         "json", "os", "stat", "sys", "dataclasses", "pathlib",
+                                         "typing"):
+                raise AssertionError(f"{path.relative_to(ROOT)}:{line} imports {mod}")
 
 
 def test_mocap_and_build_never_import_the_runtime():
