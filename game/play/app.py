@@ -32,6 +32,7 @@ from game.render.figure import bone_radii
 from game.render.hud import Hud
 from game.render.legend import scene_legend
 from game.render.renderer import Renderer, Scene
+from game.render.room import room_drawing
 from game.window import FileDropEvent, Window
 from motiongraph.core.atomic import atomic_write_text
 from motiongraph.core.errors import MotionGraphError
@@ -45,6 +46,7 @@ from motiongraph.sim.script import Script
 
 if TYPE_CHECKING:
     from motiongraph.runtime.controller import Pose
+    from motiongraph.scene.floormap import FloorMap
 
 log = logging.getLogger(__name__)
 
@@ -121,6 +123,8 @@ class GameApp:
         than the video's rate).
     bindings : sequence of (key, description), optional
         Extra key bindings listed in the help's "Actions" section.
+    scene : FloorMap, optional
+        The room (``--scene``): drawn, and handed to the simulation (the log's clearance).
 
     Notes
     -----
@@ -146,8 +150,10 @@ class GameApp:
         params: ControllerParams | None = None,
         video: tuple[str, str] | None = None,
         bindings: list[tuple[str, str]] | None = None,
+        scene: FloorMap | None = None,
     ) -> None:
         self.graph = graph
+        self.scene = scene
         self.size = size
         self.fullscreen = fullscreen
         self.offscreen = offscreen
@@ -192,6 +198,8 @@ class GameApp:
             self.renderer = Renderer()
             self.renderer.init_gl()
             self.renderer.resize(*self.window.size)
+            if self.scene is not None:
+                self.renderer.set_room(room_drawing(self.scene.room))
             self.hud = Hud()
             self.hud.init_gl()
             self.hud.set_help(HELP, [("Gamepad", PAD_HELP), ("On screen", scene_legend())],
@@ -256,7 +264,8 @@ class GameApp:
         self.sim = Simulation(
             self.graph, source, self.params,
             deterministic=bool(self.save_script_path or self.script is not None),
-            log_path=self.log_path, follow_log=True, record=bool(self.record_path))
+            log_path=self.log_path, follow_log=True, record=bool(self.record_path),
+            scene=self.scene)
         self.fixed_camera = (math.radians(self.script.camera_heading)
                              if self.script is not None and self.script.camera_heading is not None
                              else None)

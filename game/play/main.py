@@ -22,6 +22,7 @@ from motiongraph.core.errors import MotionGraphError
 if TYPE_CHECKING:
     from motiongraph.runtime.controller import ControllerParams
     from motiongraph.runtime.graph import MotionGraph
+    from motiongraph.scene.floormap import FloorMap
     from motiongraph.sim.script import Script
 
 
@@ -113,7 +114,32 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop and stand when the arrow keys are let go (default: walk on)")
     p.add_argument("--blend", choices=("crossfade", "inertialize"), default="crossfade",
                    help="how transitions are blended (default crossfade)")
+    p.add_argument("--scene", metavar="FILE|default",
+                   help="walk in a room: a scene file (JSON), or 'default' for the bundled "
+                        "room; the log gains each tick's clearance (the character does not "
+                        "avoid the obstacles yet)")
     return p
+
+
+def resolve_scene(arg: str | None) -> FloorMap | None:
+    """The room ``--scene`` names, ready for the simulation (None without the option).
+
+    Raises
+    ------
+    FormatError
+        The scene file is missing or malformed (one line naming it).
+    """
+    if arg is None:
+        return None
+    import numpy as np
+
+    from motiongraph.scene import FloorMap, load_scene
+
+    floor = FloorMap(load_scene(arg))
+    if floor.clearance(np.zeros(2)) < floor.radius:
+        print(f"mgplay: the character starts at the origin, within {floor.radius:g} m of an "
+              f"obstacle of {arg}", file=sys.stderr)
+    return floor
 
 
 def resolve_graph(arg: str | None, rebuild: bool = False) -> MotionGraph:
@@ -176,6 +202,7 @@ def _main(argv: Sequence[str] | None) -> int:
         from motiongraph.sim.script import load_script
 
         script = load_script(args.script)
+    scene = resolve_scene(args.scene)
     graph = resolve_graph(args.graph, args.rebuild)
     from motiongraph.runtime.controller import ControllerParams
 
@@ -183,7 +210,7 @@ def _main(argv: Sequence[str] | None) -> int:
                               heading_assist_deg_s=args.turn_assist,
                               stop_on_release=args.stop_on_release)
     if args.headless:
-        return _headless(graph, script, args, params)
+        return _headless(graph, script, args, params, scene)
     from game.play.app import GameApp
 
     app = GameApp(graph, size=args.size, fullscreen=args.fullscreen, offscreen=args.offscreen,
@@ -191,12 +218,12 @@ def _main(argv: Sequence[str] | None) -> int:
                   record_path=args.record, save_script=args.save_script,
                   screenshot_every=args.screenshot_every, out_dir=args.out,
                   stats_path=args.stats, params=params,
-                  video=(args.record_video, ffmpeg) if ffmpeg else None)
+                  video=(args.record_video, ffmpeg) if ffmpeg else None, scene=scene)
     return app.run()
 
 
 def _headless(graph: MotionGraph, script: Script, args: argparse.Namespace,
-              params: ControllerParams) -> int:
+              params: ControllerParams, scene: FloorMap | None = None) -> int:
     from motiongraph.mocap.save import save_motion
     from motiongraph.sim.headless import run_script
 
@@ -205,7 +232,7 @@ def _headless(graph: MotionGraph, script: Script, args: argparse.Namespace,
 
         script = replace(script, duration=args.duration)
     result = run_script(graph, script, log_path=args.log, params=params,
-                        record=bool(args.record))
+                        record=bool(args.record), scene=scene)
     for m in result.messages:
         print(f"mgplay: {m}", file=sys.stderr)
     if result.motion is not None:

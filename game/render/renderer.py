@@ -9,11 +9,14 @@ vertex. In drawing order:
    vertex (zenith-to-horizon gradient);
 2. floor: one large quad under the eye whose shader draws a box-filtered checker (it averages
    to flat grey with distance instead of moiré) fading into the horizon colour (fog);
-3. decals, alpha-blended onto the floor with no depth test: soft blob shadows (one under the
-   root, contact blobs under low joints), the fading trail, the dashed planned path and the
+3. decals, alpha-blended onto the floor with no depth test: the room's contact shadows (a
+   static buffer, see :meth:`Renderer.set_room`), soft blob shadows (one under the root,
+   contact blobs under low joints), the fading trail, the dashed planned path and the
    pulsing target ring;
 4. the target flag's waving pennant (depth-tested);
-5. character: one instanced draw of a unit capsule per bone and one of a coarser unit sphere
+5. the room's obstacles, if any: one draw of static lit triangles (:mod:`game.render.room`),
+   cut away where they stand between the eye and the character;
+6. character: one instanced draw of a unit capsule per bone and one of a coarser unit sphere
    per visible joint, plus the flag pole (see :mod:`game.render.meshes` for the capsule trick).
 
 Performance on Mesa llvmpipe (no GPU) shaped the design: with 4x MSAA its cost is mostly
@@ -23,7 +26,7 @@ floor are drawn single-sampled (they are antialiased analytically), the meshes a
 tessellated, and joint spheres buried inside their bones are not drawn at all.
 
 The per-frame arrays come from :mod:`game.render.geometry`; the shaders are the files
-``game/render/shaders/{sky,floor,decal,lit}.{vert,frag}``, loaded and compiled through
+``game/render/shaders/{sky,floor,decal,lit,solid}.{vert,frag}``, loaded and compiled through
 :mod:`game.render.glsl`, which also imports OpenGL lazily (see there why). Only call GL
 methods with a current context (after creating a :class:`game.window.Window`); instancing
 needs ``glVertexAttribDivisor`` (GL 3.3).
@@ -46,6 +49,7 @@ from game.render.geometry import (
     sky_bottom,
 )
 from game.render.glsl import RendererError, gl, load_program, uniform_locations
+from game.render.room import SOLID_STRIDE, RoomDrawing
 
 log = logging.getLogger(__name__)
 
@@ -80,6 +84,10 @@ class RenderParams:
         Ribbon widths and the dash period of the path, metres.
     pole_height : float
         Height of the target flag pole, metres.
+    cutaway_radius : float
+        The room's obstacles are not drawn within this distance (metres) of the line from the
+        eye to the character's root, between the two, so that they never hide it (0: never
+        cut away).
     """
 
     sky_zenith: tuple[float, float, float] = (0.33, 0.53, 0.82)
@@ -104,6 +112,7 @@ class RenderParams:
     path_width: float = 0.06
     path_dash: float = 0.35
     pole_height: float = 1.5
+    cutaway_radius: float = 0.9
 
 
 @dataclass
@@ -264,6 +273,10 @@ class Renderer:
         self._decal = load_program("decal", {"a_pos": 0, "a_col": 1, "a_uvm": 2})
         self._decal_u = uniform_locations(self._decal, ("u_vp", "u_eye", "u_fwd", "u_fog_col",
                                                         "u_fog", "u_dash"))
+        self._solid = load_program("solid", {"a_pos": 0, "a_normal": 1, "a_col": 2})
+        self._solid_u = uniform_locations(self._solid, (
+            "u_vp", "u_eye", "u_fwd", "u_fog", "u_sun_dir", "u_sun_col", "u_sky_col",
+            "u_ground_col", "u_fog_col", "u_focus", "u_cut"))
         self._buffers: list[int] = []
         self._vaos: list[int] = []
 
@@ -298,6 +311,25 @@ class Renderer:
             g.glEnableVertexAttribArray(loc)
             g.glVertexAttribPointer(loc, size, g.GL_FLOAT, g.GL_FALSE, dstride,
                                     ctypes.c_void_p(offset * _FLOAT))
+
+        # The room: static solids and their static floor shadows (filled by set_room).
+        self._room_vao = self._new_vao()
+        self._room_vbo = self._new_buffer()
+        g.glBindBuffer(g.GL_ARRAY_BUFFER, self._room_vbo)
+        sstride = SOLID_STRIDE * _FLOAT
+        for loc in (0, 1, 2):
+            g.glEnableVertexAttribArray(loc)
+            g.glVertexAttribPointer(loc, 3, g.GL_FLOAT, g.GL_FALSE, sstride,
+                                    ctypes.c_void_p(3 * loc * _FLOAT))
+        self._room_shadow_vao = self._new_vao()
+        self._room_shadow_vbo = self._new_buffer()
+        g.glBindBuffer(g.GL_ARRAY_BUFFER, self._room_shadow_vbo)
+        for loc, size, offset in ((0, 3, 0), (1, 4, 3), (2, 3, 7)):
+            g.glEnableVertexAttribArray(loc)
+            g.glVertexAttribPointer(loc, size, g.GL_FLOAT, g.GL_FALSE, dstride,
+                                    ctypes.c_void_p(offset * _FLOAT))
+        self._room_count = 0
+        self._room_shadow_count = 0
         g.glBindVertexArray(0)
         g.glBindBuffer(g.GL_ARRAY_BUFFER, 0)
 
@@ -344,6 +376,29 @@ class Renderer:
             g.glVertexAttribDivisor(loc, 1)
         return vao, inst, int(idx.size)
 
+    def set_room(self, drawing: RoomDrawing | None) -> None:
+        """Draw a room's obstacles and their shadows in every frame from now on (None: none).
+
+        Parameters
+        ----------
+        drawing : RoomDrawing or None
+            From :func:`game.render.room.room_drawing`; uploaded once to static buffers.
+        """
+        if not self._ready:
+            raise RendererError("Renderer.set_room called before init_gl()")
+        g = gl()
+        solids = np.zeros((0, SOLID_STRIDE), np.float32) if drawing is None else drawing.solids
+        shadows = (np.zeros((0, meshes.DECAL_STRIDE), np.float32) if drawing is None
+                   else drawing.shadows)
+        for buf, data in ((self._room_vbo, solids), (self._room_shadow_vbo, shadows)):
+            g.glBindBuffer(g.GL_ARRAY_BUFFER, buf)
+            data = np.ascontiguousarray(data, dtype=np.float32)
+            g.glBufferData(g.GL_ARRAY_BUFFER, max(data.nbytes, 4), data if data.size else None,
+                           g.GL_STATIC_DRAW)
+        g.glBindBuffer(g.GL_ARRAY_BUFFER, 0)
+        self._room_count = int(solids.shape[0])
+        self._room_shadow_count = int(shadows.shape[0])
+
     def resize(self, width: int, height: int) -> None:
         """Set the viewport to ``width`` x ``height`` pixels (clamped to at least 1)."""
         self.width, self.height = max(1, int(width)), max(1, int(height))
@@ -357,7 +412,7 @@ class Renderer:
         g = gl()
         g.glDeleteBuffers(len(self._buffers), self._buffers)
         g.glDeleteVertexArrays(len(self._vaos), self._vaos)
-        for prog in (self._lit, self._floor, self._sky, self._decal):
+        for prog in (self._lit, self._floor, self._sky, self._decal, self._solid):
             g.glDeleteProgram(prog)
         self._ready = False
 
@@ -442,21 +497,43 @@ class Renderer:
         g.glUniform3f(u["u_fog_col"], *p.sky_horizon)
         g.glUniform2f(u["u_fog"], *fog)
         g.glUniform1f(u["u_dash"], p.path_dash)
+        g.glEnable(g.GL_BLEND)
+        g.glBlendFunc(g.GL_SRC_ALPHA, g.GL_ONE_MINUS_SRC_ALPHA)
+        if self._room_shadow_count:
+            g.glBindVertexArray(self._room_shadow_vao)
+            g.glDrawArrays(g.GL_TRIANGLES, 0, self._room_shadow_count)
         g.glBindVertexArray(self._decal_vao)
         g.glBindBuffer(g.GL_ARRAY_BUFFER, self._decal_vbo)
         if flat.shape[0]:
-            g.glEnable(g.GL_BLEND)
-            g.glBlendFunc(g.GL_SRC_ALPHA, g.GL_ONE_MINUS_SRC_ALPHA)
             g.glBufferData(g.GL_ARRAY_BUFFER, flat.nbytes, flat, g.GL_STREAM_DRAW)
             g.glDrawArrays(g.GL_TRIANGLES, 0, flat.shape[0])
-            g.glDisable(g.GL_BLEND)
+        g.glDisable(g.GL_BLEND)
         g.glEnable(g.GL_DEPTH_TEST)
         g.glDepthMask(g.GL_TRUE)
         if solid.shape[0]:
             g.glBufferData(g.GL_ARRAY_BUFFER, solid.nbytes, solid, g.GL_STREAM_DRAW)
             g.glDrawArrays(g.GL_TRIANGLES, 0, solid.shape[0])
 
-        # 4. Character and flag pole: two instanced draws.
+        # 5. The room's obstacles, cut away between the eye and the character.
+        if self._room_count:
+            g.glEnable(g.GL_CULL_FACE)
+            u = self._solid_u
+            g.glUseProgram(self._solid)
+            g.glUniformMatrix4fv(u["u_vp"], 1, g.GL_TRUE, vp)
+            g.glUniform3f(u["u_eye"], *eye)
+            g.glUniform3f(u["u_fwd"], *fwd)
+            g.glUniform2f(u["u_fog"], *fog)
+            g.glUniform3f(u["u_sun_dir"], *_SUN_DIR)
+            g.glUniform3f(u["u_sun_col"], *_SUN_COL)
+            g.glUniform3f(u["u_sky_col"], *_AMBIENT_SKY)
+            g.glUniform3f(u["u_ground_col"], *_AMBIENT_GROUND)
+            g.glUniform3f(u["u_fog_col"], *p.sky_horizon)
+            g.glUniform3f(u["u_focus"], *(float(v) for v in positions[0]))
+            g.glUniform1f(u["u_cut"], p.cutaway_radius)
+            g.glBindVertexArray(self._room_vao)
+            g.glDrawArrays(g.GL_TRIANGLES, 0, self._room_count)
+
+        # 6. Character and flag pole: two instanced draws.
         bones, joints = figure_instances(scene, positions, p)
         if extra:
             inst = [figure_instances(fig, pos, p) for fig, pos in extra]

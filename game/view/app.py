@@ -20,6 +20,7 @@ from game.view.viewer import Viewer
 from motiongraph.core.errors import MotionGraphError
 from motiongraph.core.motion import Motion
 from motiongraph.runtime.graph import MotionGraph
+from motiongraph.scene.room import Room
 
 log = logging.getLogger(__name__)
 
@@ -46,6 +47,8 @@ class ViewerApp:
         Injectable wall clock and sleep, seconds.
     max_fps : float
         Frame cap, so an idle viewer does not spin a core.
+    scene : Room, optional
+        A room drawn around the clips (``--scene``).
     """
 
     def __init__(self, viewer: Viewer, size: tuple[int, int] = (1280, 720),
@@ -53,8 +56,10 @@ class ViewerApp:
                  shot_format: str = "png", duration: float | None = None,
                  loader: Callable[[str], list[Motion] | MotionGraph] | None = None,
                  clock: Callable[[], float] = time.perf_counter,
-                 sleep: Callable[[float], None] = time.sleep, max_fps: float = 60.0) -> None:
+                 sleep: Callable[[float], None] = time.sleep, max_fps: float = 60.0,
+                 scene: Room | None = None) -> None:
         self.viewer = viewer
+        self.scene = scene
         self.size = size
         self.offscreen = offscreen
         self.state_path = Path(state_path) if state_path else None
@@ -78,6 +83,10 @@ class ViewerApp:
         try:
             renderer = Renderer()
             renderer.init_gl()
+            if self.scene is not None:
+                from game.render.room import room_drawing
+
+                renderer.set_room(room_drawing(self.scene))
             hud = Hud()
             hud.init_gl()
             hud.set_help(HELP)

@@ -61,6 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run the window loop with no display (SDL offscreen + EGL), for tests")
     p.add_argument("--duration", type=positive_number, metavar="SECONDS",
                    help="quit the window after this many seconds")
+    p.add_argument("--scene", metavar="FILE|default",
+                   help="draw the clips in a room: a scene file (JSON), or 'default' for the "
+                        "bundled room (in the window; not with --export)")
     g = p.add_argument_group("export (no window)")
     g.add_argument("--export", metavar="DIR|VIDEO",
                    help="write numbered images and JSON sidecars into DIR, or a video "
@@ -81,8 +84,16 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.export is None and (args.range or args.fps or args.hud):
         raise UsageError("--range, --fps and --hud go with --export")
     dest = Path(args.export) if args.export else None
+    if dest is not None and args.scene is not None:
+        raise UsageError("--scene is drawn in the window (with or without --offscreen), "
+                         "not in --export")
     if dest is not None and dest.suffix.lower() in VIDEO_SUFFIXES:
         find_ffmpeg(dest)  # fail before loading anything
+    room = None
+    if args.scene is not None:
+        from motiongraph.scene import load_scene
+
+        room = load_scene(args.scene)
     source = load_sources(args.inputs, args.asf)
     viewer = Viewer(source, overlay=args.overlay, context=args.context, paused=args.paused,
                     clip=args.clip, edge=args.transition)
@@ -96,7 +107,8 @@ def _main(argv: Sequence[str] | None) -> int:
         return load_sources([path], asf if Path(path).suffix.lower() == ".amc" else None)
 
     app = ViewerApp(viewer, size=size, offscreen=args.offscreen, state_path=args.state,
-                    shot_format=args.shot_format, duration=args.duration, loader=loader)
+                    shot_format=args.shot_format, duration=args.duration, loader=loader,
+                    scene=room)
     try:
         return app.run()
     except DisplayUnavailable as exc:

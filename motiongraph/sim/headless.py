@@ -11,6 +11,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from motiongraph.core.motion import Motion
 from motiongraph.runtime.controller import Command, ControllerParams
@@ -18,6 +19,10 @@ from motiongraph.runtime.graph import MotionGraph
 from motiongraph.sim.commands import ScriptPlayer
 from motiongraph.sim.loop import TICK_HZ, Simulation
 from motiongraph.sim.script import Script
+from motiongraph.sim.ticklog import clearance
+
+if TYPE_CHECKING:
+    from motiongraph.scene.floormap import FloorMap
 
 
 @dataclass
@@ -61,6 +66,7 @@ def run_script(
     *,
     record: bool = True,
     keep_records: bool = False,
+    scene: FloorMap | None = None,
 ) -> RunResult:
     """Run ``script`` on ``graph`` at :data:`~motiongraph.sim.loop.TICK_HZ` with no window.
 
@@ -83,6 +89,9 @@ def run_script(
         memory stays flat however long the script.
     keep_records : bool
         Keep every tick's log record in ``RunResult.records`` (memory grows with the run).
+    scene : FloorMap, optional
+        The room: every log record gains ``clearance`` (see
+        :class:`~motiongraph.sim.loop.Simulation`).
 
     Returns
     -------
@@ -91,7 +100,8 @@ def run_script(
         record when asked.
     """
     sim = Simulation(graph, ScriptPlayer(script), params, deterministic=deterministic,
-                     log_path=log_path, record=record, keep_records=keep_records)
+                     log_path=log_path, record=record, keep_records=keep_records,
+                     scene=scene)
     with sim:
         ctl = sim.controller
         cam = (
@@ -107,6 +117,8 @@ def run_script(
     if last is None and n:
         # no log and no kept records: the tick made no record, the controller still can
         last = ctl.log_record()
+        if scene is not None:
+            last["clearance"] = clearance(scene, ctl.pose.root)
         if deterministic:
             last["search_ms"] = 0.0
     motion = sim.motion(Path(str(log_path or "run")).stem) if record else None

@@ -25,12 +25,13 @@ from motiongraph.runtime.controller import Command, Controller, ControllerParams
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.sim.commands import CommandSource
 from motiongraph.sim.recording import Recording
-from motiongraph.sim.ticklog import TickLog
+from motiongraph.sim.ticklog import TickLog, clearance
 
 if TYPE_CHECKING:
     import os
 
     from motiongraph.runtime.controller import Pose
+    from motiongraph.scene.floormap import FloorMap
 
 #: Simulation rate of scripted runs and of the game loop, Hz.
 TICK_HZ = 60.0
@@ -144,6 +145,11 @@ class Simulation:
     keep_records : bool
         Keep each tick's log record in :attr:`records` (memory grows with the run: for
         tests and short runs).
+    scene : FloorMap, optional
+        The room the character walks in: each log record then gains ``clearance``, the
+        distance from the root to the nearest obstacle surface (see
+        :func:`~motiongraph.sim.ticklog.clearance`). The controller does not see it yet: the
+        character still walks through walls.
     """
 
     def __init__(
@@ -157,8 +163,11 @@ class Simulation:
         follow_log: bool = False,
         record: bool = False,
         keep_records: bool = False,
+        scene: FloorMap | None = None,
     ) -> None:
         self.graph = graph
+        #: The room (None: the endless floor).
+        self.scene = scene
         self.source = source
         self.params = params if params is not None else ControllerParams()
         self.deterministic = deterministic
@@ -212,6 +221,8 @@ class Simulation:
         pose = self.controller.step(DT, command)
         if self.log is not None or self.records is not None:
             record = self.controller.log_record()
+            if self.scene is not None:
+                record["clearance"] = clearance(self.scene, pose.root)
             if annotate is not None:
                 annotate(record, command, pose)
             self.last_record = record

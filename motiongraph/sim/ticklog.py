@@ -4,6 +4,10 @@ A scripted run writes its log to a temporary file beside the target and renames 
 so a reader never sees half a log and a failed run leaves none. A live run in the window writes
 in place and flushes every line instead, so that the log can be followed while the game plays
 (``tail -f``, or a test reading the camera matrices of the frame on screen).
+
+In a room (``--scene``) each record also holds ``clearance``: the distance in metres from the
+root, on the floor, to the nearest obstacle surface (walls of the bounds included), negative
+when the root is inside an obstacle; without a scene the field is absent.
 """
 
 from __future__ import annotations
@@ -11,9 +15,14 @@ from __future__ import annotations
 import json
 import os
 from types import TracebackType
-from typing import IO
+from typing import IO, TYPE_CHECKING
 
 from motiongraph.core.atomic import atomic_open
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from motiongraph.scene.floormap import FloorMap
 
 
 class TickLog:
@@ -88,3 +97,16 @@ class TickLog:
         tb: TracebackType | None,
     ) -> None:
         self.close(error)
+
+
+def clearance(scene: FloorMap, root: np.ndarray) -> float:
+    """A log record's ``clearance``: the exact distance from the root's floor point to the
+    nearest obstacle surface, metres, rounded to 0.1 mm (negative inside an obstacle).
+
+    Parameters
+    ----------
+    scene : FloorMap
+    root : (3,) float
+        Root position, metres (its x and z are used).
+    """
+    return round(float(scene.clearance(root[[0, 2]])), 4)
