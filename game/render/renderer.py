@@ -7,16 +7,17 @@ vertex. In drawing order:
 
 1. sky: a band from the top of the screen down to just past the floor's far edge, coloured per
    vertex (zenith-to-horizon gradient);
-2. floor: one large quad under the eye whose shader draws a box-filtered checker (it averages
-   to flat grey with distance instead of moiré) fading into the horizon colour (fog);
-3. decals, alpha-blended onto the floor with no depth test: the room's contact shadows (a
-   static buffer, see :meth:`Renderer.set_room`), soft blob shadows (one under the root,
-   contact blobs under low joints), the fading trail, the dashed planned path and the
-   pulsing target ring;
-4. the target flag's waving pennant (depth-tested);
-5. the room's obstacles, if any: one draw of static lit triangles (:mod:`game.render.room`),
-   cut away where they stand between the eye and the character;
-6. character: one instanced draw of a unit capsule per bone and one of a coarser unit sphere
+2. the room's obstacles, if any (:meth:`Renderer.set_room`): one draw of static lit
+   triangles (:mod:`game.render.room`) that writes depth, cut away where they stand between
+   the eye and the character;
+3. floor: one large quad under the eye whose shader draws a box-filtered checker (it averages
+   to flat grey with distance instead of moiré) fading into the horizon colour (fog); it
+   writes no depth and is tested only against the room's, so it is not shaded behind walls;
+4. decals, alpha-blended onto the floor writing no depth: the room's contact shadows (a
+   static buffer), soft blob shadows (one under the root, contact blobs under low joints),
+   the fading trail, the dashed planned path and the pulsing target ring; then the target
+   flag's waving pennant (depth-tested and written);
+5. character: one instanced draw of a unit capsule per bone and one of a coarser unit sphere
    per visible joint, plus the flag pole (see :mod:`game.render.meshes` for the capsule trick).
 
 Performance on Mesa llvmpipe (no GPU) shaped the design: with 4x MSAA its cost is mostly
@@ -465,57 +466,15 @@ class Renderer:
             g.glBindVertexArray(self._sky_vao)
             g.glDrawArrays(g.GL_TRIANGLES, 0, self._sky_count)
 
-        # 2. Floor: no depth test or writes (nothing is drawn under it); covers the rest.
-        u = self._floor_u
-        g.glUseProgram(self._floor)
-        g.glUniformMatrix4fv(u["u_vp"], 1, g.GL_TRUE, vp)
-        g.glUniform3f(u["u_eye"], *eye)
-        g.glUniform1f(u["u_half"], p.floor_half_size)
-        g.glUniform2f(u["u_fog"], *fog)
-        g.glUniform3f(u["u_light"], *p.floor_light)
-        g.glUniform3f(u["u_dark"], *p.floor_dark)
-        g.glUniform3f(u["u_fog_col"], *p.sky_horizon)
-        g.glUniform1f(u["u_tile"], p.tile_size)
-        g.glBindVertexArray(self._floor_vao)
-        g.glDrawArrays(g.GL_TRIANGLES, 0, 6)
-
-        g.glEnable(g.GL_MULTISAMPLE)
-
-        # 3. Floor decals, blended; everything drawn later stands above them.
         positions = np.asarray(scene.positions, dtype=np.float64)
-        flat, solid = floor_decals(scene, positions, p)
-        extra = [(fig, np.asarray(fig.positions, dtype=np.float64)) for fig in scene.figures]
-        if extra:
-            decals = [floor_decals(fig, pos, p) for fig, pos in extra]
-            flat = np.concatenate([flat, *(d[0] for d in decals)])
-            solid = np.concatenate([solid, *(d[1] for d in decals)])
-        g.glUseProgram(self._decal)
-        u = self._decal_u
-        g.glUniformMatrix4fv(u["u_vp"], 1, g.GL_TRUE, vp)
-        g.glUniform3f(u["u_eye"], *eye)
-        g.glUniform3f(u["u_fwd"], *fwd)
-        g.glUniform3f(u["u_fog_col"], *p.sky_horizon)
-        g.glUniform2f(u["u_fog"], *fog)
-        g.glUniform1f(u["u_dash"], p.path_dash)
-        g.glEnable(g.GL_BLEND)
-        g.glBlendFunc(g.GL_SRC_ALPHA, g.GL_ONE_MINUS_SRC_ALPHA)
-        if self._room_shadow_count:
-            g.glBindVertexArray(self._room_shadow_vao)
-            g.glDrawArrays(g.GL_TRIANGLES, 0, self._room_shadow_count)
-        g.glBindVertexArray(self._decal_vao)
-        g.glBindBuffer(g.GL_ARRAY_BUFFER, self._decal_vbo)
-        if flat.shape[0]:
-            g.glBufferData(g.GL_ARRAY_BUFFER, flat.nbytes, flat, g.GL_STREAM_DRAW)
-            g.glDrawArrays(g.GL_TRIANGLES, 0, flat.shape[0])
-        g.glDisable(g.GL_BLEND)
-        g.glEnable(g.GL_DEPTH_TEST)
-        g.glDepthMask(g.GL_TRUE)
-        if solid.shape[0]:
-            g.glBufferData(g.GL_ARRAY_BUFFER, solid.nbytes, solid, g.GL_STREAM_DRAW)
-            g.glDrawArrays(g.GL_TRIANGLES, 0, solid.shape[0])
-
-        # 5. The room's obstacles, cut away between the eye and the character.
-        if self._room_count:
+        room = self._room_count > 0
+        if room:
+            # 2. The room's obstacles first, writing depth, so that the floor and its decals
+            # are not shaded where a wall stands in front of them (fill rate is what llvmpipe
+            # runs out of); cut away between the eye and the character.
+            g.glEnable(g.GL_MULTISAMPLE)
+            g.glEnable(g.GL_DEPTH_TEST)
+            g.glDepthMask(g.GL_TRUE)
             g.glEnable(g.GL_CULL_FACE)
             u = self._solid_u
             g.glUseProgram(self._solid)
@@ -532,8 +491,61 @@ class Renderer:
             g.glUniform1f(u["u_cut"], p.cutaway_radius)
             g.glBindVertexArray(self._room_vao)
             g.glDrawArrays(g.GL_TRIANGLES, 0, self._room_count)
+            g.glDisable(g.GL_CULL_FACE)
+            g.glDepthMask(g.GL_FALSE)  # the floor and the flat decals write no depth
+            g.glDisable(g.GL_MULTISAMPLE)
 
-        # 6. Character and flag pole: two instanced draws.
+        # 3. Floor: no depth writes (nothing is drawn under it), tested only against the room;
+        # covers the rest.
+        u = self._floor_u
+        g.glUseProgram(self._floor)
+        g.glUniformMatrix4fv(u["u_vp"], 1, g.GL_TRUE, vp)
+        g.glUniform3f(u["u_eye"], *eye)
+        g.glUniform1f(u["u_half"], p.floor_half_size)
+        g.glUniform2f(u["u_fog"], *fog)
+        g.glUniform3f(u["u_light"], *p.floor_light)
+        g.glUniform3f(u["u_dark"], *p.floor_dark)
+        g.glUniform3f(u["u_fog_col"], *p.sky_horizon)
+        g.glUniform1f(u["u_tile"], p.tile_size)
+        g.glBindVertexArray(self._floor_vao)
+        g.glDrawArrays(g.GL_TRIANGLES, 0, 6)
+
+        g.glEnable(g.GL_MULTISAMPLE)
+
+        # 4. Floor decals, blended (the room's contact shadows first); everything drawn later
+        # stands above them.
+        flat, solid = floor_decals(scene, positions, p)
+        extra = [(fig, np.asarray(fig.positions, dtype=np.float64)) for fig in scene.figures]
+        if extra:
+            decals = [floor_decals(fig, pos, p) for fig, pos in extra]
+            flat = np.concatenate([flat, *(d[0] for d in decals)])
+            solid = np.concatenate([solid, *(d[1] for d in decals)])
+        g.glUseProgram(self._decal)
+        u = self._decal_u
+        g.glUniformMatrix4fv(u["u_vp"], 1, g.GL_TRUE, vp)
+        g.glUniform3f(u["u_eye"], *eye)
+        g.glUniform3f(u["u_fwd"], *fwd)
+        g.glUniform3f(u["u_fog_col"], *p.sky_horizon)
+        g.glUniform2f(u["u_fog"], *fog)
+        g.glUniform1f(u["u_dash"], p.path_dash)
+        g.glEnable(g.GL_BLEND)
+        g.glBlendFunc(g.GL_SRC_ALPHA, g.GL_ONE_MINUS_SRC_ALPHA)
+        if room:
+            g.glBindVertexArray(self._room_shadow_vao)
+            g.glDrawArrays(g.GL_TRIANGLES, 0, self._room_shadow_count)
+        g.glBindVertexArray(self._decal_vao)
+        g.glBindBuffer(g.GL_ARRAY_BUFFER, self._decal_vbo)
+        if flat.shape[0]:
+            g.glBufferData(g.GL_ARRAY_BUFFER, flat.nbytes, flat, g.GL_STREAM_DRAW)
+            g.glDrawArrays(g.GL_TRIANGLES, 0, flat.shape[0])
+        g.glDisable(g.GL_BLEND)
+        g.glEnable(g.GL_DEPTH_TEST)
+        g.glDepthMask(g.GL_TRUE)
+        if solid.shape[0]:
+            g.glBufferData(g.GL_ARRAY_BUFFER, solid.nbytes, solid, g.GL_STREAM_DRAW)
+            g.glDrawArrays(g.GL_TRIANGLES, 0, solid.shape[0])
+
+        # 5. Character and flag pole: two instanced draws.
         bones, joints = figure_instances(scene, positions, p)
         if extra:
             inst = [figure_instances(fig, pos, p) for fig, pos in extra]
