@@ -146,3 +146,13 @@ def test_mgview_offscreen_opens_a_room(tmp_path):
         env=_offscreen_env(), capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert json.loads(state.read_text())["joints"]
+
+
+def test_a_room_that_starts_the_character_inside_a_wall_is_played_with_a_warning(capsys):
+    from game.play.main import resolve_scene
+
+    floor = resolve_scene(str(DATA / "scenes" / "corridor.json"))
+    assert floor is not None and floor.clearance(np.zeros(2)) < 0.0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "starts at the origin, within 0.3 m of an obstacle" in err
+    assert resolve_scene(None) is None
