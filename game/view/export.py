@@ -16,6 +16,7 @@ from game.view.slider import draw as draw_slider
 from game.view.sources import UsageError
 from game.view.viewer import Viewer
 from motiongraph.core.errors import MotionGraphError
+from motiongraph.scene.room import Room
 
 #: Output suffixes that mean "a video through ffmpeg" for --export.
 VIDEO_SUFFIXES = (".mp4", ".mkv", ".mov", ".webm", ".avi", ".gif")
@@ -66,7 +67,7 @@ def export_times(first: int, stop: int, timeline_fps: float, fps: float) -> np.n
 
 def export(viewer: Viewer, dest: Path, fmt: str = "png", frames: tuple[int, int] | None = None,
            fps: float | None = None, size: tuple[int, int] = (1280, 720),
-           hud: bool = False) -> str:
+           hud: bool = False, room: Room | None = None) -> str:
     """Render frames offscreen into numbered images with JSON sidecars, or into a video.
 
     Parameters
@@ -84,6 +85,8 @@ def export(viewer: Viewer, dest: Path, fmt: str = "png", frames: tuple[int, int]
     size : (width, height)
     hud : bool
         Draw the HUD and the slider too.
+    room : Room, optional
+        A room drawn around the clips (``--scene``).
 
     Returns
     -------
@@ -126,6 +129,10 @@ def export(viewer: Viewer, dest: Path, fmt: str = "png", frames: tuple[int, int]
         renderer = Renderer()
         renderer.init_gl()
         renderer.resize(*window.size)
+        if room is not None:
+            from game.render.room import room_drawing
+
+            renderer.set_room(room_drawing(room))
         overlay = None
         if hud:
             overlay = Hud()

@@ -63,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="quit the window after this many seconds")
     p.add_argument("--scene", metavar="FILE|default",
                    help="draw the clips in a room: a scene file (JSON), or 'default' for the "
-                        "bundled room (in the window; not with --export)")
+                        "bundled room")
     g = p.add_argument_group("export (no window)")
     g.add_argument("--export", metavar="DIR|VIDEO",
                    help="write numbered images and JSON sidecars into DIR, or a video "
@@ -84,9 +84,6 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.export is None and (args.range or args.fps or args.hud):
         raise UsageError("--range, --fps and --hud go with --export")
     dest = Path(args.export) if args.export else None
-    if dest is not None and args.scene is not None:
-        raise UsageError("--scene is drawn in the window (with or without --offscreen), "
-                         "not in --export")
     if dest is not None and dest.suffix.lower() in VIDEO_SUFFIXES:
         find_ffmpeg(dest)  # fail before loading anything
     room = None
@@ -99,7 +96,8 @@ def _main(argv: Sequence[str] | None) -> int:
                     clip=args.clip, edge=args.transition)
     if dest is not None:
         frames = parse_range(args.range, viewer.show.num_frames)
-        print(f"{PROG}: {export(viewer, dest, args.format, frames, args.fps, size, args.hud)}")
+        print(f"{PROG}: "
+              f"{export(viewer, dest, args.format, frames, args.fps, size, args.hud, room)}")
         return 0
     asf = args.asf
 

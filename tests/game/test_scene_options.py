@@ -68,12 +68,19 @@ def test_a_missing_scene_file_is_one_line_in_both(tmp_path, capsys, script):
     _one_line(capsys.readouterr().err, "expected a scene file, found no such file", missing)
 
 
-def test_mgview_says_the_scene_is_not_exported(tmp_path, capsys):
-    code = mgview([str(DATA / "16_15_mixamo40.bvh"), "--scene", "default",
-                   "--export", str(tmp_path / "out")])
-    assert code == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "--scene is drawn in the window" in err
+def test_mgview_exports_the_room_around_the_clip(tmp_path):
+    from tests.game.test_view import _load_image, _mgview
+
+    images = {}
+    for name, extra in (("bare", []), ("room", ["--scene", "default"])):
+        out = tmp_path / name
+        r = _mgview(str(DATA / "16_15_mixamo40.bvh"), *extra, "--export", str(out),
+                    "--range", "0:1", "--size", "320x180")
+        assert r.returncode == 0, r.stderr
+        images[name] = _load_image(out / "frame_000000.png").astype(int)
+    # the walls and furniture cover part of what was bare floor and sky
+    changed = np.abs(images["room"] - images["bare"]).sum(axis=2) > 30
+    assert changed.mean() > 0.05
 
 
 def test_a_headless_run_in_the_default_room_logs_each_tick_s_clearance(
