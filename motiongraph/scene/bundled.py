@@ -2,23 +2,20 @@
 
 ``--scene default`` is the bundled room, ``assets/scenes/room.json``; any other value is a
 scene file's path. The folder is found as the bundled mocap is
-(:func:`motiongraph.build.assets.assets_dir`), without importing the build side:
-``$MOTIONGRAPH_ASSETS``, then ``assets/`` beside the package (a source checkout or an editable
-install), then ``<prefix>/share/motiongraph/assets`` (a regular ``pip install``).
+(:func:`motiongraph.core.assets.find_assets`).
 """
 
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
-from motiongraph.core.errors import MotionGraphError
+from motiongraph.core.assets import ENV, find_assets
 from motiongraph.scene.room import Room
 from motiongraph.scene.roomfile import load_room
 
-#: Environment variable that overrides the assets folder (as for the bundled mocap).
-ENV = "MOTIONGRAPH_ASSETS"
+__all__ = ["DEFAULT", "DEFAULT_ROOM", "ENV", "load_scene", "scene_path", "scenes_dir"]
+
 #: What ``--scene`` takes for the bundled room.
 DEFAULT = "default"
 #: The bundled room's file inside the assets folder.
@@ -26,28 +23,14 @@ DEFAULT_ROOM = Path("scenes") / "room.json"
 
 
 def scenes_dir() -> Path:
-    """The folder of the bundled scenes.
+    """The folder of the bundled scenes (:func:`motiongraph.core.assets.find_assets`).
 
     Raises
     ------
     MotionGraphError
         When no candidate folder holds ``scenes/room.json``.
     """
-    candidates = []
-    if os.environ.get(ENV):
-        candidates.append(Path(os.environ[ENV]))
-    candidates.append(Path(__file__).resolve().parents[2] / "assets")
-    for prefix in dict.fromkeys((sys.prefix, sys.base_prefix,
-                                 os.path.expanduser("~/.local"))):
-        candidates.append(Path(prefix) / "share" / "motiongraph" / "assets")
-    for c in candidates:
-        if (c / DEFAULT_ROOM).is_file():
-            return c / "scenes"
-    raise MotionGraphError(
-        "the bundled scenes were not found (looked in "
-        + ", ".join(str(c / "scenes") for c in candidates)
-        + f"); reinstall motiongraph or set {ENV}"
-    )
+    return find_assets(DEFAULT_ROOM, "the bundled scenes") / "scenes"
 
 
 def scene_path(arg: str | os.PathLike[str]) -> Path:
