@@ -1,18 +1,30 @@
-"""The default graph: built from the bundled data on first use, then cached.
+"""The cache folder: the default graph, built from the bundled data on first use, and the
+work folders of builds in progress.
 
-The cache key hashes what determines the graph file's bytes: the source of the packages
-the build runs (:data:`BUILD_PACKAGES` of motiongraph), the motiongraph, NumPy and SciPy
-versions, the build parameters, the manifest and every clip and skeleton file. A change
-to any of them builds a new graph under a new name.
+The default graph's key hashes what determines the graph file's bytes: the source of the
+packages the build runs (:data:`BUILD_PACKAGES` of motiongraph), the motiongraph, NumPy
+and SciPy versions, the build parameters, the manifest and every clip and skeleton file.
+A change to any of them builds a new graph under a new name.
+
+A build's work folder (:class:`BuildWork`, ``cache_dir()/builds/KEY``) holds its window
+features (memory-mapped, :func:`motiongraph.build.windows.open_features`) and the part file
+of every finished distance tile (:class:`motiongraph.build.tiles.TileParts`), so that a
+killed build can resume (``mgbuild --resume``). ``KEY`` (:func:`work_key`) hashes the
+loaded clip data, the parameters and the build's source, so a folder is only ever reused
+by the very same build. A successful build removes its folder.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import hashlib
 import json
 import logging
 import os
-from collections.abc import Callable
+import shutil
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +34,7 @@ import motiongraph
 from motiongraph import __version__
 from motiongraph.build.assets import default_manifest
 from motiongraph.build.progress import ProgressBars
+from motiongraph.core.errors import BuildError
 from motiongraph.core.graphfile import file_sha256
 
 #: The subpackages of motiongraph whose code a build runs.
@@ -37,6 +50,11 @@ def cache_dir() -> Path:
         return Path(os.environ["MOTIONGRAPH_CACHE"])
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "motiongraph"
+
+
+def builds_dir() -> Path:
+    """Where build work folders live: ``cache_dir()/builds``."""
+    return cache_dir() / "builds"
 
 
 def source_digest(package_root: Path | None = None) -> str:
@@ -121,3 +139,120 @@ def default_graph(
     finally:
         progress.close()
     return path
+
+
+def work_key(
+    params_dict: dict,
+    arrays: Sequence[np.ndarray],
+    texts: Sequence[str],
+    package_root: Path | None = None,
+) -> str:
+    """Hash (24 hex digits) naming a build's work folder: everything its features and tile
+    results depend on.
+
+    Parameters
+    ----------
+    params_dict : dict
+        The build parameters (:meth:`motiongraph.build.pipeline.BuildParams.as_dict`).
+    arrays : sequence of ndarray
+        The loaded clip data (joint positions, clip bounds, frame labels, …); each is
+        hashed with its dtype and shape.
+    texts : sequence of str
+        Names the data carry (joints, labels).
+    package_root : Path, optional
+        Passed to :func:`source_digest`.
+    """
+    h = hashlib.sha256()
+    h.update(f"{__version__} numpy {np.__version__} scipy {scipy.__version__}".encode())
+    h.update(source_digest(package_root).encode())
+    h.update(json.dumps(params_dict, sort_keys=True).encode())
+    for arr in arrays:
+        a = np.ascontiguousarray(arr)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(memoryview(a).cast("B"))
+    h.update(json.dumps(list(texts)).encode())
+    return h.hexdigest()[:24]
+
+
+class BuildWork:
+    """The work folder of one build, locked for as long as the build runs.
+
+    Open with :meth:`open`; end with :meth:`remove` (the build succeeded, or failed in a
+    way a second try would repeat) or :meth:`release` (keep it for ``--resume``).
+
+    Attributes
+    ----------
+    folder : Path
+    features : Path
+        The window features' folder.
+    parts : Path
+        The finished tiles' part files.
+    found : bool
+        Whether the folder held work of an earlier run of this build when opened with
+        ``resume``.
+    """
+
+    #: The lock file inside the folder.
+    LOCK = ".lock"
+
+    def __init__(self, folder: Path, fd: int, found: bool) -> None:
+        self.folder = folder
+        self.features = folder / "features"
+        self.parts = folder / "parts"
+        self.found = found
+        self._fd: int | None = fd
+
+    @classmethod
+    def open(cls, key: str, resume: bool, root: Path | None = None) -> BuildWork:
+        """Lock the work folder of ``key`` under ``root`` (default :func:`builds_dir`).
+
+        Without ``resume`` whatever an earlier run left there is removed first.
+
+        Raises
+        ------
+        BuildError
+            Another build holds the folder, or it cannot be created.
+        """
+        folder = (builds_dir() if root is None else Path(root)) / key
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            fd = os.open(folder / cls.LOCK, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        except OSError as exc:
+            raise BuildError(f"{folder}: cannot make the build's work folder: "
+                             f"{exc.strerror}") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            os.close(fd)
+            if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
+                raise BuildError(f"another mgbuild is running this very build (work folder "
+                                 f"{folder}); wait for it to finish") from None
+            raise BuildError(f"{folder}: cannot lock: {exc.strerror}") from None
+        work = cls(folder, fd, False)
+        if resume:
+            work.found = work.features.is_dir() or (
+                work.parts.is_dir() and any(work.parts.rglob("*.npy")))
+        else:
+            work.clear()
+        return work
+
+    def clear(self) -> None:
+        """Remove features and parts (the folder and its lock stay)."""
+        for sub in (self.features, self.parts):
+            shutil.rmtree(sub, ignore_errors=True)
+
+    def release(self) -> None:
+        """Unlock and keep the folder (a later ``--resume`` reuses it)."""
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def remove(self) -> None:
+        """Remove the folder and unlock. Open memory maps of its features stay valid (the
+        system keeps unlinked files that are still mapped)."""
+        if self._fd is None:
+            return
+        shutil.rmtree(self.folder, ignore_errors=True)
+        self.release()
+        with contextlib.suppress(OSError):
+            self.folder.parent.rmdir()  # builds/ itself, when no other build is left

@@ -4,7 +4,9 @@ The candidate transitions of a motion graph are the local minima of the N×N ima
 window distances (:mod:`motiongraph.build.distance`). :func:`find_local_minima` computes
 it tile by tile with the GEMM form (:mod:`motiongraph.build.gemm`), tests each tile's
 cells against their neighbours, and keeps only the minima, so the image is never held
-whole.
+whole. The tiles are tasks (:mod:`motiongraph.build.tiles`) that an executor runs
+(:mod:`motiongraph.build.executor`); this module holds the scan's front end and the
+per-tile minimum test (:func:`_tile_minima`).
 """
 
 from __future__ import annotations
@@ -13,23 +15,21 @@ import logging
 import math
 import os
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from functools import partial
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from motiongraph.build.decisions import (
-    certify_minima,
-    gemm_error_factor,
-    half_norms,
-    reference_half_distance,
-)
+from motiongraph.build.decisions import certify_minima
 from motiongraph.build.descent import descend
 from motiongraph.build.distance import check_band, in_band, pair_terms, translation
-from motiongraph.build.gemm import Operands, combine, gemms
+from motiongraph.build.gemm import combine
 from motiongraph.build.windows import WindowFeatures
+
+if TYPE_CHECKING:
+    from motiongraph.build.executor import TileExecutor
 
 log = logging.getLogger(__name__)
 
@@ -57,6 +57,10 @@ _PARALLEL_MIN_CELLS = 1 << 18
 # Rows per element-wise block: 64 rows of a 4096-column float32 tile are 1 MB, about one L2.
 _ROW_BLOCK = 64
 _MAX_THREADS = 8
+#: Rows × columns (windows) of a tile: at k·J = 310 points (30 Hz) a tile takes about
+#: 0.2 s of one core, at 1,240 (120 Hz) about 0.8 s, inside the 0.1–1 s that keeps a task
+#: scheduler's ~1 ms per task negligible.
+DEFAULT_TILE = (512, 4096)
 _NEIGHBOUR_OFFSETS = tuple((dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc)
 
 
@@ -64,10 +68,14 @@ def find_local_minima(
     features: WindowFeatures,
     threshold: float,
     diag_band: int,
-    tile: int | tuple[int, int] = (512, 4096),
+    tile: int | tuple[int, int] = DEFAULT_TILE,
     stride: int = 1,
     exclude_clip_pairs: ArrayLike | None = None,
     progress: Callable[[int, int], None] | None = None,
+    *,
+    executor: TileExecutor | None = None,
+    parts: str | os.PathLike[str] | None = None,
+    resumed: Callable[[int, int], None] | None = None,
 ) -> np.ndarray:
     """Local minima of the window distance image below a threshold, scanned in tiles.
 
@@ -79,14 +87,17 @@ def find_local_minima(
     reported (``a == b`` never is) but still count as neighbours, so the valley along the
     diagonal does not leave spurious minima on the band's edge.
 
-    The image is never held whole. Tiles are row strips of ``tile[0]`` windows against column
-    blocks of ``tile[1]`` windows, each computed with a one-window halo so minima on tile
-    borders are found exactly once. ``D`` is symmetric, so only tiles on or above the diagonal
+    The image is never held whole. Each tile is a task
+    (:func:`motiongraph.build.tiles.scan_tile`) that an executor runs, and the results are
+    merged in plan order. Tiles are row strips of ``tile[0]`` windows against column blocks
+    of ``tile[1]`` windows, each computed with a one-window halo so minima on tile borders
+    are found exactly once. ``D`` is symmetric, so only tiles on or above the diagonal
     are computed and each minimum ``(a, b)`` is mirrored to ``(b, a)``: both directions are in
     the result (they are different transitions with the same ``d``). Memory is about
-    ``3·(tile[0]+2)·(tile[1]+2)`` values (25 MB at the default tile in float32) plus GEMM
-    operands of ``4·L + 4`` values per window (90 MB for N = 18,000 and k·J = 310), on top of
-    the features themselves (``3·L`` values per window).
+    ``3·(tile[0]+2)·(tile[1]+2)`` values (25 MB at the default tile in float32) plus the
+    GEMM operands of one tile's rows and columns (``5·L + 4`` values per window, 25 MB at
+    the default tile and k·J = 310) per process running tiles, on top of the features
+    themselves (``3·L`` values per window, which may be memory-mapped).
 
     Which pairs are minima below the threshold is decided on a float64 reference value
     of each pair that does not depend on the BLAS thread count or summation order; the
@@ -116,7 +127,18 @@ def find_local_minima(
         example ``np.eye(C, dtype=bool)`` keeps only transitions between different clips.
     progress : callable(done, total), optional
         Called after each tile with the number of tiles done and the total (to drive a
-        progress bar from the CLI).
+        progress bar from the CLI); first with the number of reused tiles when ``parts``
+        had some.
+    executor : TileExecutor, optional
+        Runs the tiles (:mod:`motiongraph.build.executor`); default: one after another in
+        this process. The result is the same whichever runs them.
+    parts : path-like, optional
+        Folder of finished tiles' minima (:class:`motiongraph.build.tiles.TileParts`, in
+        a subfolder named by the scan): tiles with a part there are not computed again,
+        and each tile computed is saved there as it finishes.
+    resumed : callable(reused, total), optional
+        Called once, before any tile is computed, with the number of tiles whose minima
+        came from ``parts`` and the number of tiles.
 
     Returns
     -------
@@ -153,10 +175,10 @@ def find_local_minima(
     else:
         offset = np.arange(n_win) - features.clip_window_starts[features.window_clip]
         sel = np.flatnonzero(offset % stride == 0)
-    ops = Operands.build(features, sel)
-    clip = features.window_clip if sel is None else features.window_clip[sel]
-    start = features.window_start if sel is None else features.window_start[sel]
-    a, b = _scan_upper(features, sel, ops, clip, start, thr, band, tile_rc, excl, progress)
+    clip = np.asarray(features.window_clip if sel is None else features.window_clip[sel])
+    start = np.asarray(features.window_start if sel is None else features.window_start[sel])
+    a, b = _scan_upper(features, sel, clip, start, thr, band, tile_rc, excl, progress,
+                       executor, parts, resumed)
     if sel is not None:
         a, b = descend(features, sel[a], sel[b])
         swap = a > b
@@ -205,7 +227,6 @@ def _combine_rows(a: np.ndarray, b: np.ndarray, g: np.ndarray, lo: int, hi: int)
 def _scan_upper(
     features: WindowFeatures,
     sel: np.ndarray | None,
-    ops: Operands,
     clip: np.ndarray,
     start: np.ndarray,
     threshold: float,
@@ -213,114 +234,55 @@ def _scan_upper(
     tile: tuple[int, int],
     excl: np.ndarray | None,
     progress: Callable[[int, int], None] | None,
+    executor: TileExecutor | None,
+    parts: str | os.PathLike[str] | None,
+    resumed: Callable[[int, int], None] | None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Local minima ``(a, b)`` with ``a < b``, below threshold, outside the band, by tiles.
+    """Local minima ``(a, b)`` with ``a < b``, below threshold, outside the band, by tiles:
+    plan the tiles, reuse saved parts, run the rest with the executor, merge in plan order.
 
     Indices are of the scanned windows (``sel``, or all windows when None).
     """
-    n = clip.size
-    dt = ops.xz.dtype
-    # The tiles hold D/2; halving is exact in binary floating point.
-    thr_half = threshold / 2.0
-    kappa, tau = gemm_error_factor(features.n_points, dt)
-    h3 = _neighbourhood_max(half_norms(features) if sel is None else half_norms(features)[sel])
-    index = np.arange(features.n_windows) if sel is None else sel
+    # Imported here: tiles and executor run this module's tile kernel, so they import it.
+    from motiongraph.build.executor import SerialExecutor
+    from motiongraph.build.tiles import ScanContext, TileParts, plan_tiles
 
-    def reference(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        return reference_half_distance(features, index[rows], index[cols])
-
-    prev_ok = np.zeros(n, dtype=bool)
-    prev_ok[1:] = clip[1:] == clip[:-1]
-    next_ok = np.zeros(n, dtype=bool)
-    next_ok[:-1] = prev_ok[1:]
-    edge = ~(prev_ok & next_ok)
-
-    t_rows, t_cols = min(tile[0], n), min(tile[1], n)
-    # Column blocks start at each strip's first row, so only the triangle inside the first
-    # block of a strip is computed twice: about N·t_rows/2 extra pairs in all.
-    tiles = []
-    for i0 in range(0, n, t_rows):
-        i1 = min(i0 + t_rows, n)
-        for j0 in range(i0, n, t_cols):
-            j1 = min(j0 + t_cols, n)
-            if not _tile_is_empty(clip, start, i0, i1, j0, j1, band, excl):
-                tiles.append((i0, i1, j0, j1))
-    ebuf = np.empty((t_rows + 2, t_cols + 2), dtype=dt)
-    abuf = np.empty_like(ebuf)
-    bbuf = np.empty_like(ebuf)
-    eflat = ebuf.reshape(-1)
-    width = ebuf.shape[1]
-    out_a: list[np.ndarray] = []
-    out_b: list[np.ndarray] = []
-    n_threads = _elementwise_threads()
-    pool = ThreadPoolExecutor(n_threads) if n_threads > 1 else None
+    context = ScanContext.build(features, sel, threshold, band, excl)
+    tiles = plan_tiles(clip, start, tile, band, excl)
+    found: list[tuple[np.ndarray, np.ndarray] | None] = [None] * len(tiles)
+    store = None if parts is None else TileParts(Path(parts) / context.token(features))
+    todo = []
+    for k, t in enumerate(tiles):
+        saved = None if store is None else store.load(t)
+        if saved is None:
+            todo.append(k)
+        else:
+            found[k] = saved
+    done = len(tiles) - len(todo)
+    if resumed is not None:
+        resumed(done, len(tiles))
+    if progress is not None and done:
+        progress(done, len(tiles))
+    runner_of = SerialExecutor() if executor is None else executor
+    runner = runner_of.run(features, context, [tiles[k] for k in todo])
     try:
-        for done, (i0, i1, j0, j1) in enumerate(tiles, start=1):
-            r_lo, r_hi = max(i0 - 1, 0), min(i1 + 1, n)
-            c_lo, c_hi = max(j0 - 1, 0), min(j1 + 1, n)
-            nr, nc = i1 - i0, j1 - j0
-            e = ebuf[: nr + 2, : nc + 2]
-            ro, co = r_lo - (i0 - 1), c_lo - (j0 - 1)
-            # Halo cells outside the matrix are +inf: never lower than a centre.
-            if ro:
-                e[0] = np.inf
-            if r_hi < i1 + 1:
-                e[nr + 1] = np.inf
-            if co:
-                e[:, 0] = np.inf
-            if c_hi < j1 + 1:
-                e[:, nc + 1] = np.inf
-            hr, hc = r_hi - r_lo, c_hi - c_lo
-            a, b, g = gemms(
-                ops.xz[r_lo:r_hi],
-                ops.yr[r_lo:r_hi],
-                ops.xz[c_lo:c_hi],
-                ops.zmx[c_lo:c_hi],
-                ops.yc[c_lo:c_hi],
-                e[ro : ro + hr, co : co + hc],
-                abuf[:hr, :hc],
-                bbuf[:hr, :hc],
-            )
-            ctx = _TileContext(
-                threshold_half=thr_half,
-                row_info=(prev_ok[i0:i1], next_ok[i0:i1], edge[i0:i1]),
-                col_info=(prev_ok[j0:j1], next_ok[j0:j1], edge[j0:j1]),
-                i0=i0,
-                j0=j0,
-                h3_rows=h3[i0:i1],
-                h3_cols=h3[j0:j1],
-                kappa=kappa,
-                tau=tau,
-                reference=reference,
-            )
-            combine = partial(_combine_rows, a, b, g)
-            minima = partial(_tile_minima, e, eflat, width, ctx)
-            if pool is None or nr * nc < _PARALLEL_MIN_CELLS:
-                combine(0, hr)
-                r, c = minima(0, nr)
-            else:
-                # numpy releases the GIL in these loops; row blocks of ~1 MB also stay in
-                # cache between the passes. The GEMMs are already threaded by BLAS.
-                list(pool.map(combine, *_row_blocks(hr)))
-                found = list(pool.map(minima, *_row_blocks(nr)))
-                r = np.concatenate([x[0] for x in found])
-                c = np.concatenate([x[1] for x in found])
-            a_idx = r + i0
-            b_idx = c + j0
-            keep = (a_idx < b_idx) & ~in_band(clip, start, a_idx, b_idx, band)
-            if excl is not None:
-                ca, cb = clip[a_idx], clip[b_idx]
-                keep &= ~(excl[ca, cb] & excl[cb, ca])
-            out_a.append(a_idx[keep])
-            out_b.append(b_idx[keep])
+        for pos, minima in runner:
+            k = todo[pos]
+            found[k] = minima
+            if store is not None:
+                store.save(tiles[k], minima)
+            done += 1
             if progress is not None:
                 progress(done, len(tiles))
     finally:
-        if pool is not None:
-            pool.shutdown()
-    if not out_a:
+        runner.close()
+        if executor is None:
+            runner_of.close()
+    if not found:
         return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-    return np.concatenate(out_a), np.concatenate(out_b)
+    # Plan order, never completion order: the same result from any executor.
+    return (np.concatenate([f[0] for f in found]).astype(np.int64, copy=False),
+            np.concatenate([f[1] for f in found]).astype(np.int64, copy=False))
 
 
 def _elementwise_threads() -> int:

@@ -1,6 +1,8 @@
 """The offline pipeline: clips → distance → transitions → graph → prune → bake.
 
-:func:`build` runs it and writes one graph file; :class:`BuildParams` holds every option.
+:func:`build` runs it and writes one graph file; :class:`BuildParams` holds every option
+that shapes the graph, :class:`RunOptions` how the build runs (who computes the distance
+tiles, resuming a killed build), which never changes the graph's bytes.
 """
 
 from __future__ import annotations
@@ -22,12 +24,20 @@ from motiongraph import __version__
 from motiongraph.build.autolabel import AUTO
 from motiongraph.build.bake import bake
 from motiongraph.build.bridges import join_clips
+from motiongraph.build.cache import BuildWork, work_key
 from motiongraph.build.clipset import ClipSet, load_clipset
+from motiongraph.build.executor import ClusterError, TileExecutor
 from motiongraph.build.manifest import ClipSpec
+from motiongraph.build.minima import DEFAULT_TILE
 from motiongraph.build.structure import GraphStructure, build_structure, prune, strongly_connected
 from motiongraph.build.target import claim_target
-from motiongraph.build.transitions import TransitionParams, TransitionSearch, find_transitions
-from motiongraph.core.errors import BuildError
+from motiongraph.build.transitions import (
+    ScanRun,
+    TransitionParams,
+    TransitionSearch,
+    find_transitions,
+)
+from motiongraph.core.errors import BuildError, MotionGraphError
 from motiongraph.core.graphfile import write_graph_file
 from motiongraph.core.graphschema import CLIP
 from motiongraph.core.skeleton import Skeleton
@@ -60,6 +70,34 @@ class BuildParams:
         return d
 
 
+@dataclass(frozen=True)
+class RunOptions:
+    """How a build runs; none of it changes the graph file's bytes.
+
+    Attributes
+    ----------
+    executor : TileExecutor or None
+        Who computes the distance tiles (:mod:`motiongraph.build.executor`: a Dask
+        cluster); None: this process.
+    resume : bool
+        Reuse what a killed run of the same build left in its work folder (window
+        features, finished tiles); without it that is removed first.
+    work_root : Path or None
+        Folder of work folders; default ``cache_dir()/builds``
+        (:class:`motiongraph.build.cache.BuildWork`).
+    tile : (int, int)
+        Distance tile rows × columns (windows).
+    notify : callable(str), optional
+        Told what resuming found, in one line.
+    """
+
+    executor: TileExecutor | None = None
+    resume: bool = False
+    work_root: Path | None = None
+    tile: tuple[int, int] = DEFAULT_TILE
+    notify: Callable[[str], None] | None = None
+
+
 @dataclass
 class BuildResult:
     """What a build produced, for the summary and the report."""
@@ -80,6 +118,7 @@ def build(
     progress: ProgressFactory | None = None,
     *,
     target: Target | None = None,
+    run: RunOptions | None = None,
 ) -> BuildResult:
     """Build a motion graph from clips and write it to ``output`` (atomically).
 
@@ -93,6 +132,13 @@ def build(
     target : Target, optional
         The skeleton to retarget every clip onto, and a joint map; default: the first
         clip's skeleton, names matched as they are or by the shipped humanoid map.
+    run : RunOptions, optional
+        Who computes the distance tiles, and whether to resume a killed run.
+
+    The window features and each finished distance tile go to the build's work folder
+    (:class:`motiongraph.build.cache.BuildWork`) as the build runs; it is removed when the
+    build succeeds or fails on its input, and kept for ``run.resume`` when it is killed,
+    interrupted or its cluster fails.
 
     Raises
     ------
@@ -100,14 +146,17 @@ def build(
         With a message that names the fix; nothing is written then. Also when another
         build is writing ``output`` (:func:`motiongraph.build.target.claim_target`, which
         removes temp files of killed builds of ``output`` first).
+    ClusterError
+        The executor's cluster could not finish the distance tiles (finished ones kept).
     """
     target = target or Target()
+    run = run or RunOptions()
     if output is None:
-        return _run(specs, params, None, progress, target)
+        return _run(specs, params, None, progress, target, run)
     with claim_target(output) as removed:
         for tmp in removed:
             log.warning("removed %s, left by a build of %s that was killed", tmp.name, output)
-        return _run(specs, params, output, progress, target)
+        return _run(specs, params, output, progress, target, run)
 
 
 @dataclass(frozen=True)
@@ -134,6 +183,7 @@ def _run(
     output: str | os.PathLike[str] | None,
     progress: ProgressFactory | None,
     target: Target,
+    run: RunOptions,
 ) -> BuildResult:
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
@@ -144,9 +194,56 @@ def _run(
                          joint_map=target.joint_map)
     timings["load"] = time.perf_counter() - t0
 
+    work = BuildWork.open(work_key_of(clips, params), run.resume, run.work_root)
+    try:
+        result = _build_graph(clips, params, output, progress, run, work, timings)
+    except ClusterError:
+        work.release()  # the finished tiles are what --resume starts from
+        raise
+    except MotionGraphError:
+        work.remove()  # the input's fault: a second try would fail the same way
+        raise
+    except BaseException:
+        work.release()  # killed, interrupted, out of disk: keep it for --resume
+        raise
+    work.remove()
+    return result
+
+
+def work_key_of(clips: ClipSet, params: BuildParams) -> str:
+    """The work folder key of a build (:func:`motiongraph.build.cache.work_key`): the loaded
+    clips' joint positions, clip bounds, frame labels and names, and the parameters."""
+    return work_key(
+        params.as_dict() | {"version": __version__},
+        [clips.positions, clips.starts, clips.stops, clips.frame_labels,
+         np.asarray(clips.fps)],
+        [*clips.skeleton.names, "|", *clips.label_names],
+    )
+
+
+def _build_graph(
+    clips: ClipSet,
+    params: BuildParams,
+    output: str | os.PathLike[str] | None,
+    progress: ProgressFactory | None,
+    run: RunOptions,
+    work: BuildWork,
+    timings: dict[str, float],
+) -> BuildResult:
+    if run.resume and run.notify is not None and not work.found:
+        run.notify(f"nothing to resume for this build (no work in {work.folder}): "
+                   "building from the start")
+
+    def resumed(reused: int, total: int) -> None:
+        if run.resume and work.found and run.notify is not None:
+            run.notify(f"resuming: {reused} of {total} distance tiles reused from "
+                       f"{work.folder}")
+
     t0 = time.perf_counter()
     step = progress("distance", 0) if progress else None
-    search = find_transitions(clips, params.transitions, progress=step)
+    scan = ScanRun(executor=run.executor, tile=run.tile, features=work.features,
+                   parts=work.parts, resumed=resumed)
+    search = find_transitions(clips, params.transitions, progress=step, run=scan)
     timings["distance"] = search.seconds
     timings["transitions"] = time.perf_counter() - t0 - search.seconds
 

@@ -2,7 +2,9 @@
 
 :class:`ProgressBars` is a ``ProgressFactory`` for :func:`motiongraph.build.pipeline.build`:
 ``bars(stage, total)`` returns the ``step(done, total)`` callback that stage reports to.
-Bars are drawn only when stderr is a terminal, so logs and pipes stay clean.
+Bars are drawn only when stderr is a terminal, so logs and pipes stay clean. A bar starts
+at the first count it is given, so work a resumed build reused shows as done without
+making the rate (and the time left that tqdm shows) look faster than the work is.
 """
 
 from __future__ import annotations
@@ -31,10 +33,14 @@ class ProgressBars:
         # tqdm is imported only when a bar is drawn
         from tqdm import tqdm
 
+        unit = "tile" if stage == "distance" else "step"
+
         def step(done: int, total_now: int) -> None:
             if self.bar is None or self.bar.desc != stage:
                 self.close()
-                self.bar = tqdm(total=total_now, desc=stage, unit="step", leave=False)
+                # initial: the rate counts from here, not the tiles a resume reused
+                self.bar = tqdm(total=total_now, initial=done, desc=stage, unit=unit,
+                                leave=False)
             self.bar.total = total_now
             self.bar.n = done
             self.bar.refresh()
@@ -42,6 +48,16 @@ class ProgressBars:
                 self.close()
 
         return step
+
+    def write(self, text: str) -> None:
+        """Print one line on stderr, above the bar when one is drawn (also when bars are
+        off: messages are not progress)."""
+        if self.bar is not None:
+            from tqdm import tqdm
+
+            tqdm.write(text, file=sys.stderr)
+        else:
+            print(text, file=sys.stderr)
 
     def close(self) -> None:
         """Remove the current bar, if any."""

@@ -8,18 +8,29 @@ point weight of a window: a number a user can read ("the clouds are 3 cm apart")
 from __future__ import annotations
 
 import logging
+import os
+import shutil
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from motiongraph.build.clipset import ClipSet
 from motiongraph.build.distance import sample_pair_distances
-from motiongraph.build.minima import find_local_minima
+from motiongraph.build.minima import DEFAULT_TILE, find_local_minima
 from motiongraph.build.structure import Transitions
 from motiongraph.build.threshold import ThresholdRule, choose_threshold, sample_best_matches
-from motiongraph.build.windows import WindowFeatures, window_features
+from motiongraph.build.windows import (
+    WindowFeatures,
+    features_complete,
+    open_features,
+    window_features,
+)
 from motiongraph.core.errors import BuildError
+
+if TYPE_CHECKING:
+    from motiongraph.build.executor import TileExecutor
 
 log = logging.getLogger(__name__)
 
@@ -115,6 +126,32 @@ def window_labels(clips: ClipSet, feats: WindowFeatures) -> np.ndarray:
     return clips.frame_label_names()[feats.window_start]
 
 
+@dataclass(frozen=True)
+class ScanRun:
+    """How the distance scan of :func:`find_transitions` runs; none of it changes the result.
+
+    Attributes
+    ----------
+    executor : TileExecutor or None
+        Who runs the tiles (:mod:`motiongraph.build.executor`); None: this process.
+    tile : (int, int)
+        Tile rows × columns (windows).
+    features : path-like or None
+        Folder for memory-mapped window features (reused when it holds complete ones);
+        None: in memory.
+    parts : path-like or None
+        Folder of finished tiles' part files (reused, and written as tiles finish).
+    resumed : callable(reused, total), optional
+        Told how many of the scan's tiles came from ``parts``, before the rest run.
+    """
+
+    executor: TileExecutor | None = None
+    tile: tuple[int, int] = DEFAULT_TILE
+    features: str | os.PathLike[str] | None = None
+    parts: str | os.PathLike[str] | None = None
+    resumed: Callable[[int, int], None] | None = None
+
+
 @dataclass(frozen=True, eq=False)
 class TransitionSearch:
     """The result of :func:`find_transitions`, with figures for the summary and report.
@@ -133,14 +170,20 @@ class TransitionSearch:
     features: WindowFeatures
     pairs: int
     seconds: float
+    tiles: int = 0
+    tiles_reused: int = 0
 
 
 def find_transitions(
     clips: ClipSet,
     params: TransitionParams,
     progress: Callable[[int, int], None] | None = None,
+    run: ScanRun | None = None,
 ) -> TransitionSearch:
     """All transitions of a clip set.
+
+    ``run`` says how the distance scan runs (executor, tiles, folders for memory-mapped
+    features and finished tiles); the result is the same however it runs.
 
     Raises
     ------
@@ -150,11 +193,18 @@ def find_transitions(
     """
     import time
 
+    run = run or ScanRun()
     k = params.window_frames(clips.fps)
     w = joint_weights(clips, params)
-    feats = window_features(
-        clips.positions, clips.starts, clips.stops, k, w, dtype=np.float32
-    )
+    if run.features is not None and features_complete(run.features):
+        feats = open_features(run.features)  # a resumed build: the same inputs wrote them
+    else:
+        if run.features is not None:
+            shutil.rmtree(run.features, ignore_errors=True)  # a killed build's partial write
+        feats = window_features(
+            clips.positions, clips.starts, clips.stops, k, w, dtype=np.float32,
+            folder=run.features,
+        )
     if feats.n_windows < 2:
         raise BuildError(
             f"only {feats.n_windows} window(s) of {k} frames in the clips: give longer clips "
@@ -180,8 +230,16 @@ def find_transitions(
     scan_m = max(
         max(label_thr.values()), params.bridge_max_m if params.bridges_per_pair > 0 else 0.0
     )
+    counts = [0, 0]
+
+    def resumed(reused: int, total: int) -> None:
+        counts[:] = [total, reused]
+        if run.resumed is not None:
+            run.resumed(reused, total)
+
     minima = find_local_minima(
-        feats, scan_m**2 * wt, band, stride=params.stride, progress=progress
+        feats, scan_m**2 * wt, band, tile=run.tile, stride=params.stride, progress=progress,
+        executor=run.executor, parts=run.parts, resumed=resumed,
     )
     seconds = time.perf_counter() - t0
     n = feats.n_windows
@@ -225,6 +283,8 @@ def find_transitions(
         features=feats,
         pairs=n * n,
         seconds=seconds,
+        tiles=counts[0],
+        tiles_reused=counts[1],
     )
 
 

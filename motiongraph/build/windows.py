@@ -5,11 +5,22 @@ A *window* is ``k`` consecutive frames of one clip; window ``s`` of clip ``c`` c
 positions of all ``J`` joints in those frames, each point weighted by ``w[t, j]``.
 :func:`window_features` centres each cloud on its weighted x–z centroid and scales it by
 ``√w``, which is all that the closed form of :mod:`motiongraph.build.distance` needs.
+
+Out of core. At 120 Hz a window holds ``3·k·J = 3,720`` float32 values: 360,000 windows
+(50 minutes) are 5.4 GB. Given a ``folder``, :func:`window_features` writes the arrays there
+chunk by chunk as ``.npy`` files (plain writes, so no chunk stays resident once written)
+and returns features whose arrays are read-only memory maps of those files
+(:func:`open_features`). Such features pickle as their folder's path, so a worker process
+of the same machine (or of one that mounts the folder) maps the same pages instead of
+receiving a copy; :meth:`WindowFeatures.in_memory` makes a copy that pickles by value.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import json
+import os
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, DTypeLike, NDArray
@@ -17,6 +28,15 @@ from numpy.typing import ArrayLike, DTypeLike, NDArray
 #: Window pairs (or windows) per chunk in the gather code paths: bounds the temporaries to a
 #: few tens of MB for k·J = 310 points.
 PAIR_CHUNK = 4096
+
+#: The file that completes a feature folder: written last, so a folder without it is a
+#: partial write (a killed build).
+FEATURES_META = "features.json"
+# The per-window and per-point arrays of a feature folder, one .npy file each.
+_ARRAY_FIELDS = (
+    "weights", "point_mask", "xz", "y", "y_offset", "xz_sq", "y_sq", "centroid",
+    "window_start", "window_clip", "clip_window_starts", "clip_window_stops",
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,6 +79,9 @@ class WindowFeatures:
         windows of clip ``c`` are ``clip_window_starts[c] … clip_window_stops[c] − 1``.
     clip_window_starts, clip_window_stops : ndarray, shape (C,), int64
         Range of window indices of each clip (empty for clips shorter than ``k``).
+    folder : Path or None
+        The folder whose ``.npy`` files the arrays map (:func:`open_features`), or None
+        when they are in memory.
     """
 
     k: int
@@ -75,6 +98,26 @@ class WindowFeatures:
     window_clip: NDArray[np.int64]
     clip_window_starts: NDArray[np.int64]
     clip_window_stops: NDArray[np.int64]
+    folder: Path | None = None
+
+    def __reduce__(self) -> tuple:
+        # Memory-mapped features travel as their folder: a worker maps the same file.
+        if self.folder is not None:
+            return (open_features, (str(self.folder),))
+        state = {f.name: getattr(self, f.name) for f in fields(self)}
+        return (_from_state, (state,))
+
+    def in_memory(self) -> WindowFeatures:
+        """A copy with every array in memory (pickled by value, e.g. to scatter to the
+        workers of a cluster that cannot read :attr:`folder`)."""
+        if self.folder is None:
+            return self
+        arrays = {}
+        for name in _ARRAY_FIELDS:
+            arr = np.array(getattr(self, name))
+            arr.flags.writeable = False
+            arrays[name] = arr
+        return replace(self, folder=None, **arrays)
 
     @property
     def n_windows(self) -> int:
@@ -109,6 +152,7 @@ def window_features(
     k: int,
     weights: ArrayLike | None = None,
     dtype: DTypeLike = np.float32,
+    folder: str | os.PathLike[str] | None = None,
 ) -> WindowFeatures:
     """Precompute the GEMM operands of every valid window.
 
@@ -126,6 +170,11 @@ def window_features(
     dtype : float32 or float64
         Type of the GEMM operands. float32 doubles GEMM speed; the centring and the
         ``y_offset`` keep its cancellation error near 1e-6 of the window norms.
+    folder : path-like, optional
+        Write the arrays to this folder (created; it must not hold features already)
+        chunk by chunk and return them memory-mapped (:func:`open_features`): the
+        ``(N, 3L)`` values are never all in memory. The values are the same bits as in
+        memory.
 
     Returns
     -------
@@ -190,9 +239,10 @@ def window_features(
     total_weight = float(w.sum())
     n_points = int(w_kept.size)
 
-    xz = np.empty((n_windows, 2 * n_points), dtype=dt)
-    y = np.empty((n_windows, n_points), dtype=dt)
+    sink = _ChunkSink(n_windows, n_points, dt, folder)
     centroid = np.empty((n_windows, 2))
+    xz_sq = np.empty(n_windows)
+    y_sq = np.empty(n_windows)
     # First pass: the y offset, so that the stored (possibly float32) y is already centred.
     y_sum = np.zeros(n_points)
     for lo in range(0, n_windows, PAIR_CHUNK):
@@ -205,33 +255,134 @@ def window_features(
         # Zero-weight points are not in pts, so they cannot move the centroid either.
         cen = pts[:, :, [0, 2]].transpose(0, 2, 1) @ w_kept / total_weight  # (n, 2)
         centroid[lo:hi] = cen
-        xz[lo:hi, :n_points] = (pts[:, :, 0] - cen[:, :1]) * sqrt_w
-        xz[lo:hi, n_points:] = (pts[:, :, 2] - cen[:, 1:]) * sqrt_w
-        y[lo:hi] = pts[:, :, 1] * sqrt_w - y_offset
-    # Norms of the stored (rounded) vectors, so that D(a, a) is 0 up to float64 rounding.
-    xz_sq = _row_sq(xz)
-    y_sq = _row_sq(y)
-    clip_window_starts = clip_window_starts.astype(np.int64)
-    clip_window_stops = clip_window_stops.astype(np.int64)
-    arrays = (w, mask, xz, y, y_offset, xz_sq, y_sq, centroid, window_start, window_clip)
-    for arr in (*arrays, clip_window_starts, clip_window_stops):
+        xz, y = sink.chunk(lo, hi)
+        xz[:, :n_points] = (pts[:, :, 0] - cen[:, :1]) * sqrt_w
+        xz[:, n_points:] = (pts[:, :, 2] - cen[:, 1:]) * sqrt_w
+        y[:] = pts[:, :, 1] * sqrt_w - y_offset
+        # Norms of the stored (rounded) vectors, so that D(a, a) is 0 up to float64
+        # rounding. Each row's sum is the same whatever the chunk (einsum sums per row).
+        xz_sq[lo:hi] = _row_sq(xz)
+        y_sq[lo:hi] = _row_sq(y)
+        sink.done(lo, hi)
+    xz, y = sink.close()
+    for arr in (xz, y):
         arr.flags.writeable = False
+    f = _from_state({
+        "k": k,
+        "weights": w,
+        "point_mask": mask,
+        "xz": xz,
+        "y": y,
+        "y_offset": y_offset,
+        "xz_sq": xz_sq,
+        "y_sq": y_sq,
+        "centroid": centroid,
+        "total_weight": total_weight,
+        "window_start": window_start,
+        "window_clip": window_clip,
+        "clip_window_starts": clip_window_starts.astype(np.int64),
+        "clip_window_stops": clip_window_stops.astype(np.int64),
+    })
+    if folder is None:
+        return f
+    _write_small_arrays(f, Path(folder))
+    return open_features(folder)
+
+
+def open_features(folder: str | os.PathLike[str]) -> WindowFeatures:
+    """The features a :func:`window_features` call wrote to ``folder``, memory-mapped.
+
+    Parameters
+    ----------
+    folder : path-like
+
+    Returns
+    -------
+    WindowFeatures
+        Every array a read-only memory map of its ``.npy`` file; ``folder`` set.
+
+    Raises
+    ------
+    FileNotFoundError
+        The folder holds no complete features (no :data:`FEATURES_META`).
+    """
+    path = Path(folder)
+    meta = json.loads((path / FEATURES_META).read_text(encoding="utf-8"))
+    arrays = {name: np.load(path / f"{name}.npy", mmap_mode="r") for name in _ARRAY_FIELDS}
     return WindowFeatures(
-        k=k,
-        weights=w,
-        point_mask=mask,
-        xz=xz,
-        y=y,
-        y_offset=y_offset,
-        xz_sq=xz_sq,
-        y_sq=y_sq,
-        centroid=centroid,
-        total_weight=total_weight,
-        window_start=window_start,
-        window_clip=window_clip,
-        clip_window_starts=clip_window_starts,
-        clip_window_stops=clip_window_stops,
+        k=int(meta["k"]),
+        total_weight=float.fromhex(meta["total_weight"]),
+        folder=path.resolve(),
+        **arrays,
     )
+
+
+def features_complete(folder: str | os.PathLike[str]) -> bool:
+    """Whether ``folder`` holds features that :func:`window_features` finished writing."""
+    return (Path(folder) / FEATURES_META).is_file()
+
+
+def _from_state(state: dict) -> WindowFeatures:
+    for name in _ARRAY_FIELDS:
+        state[name].flags.writeable = False
+    return WindowFeatures(**state)
+
+
+class _ChunkSink:
+    """Where :func:`window_features` puts ``xz`` and ``y``, chunk by chunk: whole arrays in
+    memory, or buffers of one chunk appended to ``.npy`` files in a folder."""
+
+    def __init__(self, n: int, n_points: int, dt: np.dtype, folder) -> None:
+        self.folder = None if folder is None else Path(folder)
+        self.shapes = {"xz": (n, 2 * n_points), "y": (n, n_points)}
+        self.dt = dt
+        if self.folder is None:
+            self.arrays = {name: np.empty(shape, dtype=dt) for name, shape in self.shapes.items()}
+            return
+        if features_complete(self.folder):
+            raise FileExistsError(f"{self.folder} already holds window features")
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.files = {}
+        for name, shape in self.shapes.items():
+            fh = open(self.folder / f"{name}.npy", "wb")  # closed in close()
+            np.lib.format.write_array_header_1_0(fh, {
+                "descr": np.lib.format.dtype_to_descr(dt),
+                "fortran_order": False,
+                "shape": shape,
+            })
+            self.files[name] = fh
+        rows = min(PAIR_CHUNK, n)
+        self.arrays = {
+            name: np.empty((rows, shape[1]), dtype=dt) for name, shape in self.shapes.items()
+        }
+
+    def chunk(self, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
+        if self.folder is None:
+            return self.arrays["xz"][lo:hi], self.arrays["y"][lo:hi]
+        return self.arrays["xz"][: hi - lo], self.arrays["y"][: hi - lo]
+
+    def done(self, lo: int, hi: int) -> None:
+        if self.folder is not None:
+            for name, fh in self.files.items():
+                self.arrays[name][: hi - lo].tofile(fh)
+
+    def close(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.folder is None:
+            return self.arrays["xz"], self.arrays["y"]
+        for fh in self.files.values():
+            fh.close()
+        return tuple(np.load(self.folder / f"{n}.npy", mmap_mode="r") for n in ("xz", "y"))
+
+
+def _write_small_arrays(f: WindowFeatures, folder: Path) -> None:
+    """The arrays other than ``xz`` and ``y``, then :data:`FEATURES_META` last."""
+    for name in _ARRAY_FIELDS:
+        if name not in ("xz", "y"):
+            np.save(folder / f"{name}.npy", getattr(f, name))
+    meta = {"k": f.k, "total_weight": float(f.total_weight).hex()}
+    tmp = folder / f".{FEATURES_META}.tmp"
+    tmp.write_text(json.dumps(meta), encoding="utf-8")
+    os.replace(tmp, folder / FEATURES_META)
 
 
 def _row_sq(v: np.ndarray) -> np.ndarray:

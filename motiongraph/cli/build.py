@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import logging
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from motiongraph.build.manifest import FPS_RANGE_HZ as CLIP_FPS_RANGE_HZ
 from motiongraph.cli.common import (
@@ -18,6 +21,9 @@ from motiongraph.cli.common import (
 from motiongraph.core.atomic import check_output_path
 from motiongraph.core.errors import BuildError
 
+if TYPE_CHECKING:
+    from motiongraph.build.executor import TileExecutor
+
 #: Ranges of mgbuild's numeric options: wide enough for any real capture, narrow enough that
 #: the build's arrays stay bounded and its arithmetic finite.
 GRAPH_FPS_RANGE_HZ = (1.0, 240.0)
@@ -26,6 +32,8 @@ DISTANCE_MAX_M = 10.0
 WEIGHT_MAX = 1000.0
 BRIDGES_MAX = 1000
 STRIDE_MAX = 64
+WORKERS_MAX = 1024
+TILE_MAX = 65536
 
 _weight = bounded_float(0.0, WEIGHT_MAX)
 
@@ -93,6 +101,20 @@ def build_parser() -> argparse.ArgumentParser:
                    "image, transition costs, kept transitions")
     p.add_argument("--report-clips", nargs=2, metavar=("A", "B"),
                    help="clip names whose distance image the report shows (default: all)")
+    p.add_argument("--resume", action="store_true",
+                   help="go on from where a killed or failed run of the same build stopped: "
+                   "reuse its window features and finished distance tiles (kept in "
+                   "~/.cache/motiongraph/builds until the build succeeds)")
+    p.add_argument("--workers", type=bounded_int(1, WORKERS_MAX), default=None, metavar="N",
+                   help="compute the distance tiles on a local Dask cluster of N worker "
+                   "processes (needs the [dask] extra)")
+    p.add_argument("--dask", metavar="tcp://HOST:PORT", default=None,
+                   help="compute the distance tiles on the Dask cluster whose scheduler "
+                   "listens there (started with 'dask scheduler' and 'dask worker')")
+    p.add_argument("--tile", type=bounded_int(1, TILE_MAX), nargs=2, default=None,
+                   metavar=("ROWS", "COLS"),
+                   help="distance tile of ROWS x COLS windows (default 512 4096); only the "
+                   "speed and the task size change, never the graph")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
     return p
 
@@ -135,7 +157,8 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.report:
         check_report_path(args.report)
     from motiongraph.build.assets import default_manifest
-    from motiongraph.build.pipeline import build, specs_from_paths
+    from motiongraph.build.minima import DEFAULT_TILE
+    from motiongraph.build.pipeline import RunOptions, build, specs_from_paths
     from motiongraph.build.progress import ProgressBars
 
     params = _params(args)
@@ -153,12 +176,18 @@ def _main(argv: Sequence[str] | None) -> int:
     if not out.parent.exists():
         raise BuildError(f"{out}: the folder {out.parent} does not exist")
     target = _target(args)
+    if args.workers is not None and args.dask is not None:
+        raise BuildError("give --workers N (a local cluster) or --dask ADDRESS, not both")
     bars = ProgressBars(not args.quiet)
     t0 = time.perf_counter()
-    try:
-        result = build(specs, params, out, progress=bars, target=target)
-    finally:
-        bars.close()
+    with _executor(args) as executor:
+        run = RunOptions(executor=executor, resume=args.resume,
+                         tile=tuple(args.tile) if args.tile else DEFAULT_TILE,
+                         notify=lambda text: bars.write(f"mgbuild: {text}"))
+        try:
+            result = build(specs, params, out, progress=bars, target=target, run=run)
+        finally:
+            bars.close()
     total = time.perf_counter() - t0
     if args.report:
         from motiongraph.build.report import write_report
@@ -168,6 +197,23 @@ def _main(argv: Sequence[str] | None) -> int:
         result.timings["report"] = time.perf_counter() - t1
     print(format_summary(result, out, total))
     return 0
+
+
+@contextlib.contextmanager
+def _executor(args: argparse.Namespace) -> Iterator[TileExecutor | None]:
+    """The executor of --workers / --dask (None: this process), closed on exit. Dask's own
+    log lines are silenced: mgbuild reports a cluster's failure in its one line."""
+    if args.workers is None and args.dask is None:
+        yield None
+        return
+    from motiongraph.build.executor import make_executor
+
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    executor = make_executor(args.workers, args.dask)
+    try:
+        yield executor
+    finally:
+        executor.close()
 
 
 def _target(args: argparse.Namespace):
@@ -204,8 +250,10 @@ def format_summary(result, out: Path, total: float) -> str:
         )
     stages = ", ".join(f"{k} {v:.2f} s" for k, v in t.items())
     lines.append(f"  time: {stages}; total {total:.2f} s")
+    search = result.search
+    reused = f", {search.tiles_reused} reused" if search.tiles_reused else ""
     lines.append(f"  distance: {s['window_pairs'] / 1e6:.1f} M window pairs, "
-                 f"{pairs_s / 1e6:.1f} M pairs/s")
+                 f"{pairs_s / 1e6:.1f} M pairs/s, {search.tiles} tiles{reused}")
     return "\n".join(lines)
 
 
