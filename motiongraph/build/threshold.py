@@ -33,13 +33,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from motiongraph.build.decisions import gemm_error_factor, half_norms, reference_half_distance
-from motiongraph.build.distance import check_band, distance_matrix
+from motiongraph.build.distance import check_band, pair_distance_block
 from motiongraph.build.windows import WindowFeatures
 
 #: Windows sampled for their best match (all of them in sets with fewer windows).
 BEST_MATCH_SAMPLES = 2000
-# Rows per block of the best-match scan: 256 rows of 20,000 float32 columns are 20 MB.
+# Rows × columns per block of the best-match scan: 256 × 8192 float64 values are 16 MB, and
+# the block's column operands 8192·5L float32 values (50 MB at k·J = 310).
 _ROW_BLOCK = 256
+_COL_BLOCK = 8192
 
 
 @dataclass(frozen=True)
@@ -129,7 +131,8 @@ def sample_best_matches(
 
     Notes
     -----
-    Costs ``n·N`` window pairs (``N²`` when ``N ≤ n``): 40 M pairs at ``N`` = 20,000.
+    Costs ``n·N`` window pairs (``N²`` when ``N ≤ n``): 40 M pairs at ``N`` = 20,000, in
+    blocks whose memory does not grow with ``N``.
     """
     band = check_band(diag_band)
     n_win = features.n_windows
@@ -138,31 +141,43 @@ def sample_best_matches(
     else:
         gen = np.random.default_rng(rng)
         rows = np.sort(gen.choice(n_win, size=n, replace=False)).astype(np.int64)
-    clip = features.window_clip
-    start = features.window_start
-    best = np.empty(rows.size)
+    clip = np.asarray(features.window_clip)
+    start = np.asarray(features.window_start)
+    best = np.full(rows.size, np.inf)
     kappa, tau = gemm_error_factor(features.n_points, features.dtype)
     h = half_norms(features)
     for lo in range(0, rows.size, _ROW_BLOCK):
         r = rows[lo : lo + _ROW_BLOCK]
-        d = distance_matrix(features, r).astype(np.float64)
-        same = clip[r][:, None] == clip[None, :]
-        banned = same if other_clips_only else (
-            same & (np.abs(start[r][:, None] - start[None, :]) <= band)
-        )
-        d[banned] = np.inf
         # The float32 GEMM's values depend on the BLAS summation order; so that the
         # threshold (and the graph's bytes) do not, each row's best match is the exact
-        # float64 minimum over every window the GEMM error bound cannot rule out.
-        err = 2.0 * (kappa * (h[r][:, None] + h[None, :]) + tau)  # bound on |D32 - D|
-        upper = np.min(d + err, axis=1)
-        for i in range(r.size):
-            cand = np.flatnonzero(np.isfinite(d[i]) & (d[i] - err[i] <= upper[i]))
-            if cand.size:
-                best[lo + i] = 2.0 * reference_half_distance(
-                    features, np.full(cand.size, r[i]), cand).min()
-            else:
-                best[lo + i] = np.inf
+        # float64 minimum over every window the GEMM error bound cannot rule out: those
+        # whose lower bound is under the least upper bound of the row. Column blocks keep
+        # memory bounded; a block's candidates are kept under the upper bound known so far
+        # (a superset, pruned at the end, of the same exact minimum).
+        upper = np.full(r.size, np.inf)
+        cand_i, cand_j, cand_lower = [], [], []
+        for c0 in range(0, n_win, _COL_BLOCK):
+            cols = slice(c0, min(c0 + _COL_BLOCK, n_win))
+            d = pair_distance_block(features, r, cols).astype(np.float64)
+            same = clip[r][:, None] == clip[None, cols]
+            banned = same if other_clips_only else (
+                same & (np.abs(start[r][:, None] - start[None, cols]) <= band)
+            )
+            d[banned] = np.inf
+            err = 2.0 * (kappa * (h[r][:, None] + h[None, cols]) + tau)  # bound on |D32 - D|
+            np.minimum(upper, np.min(d + err, axis=1), out=upper)
+            d -= err
+            i, j = np.nonzero(np.isfinite(d) & (d <= upper[:, None]))
+            cand_i.append(i)
+            cand_j.append(j + c0)
+            cand_lower.append(d[i, j])
+        i = np.concatenate(cand_i)
+        j = np.concatenate(cand_j)
+        keep = np.concatenate(cand_lower) <= upper[i]
+        i, j = i[keep], j[keep]
+        if i.size:
+            exact = 2.0 * reference_half_distance(features, r[i], j)
+            np.minimum.at(best, lo + i, exact)
     return np.sqrt(np.maximum(best, 0.0) / features.total_weight), rows
 
 
