@@ -282,11 +282,24 @@ class DaskExecutor:
         return features if use_path else features.in_memory()
 
     def _result(self, fut: Any, tile: Tile, left: int, total: int) -> TileMinima:
+        from concurrent.futures import CancelledError
+
         try:
             return fut.result()
         except OSError as exc:
             raise ClusterError(self._stopped(
                 f"lost the Dask scheduler ({exc})", left + 1, total)) from None
+        except CancelledError:
+            # The scheduler drops the tasks whose scattered inputs died with the last
+            # worker that held them.
+            try:
+                alive = self.workers()
+            except OSError:
+                alive = 0
+            what = ("no Dask worker left" if not alive else
+                    f"the Dask cluster dropped tile {tile.name} (its inputs were lost "
+                    "with a worker)")
+            raise ClusterError(self._stopped(what, left + 1, total)) from None
         except Exception as exc:
             reason = " ".join(f"{type(exc).__name__}: {exc}".split())[:160]
             raise ClusterError(self._stopped(
