@@ -206,28 +206,34 @@ class BuildWork:
     def open(cls, key: str, resume: bool, root: Path | None = None) -> BuildWork:
         """Lock the work folder of ``key`` under ``root`` (default :func:`builds_dir`).
 
-        Without ``resume`` whatever an earlier run left there is removed first.
+        Without ``resume`` whatever an earlier run left there is removed first. When
+        another build of the same key holds the folder (the same clips built twice at
+        once), this one works in a folder of its own, ``KEY.PID``, which no later
+        ``--resume`` finds.
 
         Raises
         ------
         BuildError
-            Another build holds the folder, or it cannot be created.
+            The folder cannot be created or locked.
         """
-        folder = (builds_dir() if root is None else Path(root)) / key
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            fd = os.open(folder / cls.LOCK, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
-        except OSError as exc:
-            raise BuildError(f"{folder}: cannot make the build's work folder: "
-                             f"{exc.strerror}") from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError as exc:
-            os.close(fd)
-            if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
-                raise BuildError(f"another mgbuild is running this very build (work folder "
-                                 f"{folder}); wait for it to finish") from None
-            raise BuildError(f"{folder}: cannot lock: {exc.strerror}") from None
+        base = builds_dir() if root is None else Path(root)
+        for name in (key, f"{key}.{os.getpid()}"):
+            folder = base / name
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+                fd = os.open(folder / cls.LOCK, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+            except OSError as exc:
+                raise BuildError(f"{folder}: cannot make the build's work folder: "
+                                 f"{exc.strerror}") from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as exc:
+                os.close(fd)
+                if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN) and name == key:
+                    log.info("%s is in use by another build of the same clips", folder)
+                    continue
+                raise BuildError(f"{folder}: cannot lock: {exc.strerror}") from None
+            break
         work = cls(folder, fd, False)
         if resume:
             work.found = work.features.is_dir() or (

@@ -25,7 +25,10 @@ from numpy.typing import ArrayLike
 from motiongraph.build.decisions import certify_minima
 from motiongraph.build.descent import descend
 from motiongraph.build.distance import check_band, in_band, pair_terms, translation
-from motiongraph.build.gemm import combine
+
+# gemms: the tile task (motiongraph.build.tiles) calls it through this module, the one place
+# the GEMMs of the scan are named (the decision tests perturb it here).
+from motiongraph.build.gemm import combine, gemms  # noqa: F401
 from motiongraph.build.windows import WindowFeatures
 
 if TYPE_CHECKING:

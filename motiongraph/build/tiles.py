@@ -32,7 +32,7 @@ import numpy as np
 from motiongraph.build import minima as kernel
 from motiongraph.build.decisions import gemm_error_factor, reference_half_distance
 from motiongraph.build.distance import in_band
-from motiongraph.build.gemm import col_operands, gemms, row_operands
+from motiongraph.build.gemm import col_operands, row_operands
 from motiongraph.build.windows import WindowFeatures
 
 #: A tile's minima: window indices ``a`` and ``b`` (of the scanned windows), int64, ``a < b``.
@@ -246,7 +246,7 @@ def scan_tile(
     hr, hc = r_hi - r_lo, c_hi - c_lo
     xz_r, y_r = row_operands(features, context.windows(slice(r_lo, r_hi)))
     xz_c, zmx_c, y_c = col_operands(features, context.windows(slice(c_lo, c_hi)))
-    a, b, g = gemms(
+    a, b, g = kernel.gemms(
         xz_r, y_r, xz_c, zmx_c, y_c,
         e[ro : ro + hr, co : co + hc], abuf[:hr, :hc], bbuf[:hr, :hc],
     )

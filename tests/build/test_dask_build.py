@@ -68,13 +68,15 @@ def _stop(proc: subprocess.Popen) -> None:
 
 
 @contextlib.contextmanager
-def _worker(address: str, folder: Path, nanny: bool = True):
-    """A real ``dask worker`` of one single-threaded process, stopped on exit."""
+def _worker(address: str, folder: Path, nanny: bool = True, blas_threads: int = 1):
+    """A real ``dask worker`` of one single-threaded process, stopped on exit. Without a
+    nanny (which sets one BLAS thread) the worker keeps ``blas_threads``."""
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": str(blas_threads)}
     proc = subprocess.Popen(
         [sys.executable, "-m", "dask", "worker", address, "--nworkers", "1", "--nthreads",
          "1", "--no-dashboard", "--local-directory", str(folder),
          "--nanny" if nanny else "--no-nanny"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=folder,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=folder, env=env,
     )
     try:
         _wait_for_workers(address, 1)
@@ -116,7 +118,9 @@ def test_mgbuild_workers_2_writes_the_single_process_bytes(tmp_path, single_proc
 def test_mgbuild_dask_on_a_real_scheduler_and_worker_writes_the_same_bytes(
     tmp_path, scheduler, single_process_graph
 ):
-    with _worker(scheduler, tmp_path):
+    # Two BLAS threads on the worker, one on the local cluster's, this process's own in the
+    # single-process build: the certified decisions make the bytes the same.
+    with _worker(scheduler, tmp_path, nanny=False, blas_threads=2):
         out = tmp_path / "g.bin"
         r = _mgbuild(out, "--dask", scheduler, cache=tmp_path / "cache")
         assert r.returncode == 0, r.stderr

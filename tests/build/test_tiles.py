@@ -259,3 +259,28 @@ def test_mgbuild_refuses_a_bad_worker_count_or_tile_in_one_line(capsys, tmp_path
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and option in err[0]
     assert not (tmp_path / "g.bin").exists()
+
+
+def test_two_builds_of_the_same_clips_at_once_work_in_folders_of_their_own(tmp_path):
+    from motiongraph.build.cache import BuildWork
+
+    first = BuildWork.open("k" * 24, False, tmp_path)
+    second = BuildWork.open("k" * 24, False, tmp_path)
+    try:
+        assert first.folder == tmp_path / ("k" * 24)
+        assert second.folder == tmp_path / f"{'k' * 24}.{os.getpid()}"
+    finally:
+        second.remove()
+        first.release()
+    again = BuildWork.open("k" * 24, True, tmp_path)  # the lock went with the release
+    assert again.folder == first.folder and not again.found
+    again.remove()
+    assert not tmp_path.exists() or not any(tmp_path.iterdir())
+
+
+def test_mgbuild_refuses_workers_and_dask_together(capsys, tmp_path):
+    code = cli_build.main(["-q", "-o", str(tmp_path / "g.bin"), "--workers", "2", "--dask",
+                           "tcp://127.0.0.1:1", str(CLIPS[0])])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not both" in err[0]
