@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -326,9 +327,18 @@ class DaskExecutor:
         self.close()
 
 
+# One workspace per worker thread, reused by the tiles it runs: fresh tile buffers would
+# be page-faulted in for every tile (a nanny's MALLOC_TRIM_THRESHOLD_ makes glibc return
+# large blocks to the system at once). About 25 MB a thread at the default tile.
+_WORKER_SPACE = threading.local()
+
+
 def _dask_scan_tile(tile: Tile, features: WindowFeatures, context: ScanContext) -> TileMinima:
-    """The task of one tile on a worker (one thread per worker: no element-wise threads)."""
-    return scan_tile(tile, features, context)
+    """The task of one tile on a worker (one thread per task: no element-wise threads)."""
+    ws = getattr(_WORKER_SPACE, "workspace", None)
+    if ws is None:
+        ws = _WORKER_SPACE.workspace = TileWorkspace(threads=1)
+    return scan_tile(tile, features, context, ws)
 
 
 def _sees_features(folder: str, meta: str) -> bool:
