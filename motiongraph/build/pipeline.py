@@ -194,7 +194,14 @@ def _run(
                          joint_map=target.joint_map)
     timings["load"] = time.perf_counter() - t0
 
-    work = BuildWork.open(work_key_of(clips, params), run.resume, run.work_root)
+    try:
+        work = BuildWork.open(work_key_of(clips, params), run.resume, run.work_root)
+    except BuildError as exc:
+        if run.resume:
+            raise
+        # A cache folder that cannot be written (a read-only home) costs only resuming.
+        log.warning("%s; building in memory (not resumable)", exc)
+        return _build_graph(clips, params, output, progress, run, None, timings)
     try:
         result = _build_graph(clips, params, output, progress, run, work, timings)
     except ClusterError:
@@ -227,22 +234,23 @@ def _build_graph(
     output: str | os.PathLike[str] | None,
     progress: ProgressFactory | None,
     run: RunOptions,
-    work: BuildWork,
+    work: BuildWork | None,
     timings: dict[str, float],
 ) -> BuildResult:
-    if run.resume and run.notify is not None and not work.found:
+    if work is not None and run.resume and run.notify is not None and not work.found:
         run.notify(f"nothing to resume for this build (no work in {work.folder}): "
                    "building from the start")
 
     def resumed(reused: int, total: int) -> None:
-        if run.resume and work.found and run.notify is not None:
+        if work is not None and run.resume and work.found and run.notify is not None:
             run.notify(f"resuming: {reused} of {total} distance tiles reused from "
                        f"{work.folder}")
 
     t0 = time.perf_counter()
     step = progress("distance", 0) if progress else None
-    scan = ScanRun(executor=run.executor, tile=run.tile, features=work.features,
-                   parts=work.parts, resumed=resumed)
+    scan = ScanRun(executor=run.executor, tile=run.tile,
+                   features=None if work is None else work.features,
+                   parts=None if work is None else work.parts, resumed=resumed)
     search = find_transitions(clips, params.transitions, progress=step, run=scan)
     timings["distance"] = search.seconds
     timings["transitions"] = time.perf_counter() - t0 - search.seconds

@@ -21,6 +21,7 @@ from motiongraph.build.tiles import ScanContext, Tile, TileMinima, TileParts, sc
 from motiongraph.build.transitions import TransitionParams, joint_weights
 from motiongraph.build.windows import WindowFeatures, open_features, window_features
 from motiongraph.cli import build as cli_build
+from motiongraph.core.errors import BuildError
 from tests.build.windowdata import naive_minima, pair_set
 from tests.paths import MOCAP
 
@@ -284,3 +285,17 @@ def test_mgbuild_refuses_workers_and_dask_together(capsys, tmp_path):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not both" in err[0]
+
+
+def test_a_cache_folder_that_cannot_be_written_costs_only_resuming(tmp_path, caplog):
+    not_a_folder = tmp_path / "file"
+    not_a_folder.write_text("")
+    specs = specs_from_paths(CLIPS[:2], None, None)
+    params = cli_build._params(cli_build.build_parser().parse_args([]))
+    out = tmp_path / "g.bin"
+    build(specs, params, out, run=RunOptions(work_root=not_a_folder / "builds"))
+    assert "building in memory (not resumable)" in caplog.text
+    assert out.is_file()
+    with pytest.raises(BuildError, match="cannot make the build's work folder"):
+        build(specs, params, out, run=RunOptions(work_root=not_a_folder / "builds",
+                                                 resume=True))
