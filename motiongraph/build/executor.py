@@ -119,6 +119,29 @@ def _import_distributed() -> Any:
     return distributed
 
 
+def quiet_dask_logs() -> None:
+    """Keep dask's own log lines (cluster start, workers joining or dying) off stderr, for a
+    tool that reports a cluster's failure in one line of its own.
+
+    dask's configuration gives some of its loggers their own levels and handlers when
+    ``distributed`` is imported, so this imports it first.
+
+    Raises
+    ------
+    BuildError
+        dask is not installed (the message says what to install).
+    """
+    _import_distributed()
+    base = logging.getLogger("distributed")
+    base.propagate = False
+    base.setLevel(logging.CRITICAL)
+    for handler in base.handlers:
+        handler.setLevel(logging.CRITICAL)
+    for name in list(logging.root.manager.loggerDict):
+        if name.startswith("distributed."):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
 class DaskExecutor:
     """Tiles as tasks on a ``dask.distributed`` cluster. Make one with :meth:`local` or
     :meth:`connect`; close it (or use it as a context manager) to stop what it started.

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import logging
 import sys
 import time
 from collections.abc import Iterator, Sequence
@@ -206,9 +205,9 @@ def _executor(args: argparse.Namespace) -> Iterator[TileExecutor | None]:
     if args.workers is None and args.dask is None:
         yield None
         return
-    from motiongraph.build.executor import make_executor
+    from motiongraph.build.executor import make_executor, quiet_dask_logs
 
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    quiet_dask_logs()
     executor = make_executor(args.workers, args.dask)
     try:
         yield executor

@@ -111,6 +111,7 @@ def test_mgbuild_workers_2_writes_the_single_process_bytes(tmp_path, single_proc
     out = tmp_path / "g.bin"
     r = _mgbuild(out, "--workers", "2", cache=tmp_path / "cache")
     assert r.returncode == 0, r.stderr
+    assert r.stderr == ""  # no log line of dask's own
     assert out.read_bytes() == single_process_graph
     assert not any((tmp_path / "cache").glob("builds/*"))
 
