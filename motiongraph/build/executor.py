@@ -244,6 +244,7 @@ class DaskExecutor:
         try:
             shared = self._shared(features)
             f_future = client.scatter(shared, broadcast=True, hash=False)
+            del shared  # a scattered copy lives on the workers, not here
             c_future = client.scatter(context, broadcast=True, hash=False)
             futures = client.map(
                 _dask_scan_tile, tiles, features=f_future, context=c_future,
