@@ -82,7 +82,6 @@ def build_parser() -> argparse.ArgumentParser:
 def child(spec: dict) -> dict:
     """One build, instrumented; runs in a fresh process."""
     from motiongraph.build.executor import DaskExecutor
-    from motiongraph.build.minima import DEFAULT_TILE
     from motiongraph.build.pipeline import BuildParams, RunOptions, build, specs_from_paths
     from motiongraph.build.transitions import TransitionParams
 
@@ -100,7 +99,7 @@ def child(spec: dict) -> dict:
 
         return step
 
-    tile = tuple(spec["tile"]) if spec["tile"] else DEFAULT_TILE
+    tile = tuple(spec["tile"]) if spec["tile"] else None
     t_cluster = time.perf_counter()
     executor = DaskExecutor.local(spec["workers"]) if spec["workers"] else None
     t_cluster = time.perf_counter() - t_cluster

@@ -60,9 +60,8 @@ _PARALLEL_MIN_CELLS = 1 << 18
 # Rows per element-wise block: 64 rows of a 4096-column float32 tile are 1 MB, about one L2.
 _ROW_BLOCK = 64
 _MAX_THREADS = 8
-#: Rows × columns (windows) of a tile: at k·J = 310 points (30 Hz) a tile takes about
-#: 0.2 s of one core, at 1,240 (120 Hz) about 0.8 s, inside the 0.1–1 s that keeps a task
-#: scheduler's ~1 ms per task negligible.
+#: Rows × columns (windows) of a tile at k·J ≤ 400 points (30 Hz): about 0.2–0.3 s of one
+#: core, inside the 0.1–1 s that keeps a task scheduler's ~1 ms per task negligible.
 DEFAULT_TILE = (512, 4096)
 _NEIGHBOUR_OFFSETS = tuple((dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc)
 
@@ -221,6 +220,20 @@ def find_local_minima(
         rec.size,
     )
     return rec
+
+
+def default_tile(n_points: int) -> tuple[int, int]:
+    """The tile of :data:`DEFAULT_TILE`'s cost per pair times pairs for windows of
+    ``n_points`` points: fewer columns as windows grow (a multiple of 256, at least 1,024),
+    so that a tile stays near 0.3 s of one core at 120 Hz too (1,520 points: 512 × 1,024).
+
+    Examples
+    --------
+    >>> default_tile(380), default_tile(1520)
+    ((512, 4096), (512, 1024))
+    """
+    cols = int(DEFAULT_TILE[1] * 400 / max(int(n_points), 1)) // 256 * 256
+    return DEFAULT_TILE[0], max(1024, min(DEFAULT_TILE[1], cols))
 
 
 def _combine_rows(a: np.ndarray, b: np.ndarray, g: np.ndarray, lo: int, hi: int) -> None:

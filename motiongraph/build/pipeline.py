@@ -28,7 +28,6 @@ from motiongraph.build.cache import BuildWork, work_key
 from motiongraph.build.clipset import ClipSet, load_clipset
 from motiongraph.build.executor import ClusterError, TileExecutor
 from motiongraph.build.manifest import ClipSpec
-from motiongraph.build.minima import DEFAULT_TILE
 from motiongraph.build.structure import GraphStructure, build_structure, prune, strongly_connected
 from motiongraph.build.target import claim_target
 from motiongraph.build.transitions import (
@@ -85,8 +84,9 @@ class RunOptions:
     work_root : Path or None
         Folder of work folders; default ``cache_dir()/builds``
         (:class:`motiongraph.build.cache.BuildWork`).
-    tile : (int, int)
-        Distance tile rows × columns (windows).
+    tile : (int, int) or None
+        Distance tile rows × columns (windows); None: sized to the windows
+        (:func:`motiongraph.build.minima.default_tile`).
     notify : callable(str), optional
         Told what resuming found, in one line.
     """
@@ -94,7 +94,7 @@ class RunOptions:
     executor: TileExecutor | None = None
     resume: bool = False
     work_root: Path | None = None
-    tile: tuple[int, int] = DEFAULT_TILE
+    tile: tuple[int, int] | None = None
     notify: Callable[[str], None] | None = None
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from motiongraph.build.clipset import ClipSet
 from motiongraph.build.distance import sample_pair_distances
-from motiongraph.build.minima import DEFAULT_TILE, find_local_minima
+from motiongraph.build.minima import default_tile, find_local_minima
 from motiongraph.build.structure import Transitions
 from motiongraph.build.threshold import ThresholdRule, choose_threshold, sample_best_matches
 from motiongraph.build.windows import (
@@ -134,8 +134,9 @@ class ScanRun:
     ----------
     executor : TileExecutor or None
         Who runs the tiles (:mod:`motiongraph.build.executor`); None: this process.
-    tile : (int, int)
-        Tile rows × columns (windows).
+    tile : (int, int) or None
+        Tile rows × columns (windows); None: :func:`motiongraph.build.minima.default_tile`
+        for the windows' size.
     features : path-like or None
         Folder for memory-mapped window features (reused when it holds complete ones);
         None: in memory.
@@ -146,7 +147,7 @@ class ScanRun:
     """
 
     executor: TileExecutor | None = None
-    tile: tuple[int, int] = DEFAULT_TILE
+    tile: tuple[int, int] | None = None
     features: str | os.PathLike[str] | None = None
     parts: str | os.PathLike[str] | None = None
     resumed: Callable[[int, int], None] | None = None
@@ -238,7 +239,8 @@ def find_transitions(
             run.resumed(reused, total)
 
     minima = find_local_minima(
-        feats, scan_m**2 * wt, band, tile=run.tile, stride=params.stride, progress=progress,
+        feats, scan_m**2 * wt, band, tile=run.tile or default_tile(feats.n_points),
+        stride=params.stride, progress=progress,
         executor=run.executor, parts=run.parts, resumed=resumed,
     )
     seconds = time.perf_counter() - t0

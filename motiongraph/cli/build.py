@@ -112,7 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "listens there (started with 'dask scheduler' and 'dask worker')")
     p.add_argument("--tile", type=bounded_int(1, TILE_MAX), nargs=2, default=None,
                    metavar=("ROWS", "COLS"),
-                   help="distance tile of ROWS x COLS windows (default 512 4096); only the "
+                   help="distance tile of ROWS x COLS windows (default 512 x 4096, fewer "
+                   "columns for windows of over 400 points, as at 120 Hz); only the "
                    "speed and the task size change, never the graph")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
     return p
@@ -156,7 +157,6 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.report:
         check_report_path(args.report)
     from motiongraph.build.assets import default_manifest
-    from motiongraph.build.minima import DEFAULT_TILE
     from motiongraph.build.pipeline import RunOptions, build, specs_from_paths
     from motiongraph.build.progress import ProgressBars
 
@@ -181,7 +181,7 @@ def _main(argv: Sequence[str] | None) -> int:
     t0 = time.perf_counter()
     with _executor(args) as executor:
         run = RunOptions(executor=executor, resume=args.resume,
-                         tile=tuple(args.tile) if args.tile else DEFAULT_TILE,
+                         tile=tuple(args.tile) if args.tile else None,
                          notify=lambda text: bars.write(f"mgbuild: {text}"))
         try:
             result = build(specs, params, out, progress=bars, target=target, run=run)
