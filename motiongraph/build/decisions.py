@@ -10,24 +10,29 @@ The GEMM value decides alone only where an error bound (:func:`gemm_error_factor
 that ``R`` falls on the same side; everything within that margin is recomputed.
 
 Error bound. Write ``H = h_a + h_b`` with ``h = (Σw(x̃²+z̃²) + Σw y²)/2`` the half squared
-norm of a window, ``u`` the unit roundoff of the GEMM dtype and ``γ_n = n·u/(1 − n·u)``.
-A dot product of length ``n`` in floating point, summed in *any* order (blocked, threaded,
-with or without FMA), is within ``γ_n·Σ|x_i y_i|`` of the exact value (Higham, *Accuracy and
-Stability of Numerical Algorithms*, §3.1); this holds for every conventional GEMM
-(OpenBLAS, MKL, BLIS), which forms each entry as such a dot product. By Cauchy–Schwarz
-and ``2√(st) ≤ s + t``:
+norm of a window, and split it as ``H = X + Y`` with ``X = (‖xz_a‖² + ‖xz_b‖²)/2`` and
+``Y = (‖y_a‖² + ‖y_b‖²)/2``; ``u`` is the unit roundoff of the GEMM dtype and
+``γ_n = n·u/(1 − n·u)``. A dot product of length ``n`` in floating point, summed in *any*
+order (blocked, threaded, with or without FMA), is within ``γ_n·Σ|x_i y_i|`` of the exact
+value (Higham, *Accuracy and Stability of Numerical Algorithms*, §3.1); this holds for every
+conventional GEMM (OpenBLAS, MKL, BLIS), which forms each entry as such a dot product. By
+Cauchy–Schwarz and ``2√(st) ≤ s + t``:
 
-- ``A`` and ``B`` (length ``2L``): ``Σ|x_i y_i| ≤ ‖xz_a‖·‖xz_b‖ ≤ H``, so each is within
-  ``γ_{2L}·H``, and ``√(A² + B²)`` within ``√2·γ_{2L}·H`` (triangle inequality in the plane);
-  its float evaluation (two squares, a sum, a square root) adds a relative ``2u + u²``.
-- ``G = h_a + h_b − y·y'`` (length ``L + 2``): ``Σ|terms| ≤ ‖y_a‖·‖y_b‖ + H ≤ 2H`` (plus
-  ``u·H`` for rounding the two ``h`` columns to the dtype), so ``G`` is within
-  ``(2 + u)·γ_{L+2}·H + u·H``.
-- ``G − √(A² + B²)``: ``|G| + √(A² + B²) ≤ 3H``, so the subtraction adds ``3u·H``; the clamp
-  at 0 is 1-Lipschitz and adds nothing.
+- ``A`` and ``B`` (length ``2L``): ``Σ|x_i y_i| ≤ ‖xz_a‖·‖xz_b‖ ≤ X``, so each is within
+  ``γ_{2L}·X``, and ``√(A² + B²)`` (itself ``≤ X``) within ``√2·γ_{2L}·X`` (triangle
+  inequality in the plane); its float evaluation (two squares, a sum, a square root) adds a
+  relative ``2u + u²``.
+- ``G = h_a + h_b − y·y'`` (length ``L + 2``): ``Σ|terms| ≤ ‖y_a‖·‖y_b‖ + H ≤ Y + H`` (the
+  two ``h`` columns rounded to the dtype add ``u·H`` to the terms and ``u·H`` to ``G``), so
+  ``G`` is within ``γ_{L+2}·(Y + (1 + u)·H) + u·H``.
+- ``G − √(A² + B²)``: ``|G| + √(A² + B²) ≤ H + Y + X = 2H`` (plus the errors above, far
+  below ``H``), so the subtraction adds at most ``3u·H``; the clamp at 0 is 1-Lipschitz and
+  adds nothing.
 
-The float64 reference has the same structure with ``u = 2⁻⁵³`` (the products of float32
-operands are exact in float64), which :func:`gemm_error_factor` covers by
+The ``X`` and ``Y`` terms add up to ``c_X·X + c_Y·Y ≤ max(c_X, c_Y)·H`` because
+``X + Y = H``: a window's norm is spent either on its floor extent or on its heights, not
+twice. The float64 reference has the same structure with ``u = 2⁻⁵³`` (the products of
+float32 operands are exact in float64), which :func:`gemm_error_factor` covers by
 ``16·γ_{2L+2}(2⁻⁵³)·H``. Underflow adds at most half the smallest subnormal per operation,
 which the absolute term covers. So ``|E − R| ≤ κ·H + τ`` with ``κ``, ``τ`` from
 :func:`gemm_error_factor`, and a comparison of two GEMM values ``E_p`` and ``E_q`` is
@@ -77,9 +82,11 @@ def gemm_error_factor(n_points: int, dtype: np.dtype | type) -> tuple[float, flo
     g_xz = gamma(2 * n_points, u)
     g_y = gamma(n_points + 2, u)
     root = math.sqrt(2.0) * g_xz
+    c_x = root + (2.0 * u + u * u) * (1.0 + root)  # √(A² + B²) and its evaluation, per X
+    c_y = g_y  # the y·y' products of G, per Y
     kappa = (
-        (2.0 + u) * g_y + u  # G: its GEMM and the h columns rounded to the dtype
-        + root + (2.0 * u + u * u) * (1.0 + root)  # √(A² + B²) and its evaluation
+        max(c_x, c_y)  # X + Y = H
+        + (1.0 + u) * g_y + u  # the h columns of G, in its GEMM and rounded to the dtype
         + 3.0 * u  # the subtraction G − √(A² + B²)
         + 16.0 * gamma(2 * n_points + 2, u64)  # the float64 reference's own rounding
     )
@@ -182,20 +189,28 @@ def certify_minima(
     check = np.flatnonzero(alive & ~ok)
     if check.size == 0:
         return ok
-    # Recompute R once per distinct pair: neighbouring candidates share cells.
-    sub_unsure = unsure[check]
-    pr, pn = np.nonzero(sub_unsure)
+    # R of every checked centre first: most checks sit in a cluster of near-equal cells
+    # that are checked together, so one centre's R often settles its neighbour's test too.
+    c_rows, c_cols = rows[check], cols[check]
+    r_centre = reference(c_rows, c_cols)
+    good = r_centre < threshold_half
+    pr, pn = np.nonzero(unsure[check])
     d_r = np.array([o[0] for o in offsets], dtype=np.int64)
     d_c = np.array([o[1] for o in offsets], dtype=np.int64)
-    pair_r = np.concatenate([rows[check], rows[check][pr] + d_r[pn]])
-    pair_c = np.concatenate([cols[check], cols[check][pr] + d_c[pn]])
-    width = int(pair_c.max()) + 1
-    uniq, inverse = np.unique(pair_r * width + pair_c, return_inverse=True)
-    values = reference(uniq // width, uniq % width)[inverse.reshape(-1)]
-    r_centre = values[: check.size]
-    good = r_centre < threshold_half
-    r_neigh = values[check.size :]
-    worse = r_centre[pr] > r_neigh
-    good[pr[worse]] = False
+    width = int(c_cols.max()) + 2  # neighbours are at most one column further
+    keys = c_rows * width + c_cols
+    n_keys = (c_rows[pr] + d_r[pn]) * width + (c_cols[pr] + d_c[pn])
+    order = np.argsort(keys)
+    at = np.minimum(np.searchsorted(keys, n_keys, sorter=order), keys.size - 1)
+    known = keys[order[at]] == n_keys
+    r_known = r_centre[order[at[known]]]
+    good[pr[known][r_centre[pr[known]] > r_known]] = False
+    # Then R of the other unsure neighbours, only of the centres still standing.
+    need = ~known & good[pr]
+    if np.any(need):
+        uniq, inverse = np.unique(n_keys[need], return_inverse=True)
+        r_other = reference(uniq // width, uniq % width)[inverse.reshape(-1)]
+        centre_of = pr[need]
+        good[centre_of[r_centre[centre_of] > r_other]] = False
     ok[check] = good
     return ok

@@ -49,8 +49,9 @@ MINIMA_DTYPE = np.dtype(
 
 # Below this share of below-threshold pairs in a tile, the minimum test gathers the 8
 # neighbours of each candidate; above it, separable 3×3 minimum filters over the whole tile
-# are cheaper.
-_SPARSE_FRACTION = 0.05
+# are cheaper. The filters cost a few ns per cell and a gathered test about 1 µs per
+# candidate, so they pay for themselves from a few candidates per thousand cells.
+_SPARSE_FRACTION = 0.002
 # Tiles with fewer cells than this run their element-wise passes inline: a thread pool
 # round trip costs more than it saves on small tiles.
 _PARALLEL_MIN_CELLS = 1 << 18
@@ -376,16 +377,18 @@ def _tile_minima(
 
     ``e`` is (nr+2, nc+2) and is a view at offset 0 of the contiguous buffer ``eflat`` whose
     rows are ``width`` long. The passes here only discard cells that the error bound proves
-    are not minima below the threshold; :func:`_certified_test` decides the rest.
+    are not minima below the threshold, and cells on or below the diagonal (``a ≥ b``),
+    which the scan never reports (they still count as neighbours);
+    :func:`_certified_test` decides the rest.
     """
     es = e[r0 : r1 + 2]
     nr, nc = r1 - r0, e.shape[1] - 2
     centre = es[1:-1, 1:-1]
     dt = e.dtype.type
-    delta_max = ctx.delta_max
     # Rounded up to the tile dtype, so the float comparison keeps every cell that could be
     # below the threshold in float64.
-    cand = centre < _round_up(dt, ctx.threshold_half + delta_max)
+    cand = centre < _round_up(dt, ctx.threshold_half + ctx.delta_max)
+    _drop_lower_triangle(cand, ctx.i0 + r0, ctx.j0)
     n_cand = np.count_nonzero(cand)
     if n_cand == 0:
         empty = np.empty(0, dtype=np.int64)
@@ -396,25 +399,85 @@ def _tile_minima(
         ok = _certified_test(eflat, width, r, c, ctx)
         return r[ok], c[ok]
 
-    # Dense: 3×3 minimum filter as two separable passes (4 np.minimum instead of 8
-    # comparisons). A cell more than two error bounds above that minimum surely has a lower
-    # neighbour; the filter ignores clip edges, so cells on an edge always go to the test.
+    # Dense: the minimum over each cell's existing neighbours and itself, as two separable
+    # passes (4 np.minimum instead of 8 comparisons): a neighbour exists along an axis
+    # independently of the other axis, so the minimum over rows, then over columns, is the
+    # minimum over the neighbourhood. Only clip edges need their own rows and columns. A
+    # cell more than two error bounds above that minimum surely has a lower neighbour.
     rmin = np.minimum(es[:-2], es[1:-1])
     np.minimum(rmin, es[2:], out=rmin)
+    prev_r, next_r, edge_r = (info[r0:r1] for info in ctx.row_info)
+    _edge_minima(rmin, es[1:-1], es[:-2], es[2:], prev_r, next_r, edge_r, axis=0)
     m3 = np.minimum(rmin[:, :-2], rmin[:, 1:-1])
     np.minimum(m3, rmin[:, 2:], out=m3)
+    prev_c, next_c, edge_c = ctx.col_info
+    _edge_minima(m3, rmin[:, 1:-1], rmin[:, :-2], rmin[:, 2:], prev_c, next_c, edge_c, axis=1)
     np.subtract(centre, m3, out=m3)
-    # fl(c − m) ≤ (c − m)(1 + u): a float excess above 2·δ·(1 + 1e-3) proves the real one.
-    keep = m3 <= _round_up(dt, 2.0 * delta_max * (1.0 + 1e-3))
+    keep = m3 <= _twice_delta(dt, ctx, r0, r1, rmin[:, :nc])
     keep &= cand
-    edge_r = np.flatnonzero(ctx.row_info[2][r0:r1])
-    edge_c = np.flatnonzero(ctx.col_info[2])
-    keep[edge_r] |= cand[edge_r]
-    keep[:, edge_c] |= cand[:, edge_c]
     r, c = np.divmod(np.flatnonzero(keep), nc)
     r += r0
     ok = _certified_test(eflat, width, r, c, ctx)
     return r[ok], c[ok]
+
+
+def _edge_minima(
+    out: np.ndarray,
+    centre: np.ndarray,
+    before: np.ndarray,
+    after: np.ndarray,
+    has_before: np.ndarray,
+    has_after: np.ndarray,
+    edge: np.ndarray,
+    axis: int,
+) -> None:
+    """Redo one pass of the separable minimum filter on the rows (``axis=0``) or columns
+    (``axis=1``) on a clip edge: ``out = min(centre, before where it exists, after where it
+    exists)`` there. ``centre``, ``before`` and ``after`` are the same-shaped views of the
+    line itself and of its two neighbour lines."""
+    idx = np.flatnonzero(edge)
+    if idx.size == 0:
+        return
+    sel = (idx, slice(None)) if axis == 0 else (slice(None), idx)
+    shape = (-1, 1) if axis == 0 else (1, -1)
+    inf = out.dtype.type(np.inf)
+    m = centre[sel].copy()
+    np.minimum(m, np.where(has_before[idx].reshape(shape), before[sel], inf), out=m)
+    np.minimum(m, np.where(has_after[idx].reshape(shape), after[sel], inf), out=m)
+    out[sel] = m
+
+
+def _drop_lower_triangle(cand: np.ndarray, a0: int, b0: int) -> None:
+    """Clear the cells with ``a ≥ b`` of a candidate mask whose cell ``[i, j]`` is the pair
+    ``(a0 + i, b0 + j)``. Only the first column block of a row strip has any."""
+    n_rows, n_cols = cand.shape
+    for i in range(max(0, b0 - a0), n_rows):
+        cand[i, : min(a0 + i - b0 + 1, n_cols)] = False
+
+
+def _twice_delta(
+    dt: type, ctx: _TileContext, r0: int, r1: int, out: np.ndarray
+) -> np.ndarray:
+    """``2·δ`` of each cell of rows ``r0 … r1 − 1``, a little rounded up, in the tile dtype.
+
+    ``δ = κ·(h3_r + h3_c) + τ`` bounds the error of a cell and of its 8 neighbours. A float
+    excess ``fl(c − m)`` above this proves a real one above ``2·δ``: the factor
+    ``1 + 2e-3`` covers the rounding of ``c − m`` (``fl(c − m) ≤ (c − m)(1 + u)``) and of
+    the float sum of the row and column parts. Per cell rather than the tile's largest
+    ``δ``: one window with a large extent would otherwise widen the margin of every cell.
+    """
+    scale = 2.0 * (1.0 + 2e-3)
+    rows = _round_up_array(dt, scale * (ctx.kappa * ctx.h3_rows[r0:r1] + ctx.tau))
+    cols = _round_up_array(dt, scale * ctx.kappa * ctx.h3_cols)
+    return np.add(rows[:, None], cols[None, :], out=out)
+
+
+def _round_up_array(dt: type, values: np.ndarray) -> np.ndarray:
+    """Each value rounded up to type ``dt`` (the smallest ``dt`` value ≥ it)."""
+    v = values.astype(dt)
+    low = v.astype(np.float64) < values
+    v[low] = np.nextafter(v[low], dt(np.inf))
+    return v
 
 
 def _round_up(dt: type, value: float) -> np.floating:
