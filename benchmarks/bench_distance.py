@@ -13,14 +13,30 @@ Measures, in one run on the same synthetic data:
 Run as ``python benchmarks/bench_distance.py``; it prints a markdown table for
 benchmarks/RESULTS.md. Synthetic motion stands in for the real data set: a character
 walking a random smooth path, its 31 joints swinging periodically around the root.
+
+Real data (``--real DIR...``, off by default): the clips are loaded as ``mgbuild`` loads
+them (30 Hz, k = 10) and scanned with the features, threshold and diagonal band of the
+build itself (the scan limit of :func:`motiongraph.build.transitions.find_transitions`:
+the largest label threshold or the bridge limit, 16 cm RMS), between two measurements of
+the GEMM bound, so that the ratio is of one run on a loaded machine. Folders not found as
+given are looked up under ``SHARED/mocap`` (``--real cmu/16 cmu/14 cmu/127``). With
+``--compare SRC`` the same scan also runs on the library in the folder ``SRC`` (e.g. an
+older commit from ``git archive``), in a child process on the same features, and the two
+results are checked to be identical; ``--split`` also times the scan's GEMMs alone (the
+same tiles and shapes) and its ``combine`` pass, to show where the rest of the time goes.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import hashlib
+import json
 import os
 import platform
+import subprocess
 import sys
+import tempfile
 import time
 import tracemalloc
 from collections.abc import Callable, Sequence
@@ -28,11 +44,17 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# The library under test: this checkout, or (for the child of --compare) the folder in
+# BENCH_DISTANCE_SRC.
+sys.path.insert(
+    0, os.environ.get("BENCH_DISTANCE_SRC") or str(Path(__file__).resolve().parents[1])
+)
 
 from motiongraph.build.distance import sample_pair_distances
 from motiongraph.build.minima import find_local_minima
 from motiongraph.build.windows import WindowFeatures, window_features
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -64,6 +86,28 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--repeat", type=int, default=3, help="timed runs; the best counts")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--real",
+        nargs="+",
+        metavar="DIR",
+        help="scan real clips instead (folders, files or manifests; e.g. cmu/16 cmu/14)",
+    )
+    parser.add_argument(
+        "--shared",
+        type=Path,
+        default=ROOT.parent / "shared",
+        help="the shared folder whose mocap/ holds --real clips (default ../shared)",
+    )
+    parser.add_argument(
+        "--compare",
+        type=Path,
+        metavar="SRC",
+        help="with --real: also scan with the library in this folder, on the same features",
+    )
+    parser.add_argument(
+        "--split", action="store_true", help="with --real: also time the GEMMs alone"
+    )
+    parser.add_argument("--child-scan", type=Path, help=argparse.SUPPRESS)
     return parser
 
 
@@ -184,6 +228,10 @@ def scan_peak_memory(f: WindowFeatures, **kw: object) -> float:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.child_scan is not None:
+        return child_scan(args.child_scan)
+    if args.real:
+        return real_main(args)
     rng = np.random.default_rng(args.seed)
     k, n_joints = args.k, args.joints
     coretype = os.environ.get("OPENBLAS_CORETYPE")
@@ -265,6 +313,184 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def feature_mb(f: WindowFeatures) -> float:
     return (f.xz.nbytes + f.y.nbytes) / 2**20
+
+
+# ------------------------------------------------------------------------------- real data
+
+
+@dataclasses.dataclass(frozen=True)
+class RealScan:
+    """What the build's scan gets: features, threshold (m² · weight) and diagonal band."""
+
+    features: WindowFeatures
+    threshold: float
+    band: int
+    scan_m: float
+
+
+def real_scan_inputs(paths: Sequence[str], shared: Path) -> tuple[RealScan, float]:
+    """The features, threshold and band that ``mgbuild PATHS`` scans, and the load time (s).
+
+    The threshold comes from the build's own rule
+    (:func:`motiongraph.build.transitions.find_transitions`, run here with a coarse stride
+    so that its own scan is cheap): the largest label threshold or the bridge limit.
+    """
+    from motiongraph.build.clipset import load_clipset
+    from motiongraph.build.pipeline import BuildParams, specs_from_paths
+    from motiongraph.build.transitions import find_transitions
+
+    resolved = []
+    for raw in paths:
+        p = Path(raw)
+        if not p.exists() and (shared / "mocap" / p).exists():
+            p = shared / "mocap" / p
+        resolved.append(str(p))
+    t0 = time.perf_counter()
+    params = BuildParams()
+    tp = dataclasses.replace(params.transitions, stride=16)
+    k = tp.window_frames(params.fps)
+    specs = specs_from_paths(resolved, None, 120.0)
+    clips = load_clipset(specs, params.fps, min_frames=k + 1)
+    search = find_transitions(clips, tp)
+    seconds = time.perf_counter() - t0
+    scan_m = max(max(search.label_threshold_m.values()),
+                 tp.bridge_max_m if tp.bridges_per_pair > 0 else 0.0)
+    f = search.features
+    band = max(1, round(tp.diag_band_s * clips.fps))
+    return RealScan(f, scan_m**2 * f.total_weight, band, scan_m), seconds
+
+
+def minima_digest(rec: np.ndarray) -> str:
+    """sha256 of the minima records: equal digests mean bit-identical results."""
+    return hashlib.sha256(np.ascontiguousarray(rec).tobytes()).hexdigest()[:16]
+
+
+def save_scan(path: Path, scan: RealScan) -> None:
+    f = scan.features
+    arrays = {fl.name: np.asarray(getattr(f, fl.name)) for fl in dataclasses.fields(f)}
+    np.savez(path, threshold=scan.threshold, band=scan.band, scan_m=scan.scan_m, **arrays)
+
+
+def load_scan(path: Path) -> RealScan:
+    data = np.load(path)
+    fields = {}
+    for fl in dataclasses.fields(WindowFeatures):
+        v = data[fl.name]
+        fields[fl.name] = v.item() if v.ndim == 0 else v
+    fields["k"] = int(fields["k"])
+    fields["total_weight"] = float(fields["total_weight"])
+    return RealScan(WindowFeatures(**fields), float(data["threshold"]), int(data["band"]),
+                    float(data["scan_m"]))
+
+
+def child_scan(path: Path) -> int:
+    """The scan of --compare, in the library of BENCH_DISTANCE_SRC: one JSON line."""
+    scan = load_scan(path)
+    t0 = time.perf_counter()
+    rec = find_local_minima(scan.features, scan.threshold, scan.band)
+    seconds = time.perf_counter() - t0
+    print(json.dumps({"seconds": seconds, "minima": int(rec.size),
+                      "digest": minima_digest(rec)}))
+    return 0
+
+
+def gemm_only_seconds(f: WindowFeatures, tile: tuple[int, int] = (512, 4096)) -> tuple[
+        float, float]:
+    """Wall time of the scan's GEMMs alone over its tiles (with the one-window halo), and
+    of its ``combine`` pass, for the split of where the scan's time goes."""
+    from motiongraph.build.gemm import Operands, combine, gemms
+
+    ops = Operands.build(f, None)
+    n = f.n_windows
+    t_rows, t_cols = min(tile[0], n), min(tile[1], n)
+    e = np.empty((t_rows + 2, t_cols + 2), dtype=f.dtype)
+    a, b = np.empty_like(e), np.empty_like(e)
+    t_gemm = t_comb = 0.0
+    for i0 in range(0, n, t_rows):
+        r_lo, r_hi = max(i0 - 1, 0), min(i0 + t_rows + 1, n)
+        for j0 in range(i0, n, t_cols):
+            c_lo, c_hi = max(j0 - 1, 0), min(j0 + t_cols + 1, n)
+            hr, hc = r_hi - r_lo, c_hi - c_lo
+            t0 = time.perf_counter()
+            out = gemms(ops.xz[r_lo:r_hi], ops.yr[r_lo:r_hi], ops.xz[c_lo:c_hi],
+                        ops.zmx[c_lo:c_hi], ops.yc[c_lo:c_hi], e[:hr, :hc], a[:hr, :hc],
+                        b[:hr, :hc])
+            t1 = time.perf_counter()
+            combine(*out)
+            t_gemm += t1 - t0
+            t_comb += time.perf_counter() - t1
+    return t_gemm, t_comb
+
+
+def real_main(args: argparse.Namespace) -> int:
+    coretype = os.environ.get("OPENBLAS_CORETYPE")
+    print("# bench_distance --real")
+    print(f"python {platform.python_version()}, numpy {np.__version__}, BLAS {blas_info()}")
+    print(f"OPENBLAS_CORETYPE={coretype!r}, cpus: {os.cpu_count()}, "
+          f"load average at start: {os.getloadavg()[0]:.2f}")
+    print(f"clips: {' '.join(args.real)}")
+    scan, t_load = real_scan_inputs(args.real, args.shared)
+    f = scan.features
+    n = f.n_windows
+    pairs = float(n) ** 2
+    flops_per_pair = 10 * f.n_points
+    print(f"N = {n} windows, k = {f.k}, L = {f.n_points} points, scan limit "
+          f"{scan.scan_m * 100:.1f} cm RMS (threshold {scan.threshold:.4g}), band {scan.band}; "
+          f"loaded in {t_load:.1f} s")
+
+    def bound() -> float:
+        return gemm_gflops() * 1e9 / flops_per_pair
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        npz = Path(tmp) / "scan.npz"
+        if args.compare is not None:
+            save_scan(npz, scan)
+        b_before = bound()
+        t_scan, rec = time_scan(f, repeat=1, threshold=scan.threshold, diag_band=scan.band)
+        rows.append(("this checkout", t_scan, rec.size, minima_digest(rec)))
+        if args.compare is not None:
+            env = dict(os.environ, BENCH_DISTANCE_SRC=str(args.compare.resolve()))
+            out = subprocess.run([sys.executable, __file__, "--child-scan", str(npz)],
+                                 env=env, capture_output=True, text=True, check=True)
+            child = json.loads(out.stdout.strip().splitlines()[-1])
+            rows.append((f"--compare {args.compare}", child["seconds"], child["minima"],
+                         child["digest"]))
+        b_after = bound()
+    b_mean = (b_before + b_after) / 2.0
+    print(f"GEMM bound: {b_before / 1e6:.1f} M pairs/s before the scans, "
+          f"{b_after / 1e6:.1f} after ({flops_per_pair} flops/pair)")
+    if args.split:
+        t_gemm, t_comb = gemm_only_seconds(f)
+        g_pairs = sum_tile_pairs(n)
+        print(f"the scan's GEMMs alone: {t_gemm:.2f} s for {g_pairs / 1e6:.0f} M computed "
+              f"pairs ({g_pairs / t_gemm / 1e6:.1f} M pairs/s); combine {t_comb:.2f} s")
+    print(f"load average at end: {os.getloadavg()[0]:.2f}")
+    print("\n| library | N | pairs | scan s | M pairs/s | GEMM bound M pairs/s | scan/bound "
+          "| minima | digest |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---|")
+    for name, t, m, digest in rows:
+        rate = pairs / t
+        print(f"| {name} | {n:,} | {pairs / 1e6:.0f} M | {t:.1f} | {rate / 1e6:.1f} "
+              f"| {b_mean / 1e6:.1f} | {rate / b_mean:.2f} | {m:,} | `{digest}` |")
+    if len(rows) > 1:
+        same = rows[0][3] == rows[1][3]
+        print(f"\nidentical minima: {'yes' if same else 'NO'}; "
+              f"speed-up {rows[1][1] / rows[0][1]:.2f}x")
+    print(f"\nPairs/s count all N² ordered pairs (the scan computes one triangle and "
+          f"mirrors it); the bound is the float32 GEMM rate of 2048³ / {flops_per_pair} "
+          "flops per pair, the mean of the two measurements.")
+    return 0
+
+
+def sum_tile_pairs(n: int, tile: tuple[int, int] = (512, 4096)) -> float:
+    """Window pairs the scan's GEMMs compute, halos included."""
+    total = 0.0
+    for i0 in range(0, n, tile[0]):
+        hr = min(i0 + tile[0] + 1, n) - max(i0 - 1, 0)
+        for j0 in range(i0, n, tile[1]):
+            total += hr * (min(j0 + tile[1] + 1, n) - max(j0 - 1, 0))
+    return total
 
 
 if __name__ == "__main__":

@@ -138,3 +138,72 @@ def test_a_small_real_set_gives_the_same_bytes_with_1_2_and_4_blas_threads(tmp_p
 def test_the_bundled_set_gives_the_same_bytes_with_one_blas_thread(tmp_path, default_graph_path):
     # The bundled set is large enough for OpenBLAS to split its GEMMs across threads.
     assert _build_with_threads("1", tmp_path / "one.bin") == default_graph_path.read_bytes()
+
+
+def _grid_minima(ref: np.ndarray, cells: list[tuple[int, int]], threshold_half: float):
+    """Cells of ``cells`` that are minima of the grid ``ref`` below the threshold (every
+    neighbour inside the grid exists)."""
+    out = set()
+    for r, c in cells:
+        block = ref[max(r - 1, 0) : r + 2, max(c - 1, 0) : c + 2]
+        if ref[r, c] < threshold_half and ref[r, c] <= block.min():
+            out.add((r, c))
+    return out
+
+
+def test_certify_minima_keeps_ties_and_asks_only_for_the_references_it_needs():
+    # R on a 7×7 grid: two basins, one with a tie, cells near the threshold, and GEMM values
+    # E = R moved by less than the bound delta.
+    ref = np.full((7, 7), 1.0)
+    ref[2, 2] = ref[2, 3] = 0.2  # a tie: both are minima (R(c) <= R(n))
+    ref[3, 2] = 0.205  # unsure against (2, 2), and not a minimum
+    ref[4, 4], ref[4, 5] = 0.3, 0.301  # a minimum with an unsure neighbour that is no candidate
+    ref[1, 5] = 0.499  # below the threshold by less than delta, alone: a minimum
+    ref[5, 1], ref[6, 0] = 0.502, 0.5105  # above the threshold, its neighbour within 2·delta
+    threshold_half, delta = 0.5, 0.01
+    cells = [(2, 2), (2, 3), (3, 2), (4, 4), (1, 5), (5, 1), (3, 3)]
+    rng = np.random.default_rng(5)
+    gemm = ref + rng.uniform(-0.4 * delta, 0.4 * delta, ref.shape)
+    gemm[5, 1] = 0.496  # within delta of the threshold, so R must decide
+    rows = np.array([r for r, _ in cells])
+    cols = np.array([c for _, c in cells])
+    offsets = minima._NEIGHBOUR_OFFSETS
+    neigh = np.array([[gemm[r + dr, c + dc] for dr, dc in offsets] for r, c in cells])
+    exists = np.ones_like(neigh, dtype=bool)
+    asked: list[tuple[int, int]] = []
+
+    def reference(r: np.ndarray, c: np.ndarray) -> np.ndarray:
+        asked.extend(zip(r.tolist(), c.tolist(), strict=True))
+        return ref[r, c]
+
+    ok = decisions.certify_minima(gemm[rows, cols], neigh, exists, np.full(len(cells), delta),
+                                  threshold_half, rows, cols, offsets, reference)
+    kept = {cell for cell, k in zip(cells, ok.tolist(), strict=True) if k}
+    assert kept == _grid_minima(ref, cells, threshold_half) == {(2, 2), (2, 3), (4, 4), (1, 5)}
+    assert len(asked) == len(set(asked))  # each pair once
+    assert (4, 5) in asked  # the unsure neighbour of a standing centre
+    assert (6, 0) not in asked  # its centre is above the threshold: no need
+    assert (3, 3) not in asked  # surely above its neighbours: settled by E alone
+
+
+@pytest.mark.parametrize("part", ["floor", "height"])
+def test_gemm_error_bound_holds_when_the_norm_is_all_floor_extent_or_all_height(part):
+    # The bound shares H between the floor extent (x, z) and the heights (y): check both
+    # extremes on float32 windows with large norms and close neighbours.
+    rng = np.random.default_rng(21)
+    n_frames, n_joints = 160, 12
+    pos = random_walk(rng, n_frames, n_joints) * 4.0
+    if part == "floor":
+        pos[..., 1] = 1.0  # every window at the same heights: y is the offset, y_sq = 0
+    else:
+        pos[..., [0, 2]] = 0.0  # every joint on the vertical axis: xz = 0
+    starts, stops = clips([80, 80])
+    f = windows.window_features(pos, starts, stops, 6, dtype=np.float32)
+    tile = distance.distance_matrix(f).astype(np.float64) / 2.0
+    a, b = np.meshgrid(np.arange(f.n_windows), np.arange(f.n_windows), indexing="ij")
+    ref = decisions.reference_half_distance(f, a.ravel(), b.ravel()).reshape(tile.shape)
+    kappa, tau = decisions.gemm_error_factor(f.n_points, f.dtype)
+    h = decisions.half_norms(f)
+    assert np.all(np.abs(tile - ref) <= kappa * (h[:, None] + h[None, :]) + tau)
+    other = f.y_sq if part == "floor" else f.xz_sq
+    assert np.max(other) < 1e-6 * np.max(h)

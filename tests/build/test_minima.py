@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from motiongraph.build import distance, minima, windows
+from motiongraph.build import decisions, distance, minima, windows
 from tests.build.windowdata import (
     clips,
     naive_minima,
@@ -157,6 +157,56 @@ def test_float32_scan_agrees_with_float64(multi_clip):
     r64 = pair_set(minima.find_local_minima(f64, threshold, 2))
     r32 = pair_set(minima.find_local_minima(f32, threshold, 2))
     assert len(r64 & r32) >= 0.9 * len(r64 | r32)
+
+
+def _reference_minima(f: windows.WindowFeatures, threshold: float, band: int) -> set:
+    """Minima by the documented rules on the float64 reference R of every pair."""
+    n = f.n_windows
+    a, b = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    ref = decisions.reference_half_distance(f, a.ravel(), b.ravel()).reshape(n, n)
+    padded = np.full((n + 2, n + 2), np.inf)
+    padded[1:-1, 1:-1] = ref
+    clip = f.window_clip
+    exists = {0: np.ones(n, dtype=bool), -1: np.r_[False, clip[1:] == clip[:-1]],
+              1: np.r_[clip[:-1] == clip[1:], False]}
+    is_min = ref < threshold / 2.0
+    for da in (-1, 0, 1):
+        for db in (-1, 0, 1):
+            if da or db:
+                present = exists[da][:, None] & exists[db][None, :]
+                is_min &= (ref <= padded[1 + da : 1 + da + n, 1 + db : 1 + db + n]) | ~present
+    a, b = np.nonzero(is_min)
+    keep = ~((clip[a] == clip[b]) & (np.abs(f.window_start[a] - f.window_start[b]) <= band))
+    return set(zip(a[keep].tolist(), b[keep].tolist(), strict=True))
+
+
+@pytest.mark.parametrize("sparse_fraction", [0.0, 1.0])
+def test_float32_minima_are_the_reference_minima_with_many_clip_edges(
+    monkeypatch, sparse_fraction
+):
+    # Short clips put a clip edge every few rows and columns, and a held pose makes
+    # identical windows, so cells tie with their neighbours and the float64 reference must
+    # decide; both the dense filter and the gathered test must match R exactly.
+    monkeypatch.setattr(minima, "_SPARSE_FRACTION", sparse_fraction)
+    rng = np.random.default_rng(12)
+    lengths = [9, 14, 7, 20, 11, 8, 16, 12, 10, 18]
+    pos = periodic_motion(rng, sum(lengths), 4)
+    starts, stops = clips(lengths)
+    pos[starts[3] + 5 : starts[3] + 13] = pos[starts[3] + 5]  # a held pose: exact ties
+    f = windows.window_features(pos, starts, stops, 4, dtype=np.float32)
+    asked = []
+    exact = minima.reference_half_distance
+
+    def counted(features, a, b):
+        asked.append(np.size(a))
+        return exact(features, a, b)
+
+    monkeypatch.setattr(minima, "reference_half_distance", counted)
+    threshold = float(np.percentile(distance.distance_matrix(f), 40))
+    for tile in [(7, 11), (16, 40), 1000]:
+        rec = minima.find_local_minima(f, threshold, 2, tile=tile)
+        assert pair_set(rec) == _reference_minima(f, threshold, 2)
+    assert sum(asked) > 0  # the reference did decide some cells
 
 
 def test_no_windows_or_zero_threshold_gives_no_minima(multi_clip):
