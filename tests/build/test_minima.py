@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from motiongraph.build import decisions, distance, minima, windows
+from motiongraph.build import decisions, distance, minima, tiles, windows
 from tests.build.windowdata import (
     clips,
     naive_minima,
@@ -195,13 +195,14 @@ def test_float32_minima_are_the_reference_minima_with_many_clip_edges(
     pos[starts[3] + 5 : starts[3] + 13] = pos[starts[3] + 5]  # a held pose: exact ties
     f = windows.window_features(pos, starts, stops, 4, dtype=np.float32)
     asked = []
-    exact = minima.reference_half_distance
+    exact = tiles.reference_half_distance
 
     def counted(features, a, b):
         asked.append(np.size(a))
         return exact(features, a, b)
 
-    monkeypatch.setattr(minima, "reference_half_distance", counted)
+    # the tile task (build/tiles.py) asks for the reference values
+    monkeypatch.setattr(tiles, "reference_half_distance", counted)
     threshold = float(np.percentile(distance.distance_matrix(f), 40))
     for tile in [(7, 11), (16, 40), 1000]:
         rec = minima.find_local_minima(f, threshold, 2, tile=tile)
