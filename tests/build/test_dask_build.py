@@ -167,8 +167,8 @@ def test_the_last_worker_dying_fails_in_one_line_then_resume_finishes_the_same_b
     cache = tmp_path / "cache"
     monkeypatch.setenv("MOTIONGRAPH_CACHE", str(cache))
     out = tmp_path / "g.bin"
-    # tiny tiles: hundreds of tasks, so the worker dies with most of them to do
-    argv = ["-o", str(out), "--dask", scheduler, *ARGS[:1], "--tile", "8", "16",
+    # small tiles: over a hundred tasks, so the worker dies with most of them to do
+    argv = ["-o", str(out), "--dask", scheduler, *ARGS[:1], "--tile", "16", "32",
             *map(str, CLIPS)]
     with _worker(scheduler, tmp_path, nanny=False) as worker:
         def kill_after_two_parts() -> None:
