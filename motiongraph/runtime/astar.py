@@ -3,8 +3,10 @@
 :func:`astar_iter` is one pass of (weighted) A* over states (node, quantised floor position,
 heading bin) towards a floor target, as a generator so that a caller can spread it over
 several ticks; :mod:`motiongraph.runtime.planner` runs the anytime schedule of passes around
-it. The heuristic (:func:`heuristic_s`) is the straight-line distance left, less the goal
-radius, over the graph's top speed (:func:`motiongraph.runtime.edgetables.top_speed`).
+it. The heuristic is the least time in which a walk from the state's node can cover the
+straight-line distance left, less the goal radius, by the node's speed tiers
+(:class:`motiongraph.runtime.reachbound.ReachBounds`); without them, that distance over the
+graph's top speed (:func:`heuristic_s`, :func:`motiongraph.runtime.edgetables.top_speed`).
 """
 
 from __future__ import annotations
@@ -13,11 +15,13 @@ import heapq
 import math
 import time
 from array import array
+from bisect import bisect_right
 from collections.abc import Callable, Generator, Sequence
 
 import numpy as np
 
 from motiongraph.runtime.edgetables import EdgeTables
+from motiongraph.runtime.reachbound import ReachBounds
 
 #: Weight of a finishing route's time after the root is within the goal radius (the stop
 #: itself), against 1 for the time before it (see :func:`astar_iter`).
@@ -60,6 +64,7 @@ def astar_iter(
     max_expansions: int = 1 << 62,
     clock: Callable[[], float] = time.perf_counter,
     finish: tuple | None = None,
+    bounds: ReachBounds | None = None,
 ) -> Generator[None, None, tuple[list[int], bool, float, int, int, float, float, bool]]:
     """One A* pass from ``start_node`` to within ``radius`` of ``target`` (the kernel), as a
     generator: it yields every :data:`YIELD_EVERY` expansions and returns its result.
@@ -103,6 +108,10 @@ def astar_iter(
         admissible, as that end is at least as far as the target less the radius.
         ``arrive_sample`` is -1 and ``arrive_time_s`` is the walk's duration plus the
         route's time until the root is first within the radius.
+    bounds : ReachBounds, optional
+        Per-node speed tiers (:func:`motiongraph.runtime.reachbound.reach_bounds`) for the
+        heuristic; without them it is the distance over ``tab.top_speed``. Either is a lower
+        bound on the time left.
 
     Returns
     -------
@@ -117,7 +126,11 @@ def astar_iter(
     gx, gz = float(target[0]), float(target[1])
     r2 = radius * radius
     inv_v = 1.0 / tab.top_speed if tab.top_speed > 0 else 0.0
-    w_inv_v = heuristic_weight * inv_v
+    if bounds is not None:
+        rb_cum, rb_tau, rb_inv = bounds.cum, bounds.tau, bounds.inv_speed
+    else:  # one tier at the top speed, from time 0
+        rb_cum = rb_tau = [(0.0,)] * (len(ptr) - 1)
+        rb_inv = (inv_v,)
     turn = turn_s_per_rad
     inv_cell = 1.0 / cell
     two_pi = 2.0 * math.pi
@@ -162,7 +175,12 @@ def astar_iter(
     r_parent, r_edge = array("q", [-1]), array("q", [-1])
     r_th, r_x, r_z, r_g = array("d", [th0]), array("d", [x0]), array("d", [z0]), array("d", [0.0])
     arrivals: dict[int, int] = {}
-    heap: list[tuple[float, int]] = [(max(0.0, d0 - radius) * w_inv_v, 0)]
+    h0 = 0.0
+    if d0 > radius:
+        cn = rb_cum[start_node]
+        j = bisect_right(cn, d0 - radius) - 1
+        h0 = rb_tau[start_node][j] + (d0 - radius - cn[j]) * rb_inv[j]
+    heap: list[tuple[float, int]] = [(h0 * heuristic_weight, 0)]
     # quantised state (node, cell x, cell z, heading bin) packed into one int, for the same
     # reason; cells are offset to be non-negative for |x|, |z| < 2^21 cells
     n_cells = 1 << 22
@@ -255,7 +273,12 @@ def astar_iter(
             if ckey in closed or best_g.get(ckey, inf) <= g1:
                 continue
             d1 = hypot(gx - x1, gz - z1)
-            h1 = max(0.0, d1 - radius) * inv_v
+            h1 = 0.0
+            if d1 > radius:
+                # ReachBounds.time_s, inlined
+                cn = rb_cum[n1]
+                j = bisect_right(cn, d1 - radius) - 1
+                h1 = rb_tau[n1][j] + (d1 - radius - cn[j]) * rb_inv[j]
             if g1 + h1 >= cost_bound:
                 continue  # g + h is a lower bound of any plan through here
             f1 = g1 + h1 * heuristic_weight

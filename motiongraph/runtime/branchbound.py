@@ -8,9 +8,12 @@ on plain Python sequences (:class:`motiongraph.runtime.edgetables.EdgeTables`), 
 
 from __future__ import annotations
 
+import heapq
 import math
 import time
+from array import array
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -59,6 +62,71 @@ def path_segments(path: np.ndarray) -> PathSegments:
     return [*cum.tolist(), math.inf], ox, oz, dx, dz
 
 
+@dataclass(frozen=True, eq=False)
+class BaseToGo:
+    """The cheapest path-independent cost that must still be paid, per node and time left
+    (:func:`base_to_go`), flat for the kernel.
+
+    Attributes
+    ----------
+    cost : array of float, length N · stride
+        ``cost[n · stride + k]``: a lower bound on the ``base`` cost of any walk from node n
+        that lasts more than ``k · step`` seconds (k = stride − 1 stands for all longer
+        times), m²·s.
+    stride : int
+        Time steps per node, K + 1.
+    inv_step : float
+        1 / step, per second; step is the shortest edge duration.
+    """
+
+    cost: Sequence[float]
+    stride: int
+    inv_step: float
+
+
+def base_to_go(
+    base: np.ndarray, dst: np.ndarray, ptr: np.ndarray, duration: np.ndarray, horizon_s: float
+) -> BaseToGo:
+    """:class:`BaseToGo` for walks of up to ``horizon_s``, by dynamic programming over time.
+
+    With q the shortest edge duration and ``m_e = ceil(duration_e / q)``, the bound for more
+    than ``k q`` seconds left at node n is
+
+        T[n, k] = min over edges e out of n of  base_e + (T[dst_e, k − m_e] if k ≥ m_e else 0),
+
+    since a walk that must last more than ``k q`` takes one more edge, after which more
+    than ``(k − m_e) q`` is left. ``T`` grows with k, so a caller may round the time left
+    down to a step.
+
+    Parameters
+    ----------
+    base : (E,) float
+        Non-negative cost per edge, m²·s.
+    dst : (E,) int
+    ptr : (N+1,) int
+        CSR pointers of out-edges (edges sorted by source; every node has one).
+    duration : (E,) float
+        Seconds, > 0.
+    horizon_s : float
+        Longest time left to cover, seconds.
+    """
+    base = np.asarray(base, dtype=np.float64)
+    dst = np.asarray(dst, dtype=np.int64)
+    starts = np.asarray(ptr, dtype=np.int64)[:-1]
+    duration = np.asarray(duration, dtype=np.float64)
+    q = float(duration.min())
+    steps = np.ceil(duration / q - 1e-9).astype(np.int64)
+    k_count = max(1, math.ceil(horizon_s / q - 1e-9)) + 1
+    table = np.zeros((len(starts), k_count))
+    for k in range(k_count):
+        back = k - steps
+        rest = np.where(back >= 0, table[dst, np.maximum(back, 0)], 0.0)
+        table[:, k] = np.minimum.reduceat(base + rest, starts)
+    # stored as float32, rounded down so that it stays a lower bound
+    flat = (table * (1.0 - 1e-6)).astype(np.float32).ravel()
+    return BaseToGo(array("f", flat.tobytes()), k_count, 1.0 / q)
+
+
 def branch_and_bound(
     tab: EdgeTables,
     base: Sequence[float],
@@ -73,8 +141,9 @@ def branch_and_bound(
     prune: bool = True,
     incumbent: Sequence[int] = (),
     terminal: tuple[float, float, float] | None = None,
+    to_go: BaseToGo | None = None,
 ) -> tuple[list[int], float, bool, bool, int]:
-    """Depth-first branch and bound over walks from ``start_node`` (the kernel).
+    """Branch and bound over walks from ``start_node`` (the kernel).
 
     The error of a child whose samples all fall on one segment of the path is evaluated in
     closed form from the edge's sample moments (:class:`EdgeTables` ``mom``): for a straight
@@ -83,11 +152,29 @@ def branch_and_bound(
     costs a dozen multiplications instead of a loop over samples. Children that straddle a
     corner of the path, or that cross the horizon, take the per-sample loop.
 
-    Children are tried cheapest first by their cost plus a look-ahead that is used for
-    ordering only (it is not a bound): the deviation at the child's end held for the rest of
-    the horizon, plus the error a heading off the path by φ would build at the edge's speed v,
-    ``∫ (2 v sin(φ/2) τ)² dτ``. It finds a near-optimal walk early, so the bound cuts sooner
-    than with ordering by cost alone.
+    **Order.** Children are ranked by their cost plus a look-ahead (an estimate, not a
+    bound): the deviation at the child's end held for the rest of the horizon, plus the
+    error a heading off the path by φ would build at the edge's speed v,
+    ``∫ (2 v sin(φ/2) τ)² dτ``. The search first dives depth first, best child first (or
+    along ``incumbent``), which completes a walk within a few expansions and gives a bound;
+    from then on it is best first: the open walk with the best estimate, at any depth, is
+    expanded next. A budget that ends early has then spent its expansions where the
+    estimate says the optimum is, not only near the end of the first walk.
+
+    **Bounds.** A partial walk is cut when its cost plus a lower bound on what the rest of
+    the horizon must add reaches the best complete walk's cost. The bound is the sum of
+
+    - the path-independent edge costs still to pay (``to_go``, per node and time left: the
+      cheapest way to fill the horizon with ``base`` costs alone), and
+    - the *lag*: on a straight piece of path, the target is the point at the walk's own arc
+      length, so the component of the deviation along the path, ``(P′ − P(s)) · d``, can
+      only fall (each chord of the walk adds its length to s and at most that to the
+      projection). A walk that is ``b`` metres behind its target stays at least that far
+      from it, which costs at least ``b²`` per second of samples still to come
+      (the horizon left, less the longest sample spacing). It applies while the rest of
+      the walk cannot leave the current segment (always, on a steering ray).
+
+    Both are exact lower bounds, so with no budget the result is still the optimum.
 
     Parameters
     ----------
@@ -107,12 +194,14 @@ def branch_and_bound(
     clock : callable
         Returns seconds.
     prune : bool
-        False for the exhaustive baseline: no bound cuts and children in graph order.
+        False for the exhaustive baseline: no bound cuts, depth first in graph order.
     incumbent : sequence of int
         A walk from ``start_node`` to try first (e.g. what is left of the previous plan), so
         that its cost bounds the search from the start.
     terminal : (weight, cos h, sin h) or None
         A heading cost added to complete walks: ``weight · (1 − cos(end heading − h))``.
+    to_go : BaseToGo, optional
+        :func:`base_to_go` of ``base`` for at least this horizon; None: that bound is 0.
 
     Returns
     -------
@@ -127,32 +216,43 @@ def branch_and_bound(
     h_eps = horizon_s - 1e-9
     inf = math.inf
     n_inc = len(incumbent)
+    arc_speed = tab.arc_speed
+    # samples still to come after time t cover at least (horizon - t - max_dt) seconds
+    max_dt = tab.max_duration / len(arcs[0])
+    if to_go is not None:
+        tg, tg_stride, tg_inv_q = to_go.cost, to_go.stride, to_go.inv_step
+        tg_last = tg_stride - 1
+    else:
+        tg, tg_stride, tg_inv_q, tg_last = (0.0,), 0, 0.0, 0
+    push, pop = heapq.heappush, heapq.heappop
 
     best_cost = inf
     best_edges: list[int] = []
     # longest partial walk seen, returned if no walk reached the horizon in the budget
-    part_t, part_cost, part_edges = -1.0, inf, []
-    walk: list[int] = []
+    part_t, part_cost, part_link = -1.0, inf, None
     th = start[0]
     j0 = 0
     while s0 > seg_s[j0 + 1]:
         j0 += 1
-    # A stack entry is (cost, depth, edge, parent frame, on the incumbent); the frame of an
-    # expanded node is (node, cos, sin, x, z, arc length, path segment, time). A child's frame
-    # is made only when it is popped: many pushed children are cut first, once the bound has
-    # improved.
-    root = (int(start_node), math.cos(th), math.sin(th), start[1], start[2], s0, j0, 0.0)
-    stack: list[tuple[float, int, int, tuple[Any, ...], bool]] = [(0.0, 0, -1, root, n_inc > 0)]
+    # An open entry is (estimate, count, bound, cost, depth, edge, parent frame, on the
+    # incumbent); the frame of an expanded node is (node, cos, sin, x, z, arc length, path
+    # segment, time, walk), the walk a linked list (last edge, rest) back to the root. A
+    # child's frame is made only when it is popped: many pushed children are cut first, once
+    # the bound has improved. Entries sit on a stack during the first dive, then on a heap
+    # (ordered by estimate, then by the push count, so ties are resolved the same each run).
+    root = (int(start_node), math.cos(th), math.sin(th), start[1], start[2], s0, j0, 0.0, None)
+    open_: list[tuple[Any, ...]] = [(0.0, 0, 0.0, 0.0, 0, -1, root, n_inc > 0)]
+    count = 1
+    diving = True
     expanded = 0
     stopped = False
-    while stack:
-        cost0, depth, e_in, parent, on_inc = stack.pop()
-        if prune and cost0 >= best_cost:
+    while open_:
+        _, _, bound0, cost0, depth, e_in, parent, on_inc = open_.pop() if diving else pop(open_)
+        if prune and bound0 >= best_cost:
             continue  # the bound improved since this entry was pushed
         if depth:
-            del walk[depth - 1 :]
-            walk.append(e_in)
-            _, pc, ps, ptx, ptz, parc, pj, pt = parent
+            _, pc, ps, ptx, ptz, parc, pj, pt, plink = parent
+            link = (e_in, plink)
             kc, ks, kx, kz = steps[e_in]
             node = dst[e_in]
             c = pc * kc - ps * ks
@@ -165,9 +265,9 @@ def branch_and_bound(
                 j += 1
             t0 = pt + dur[e_in]
             if t0 > part_t or (t0 == part_t and cost0 < part_cost):
-                part_t, part_cost, part_edges = t0, cost0, walk.copy()
+                part_t, part_cost, part_link = t0, cost0, link
         else:
-            node, c, s, tx, tz, arc0, j, t0 = root
+            node, c, s, tx, tz, arc0, j, t0, link = root
         if expanded:
             if expanded >= max_expansions:
                 stopped = True
@@ -227,20 +327,42 @@ def branch_and_bound(
                     cost += terminal[0] * (1.0 - (ce * terminal[1] + se * terminal[2]))
                 if cost < best_cost:
                     best_cost = cost
-                    best_edges = [*walk, e]
+                    best_edges = _walk(link)
+                    best_edges.append(e)
                 continue
             if not prune:
-                kids.append((0.0, e, cost))
+                kids.append((0.0, e, cost, cost))
                 continue
-            if cost >= best_cost:
+            rest = horizon_s - t1
+            # the base costs still to pay (see the docstring)
+            k = int(rest * tg_inv_q - 1e-6)
+            bound = cost + tg[dst[e] * tg_stride + (k if k < tg_last else tg_last)]
+            if bound >= best_cost:
                 continue
-            # ordering look-ahead (see the docstring), in this node's frame
             lx, lz, al, kc, ks, v2 = ahead[e]
+            # deviation at the child's end, in this node's frame
             ex = lx + rx - al * ddx
             ez = lz + rz - al * ddz
-            rest = horizon_s - t1
+            behind = -(ex * ddx + ez * ddz)
+            if behind > 0.0 and rest > max_dt and arc0 + al + arc_speed * rest <= s_next:
+                bound += behind * behind * (rest - max_dt)  # the lag (see the docstring)
+                if bound >= best_cost:
+                    continue
+            # ordering look-ahead (see the docstring)
             off = unit * (1.0 - (ks * ddx + kc * ddz))
-            kids.append((cost + rest * (ex * ex + ez * ez + v2 * off * rest * rest), e, cost))
+            kids.append((cost + rest * (ex * ex + ez * ez + v2 * off * rest * rest), e, cost,
+                         bound))
+        d1 = depth + 1
+        frame = (node, c, s, tx, tz, arc0, j, t0, link)
+        if diving and best_edges and prune:
+            # a walk is complete: from now on, best first (what the dive left open too)
+            diving = False
+            heapq.heapify(open_)
+        if not diving:
+            for est, e, cost, bound in kids:
+                push(open_, (est, count, bound, cost, d1, e, frame, False))
+                count += 1
+            continue
         if prune:
             # best child on top of the stack: the first dive is the greedy walk, which gives
             # a bound early
@@ -255,12 +377,20 @@ def branch_and_bound(
                 if kid[1] == want:
                     kids.append(kids.pop(i))
                     break
-        d1 = depth + 1
-        frame = (node, c, s, tx, tz, arc0, j, t0)
-        for _, e, cost in kids:
-            stack.append((cost, d1, e, frame, e == want))
+        for est, e, cost, bound in kids:
+            open_.append((est, count, bound, cost, d1, e, frame, e == want))
+            count += 1
     if best_edges:
         return best_edges, best_cost, True, not stopped, expanded
+    part_edges = _walk(part_link)
     return part_edges, (part_cost if part_edges else 0.0), False, not stopped, expanded
 
 
+def _walk(link: tuple[int, Any] | None) -> list[int]:
+    """The edges of a linked walk ``(last edge, (previous edge, (…, None)))``, first first."""
+    out = []
+    while link is not None:
+        out.append(link[0])
+        link = link[1]
+    out.reverse()
+    return out

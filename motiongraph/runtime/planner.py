@@ -37,6 +37,7 @@ from motiongraph.runtime.astar import astar_iter
 from motiongraph.runtime.edgetables import edge_tables
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import TRACK_DT_S
+from motiongraph.runtime.reachbound import reach_bounds
 from motiongraph.runtime.search import gc_paused
 
 #: Heuristic weights ε of the anytime passes (see :func:`plan_to_target`): a first pass at
@@ -148,6 +149,18 @@ def plan_costs(graph: MotionGraph, weights: PlanWeights) -> tuple[list[float], l
     )
 
 
+def finish_lists(graph: MotionGraph, finish: Any) -> tuple:
+    """The kernel's ``finish`` argument (:func:`motiongraph.runtime.astar.astar_iter`) for
+    the routes ``finish`` (an :class:`motiongraph.runtime.idle.IdleRoutes`): plain lists,
+    made once per routes object and kept with the graph."""
+    # the cached value holds the routes object, so its id is not reused while the graph
+    # keeps the lists
+    _, lists = graph.derived(("finish_lists", id(finish)), lambda g: (finish, (
+        finish.cost_s.tolist(), finish.end[:, 1].tolist(), finish.end[:, 2].tolist(),
+        finish.time_s.tolist(), finish.track, TRACK_DT_S)))
+    return lists
+
+
 def drive(steps: Generator[None, None, Any]) -> Any:
     """Run a planning generator (:func:`motiongraph.runtime.astar.astar_iter`,
     :func:`plan_iter`) to its end and return its result."""
@@ -239,9 +252,13 @@ def plan_iter(
     Stop where the root arrives: play ``r.edges[:-1]`` in full, then the last edge up to
     ``(r.arrive_sample + 1) / S`` of its duration (samples are at 1/S … S/S of an edge).
     """
-    t_begin = clock()
     w = weights if weights is not None else PlanWeights()
+    # the graph's tables, built on first use, do not count against the budget
     tab = edge_tables(graph)
+    timed, fixed = plan_costs(graph, w)
+    reach = reach_bounds(graph)
+    fin = None if finish is None else finish_lists(graph, finish)
+    t_begin = clock()
     n_nodes = len(tab.ptr) - 1
     if not 0 <= int(start_node) < n_nodes:
         raise ValueError(f"start_node {start_node} out of range 0..{n_nodes - 1}")
@@ -259,11 +276,6 @@ def plan_iter(
     eps = [float(x) for x in heuristic_weights]
     if not eps or any(not (x >= 1.0 and math.isfinite(x)) for x in eps):
         raise ValueError(f"heuristic_weights must be finite and >= 1, got {heuristic_weights}")
-    timed, fixed = plan_costs(graph, w)
-    fin = None
-    if finish is not None:
-        fin = (finish.cost_s.tolist(), finish.end[:, 1].tolist(), finish.end[:, 2].tolist(),
-               finish.time_s.tolist(), finish.track, TRACK_DT_S)
     deadline = t_begin + budget_s
     start = (float(pose[0]), float(pose[1]), float(pose[2]))
     target = (float(goal[0]), float(goal[1]))
@@ -290,6 +302,7 @@ def plan_iter(
             int(max_expansions) - used,
             clock,
             fin,
+            reach,
         )
         used += n_exp
         if reached:

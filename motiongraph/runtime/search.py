@@ -44,7 +44,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from motiongraph.core import planar
-from motiongraph.runtime.branchbound import branch_and_bound, path_segments
+from motiongraph.runtime.branchbound import BaseToGo, base_to_go, branch_and_bound, path_segments
 from motiongraph.runtime.edgetables import edge_tables, segment_lengths
 from motiongraph.runtime.graph import MotionGraph
 
@@ -242,6 +242,22 @@ def edge_base_costs(graph: MotionGraph, weights: SearchWeights) -> list[float]:
     )
 
 
+def edge_base_to_go(graph: MotionGraph, weights: SearchWeights) -> BaseToGo:
+    """The per-node lower bound on the base costs still to pay over the horizon
+    (:func:`motiongraph.runtime.branchbound.base_to_go` of :func:`edge_base_costs`), kept
+    with the graph per weight values and horizon."""
+
+    def compute(g: MotionGraph) -> BaseToGo:
+        a = g.arrays
+        return base_to_go(np.asarray(edge_base_costs(g, weights)), a["edge_dst"],
+                          a["node_edge_ptr"], a["edge_duration"], weights.horizon_s)
+
+    return graph.derived(
+        ("search_base_to_go", weights.transition_weight, weights.label_cost, weights.horizon_s),
+        compute,
+    )
+
+
 def path_search(
     graph: MotionGraph,
     start_node: int,
@@ -290,16 +306,18 @@ def path_search(
     ValueError
         Bad node index or path.
     """
-    t_begin = clock()
     w = weights if weights is not None else SearchWeights()
+    # the graph's tables, built on first use, do not count against the budget
     tab = edge_tables(graph)
+    base = edge_base_costs(graph, w)
+    to_go = edge_base_to_go(graph, w) if prune else None
+    t_begin = clock()
     n_nodes = len(tab.ptr) - 1
     if not 0 <= int(start_node) < n_nodes:
         raise ValueError(f"start_node {start_node} out of range 0..{n_nodes - 1}")
     pose = np.asarray(start_pose, dtype=np.float64).reshape(-1)
     if pose.shape != (3,):
         raise ValueError(f"start_pose must be (heading, x, z), got shape {pose.shape}")
-    base = edge_base_costs(graph, w)
     segments = path_segments(path)
     budget = w.budget_s - (clock() - t_begin) - WRAP_UP_S
     terminal = None
@@ -320,6 +338,7 @@ def path_search(
             prune,
             [int(e) for e in incumbent],
             terminal,
+            to_go,
         )
     duration = math.fsum(tab.duration[e] for e in edges)
     return SearchResult(edges, cost, complete, optimal, expanded, clock() - t_begin, duration)
@@ -374,6 +393,7 @@ def steer_search(
     >>> w = SearchWeights(label_cost=steering_label_costs(graph.labels))  # doctest: +SKIP
     >>> r = steer_search(graph, node, pose, math.radians(90), w)  # doctest: +SKIP
     """
+    edge_tables(graph)  # built on first use, not counted against the budget
     t_begin = clock()
     w = weights if weights is not None else SearchWeights()
     ray = steer_ray(graph, start_pose, wanted_heading_rad, w.horizon_s)

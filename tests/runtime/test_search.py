@@ -11,10 +11,13 @@ import numpy as np
 import pytest
 
 from motiongraph.core import planar
+from motiongraph.runtime.branchbound import base_to_go
 from motiongraph.runtime.edgetables import edge_tables, top_speed
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.search import (
     SearchWeights,
+    edge_base_costs,
+    edge_base_to_go,
     label_costs,
     path_search,
     steer_ray,
@@ -360,3 +363,66 @@ def test_a_heading_weight_makes_steering_end_facing_the_wanted_way(default_graph
             total += abs(float(planar.wrap(pose[0] - math.radians(90))))
         errors.append(total)
     assert errors[1] < errors[0]
+
+
+# ----------------------------------------------------------------------------- bounds and order
+
+
+def _cheapest_base(arrays, base, node: int, more_than: float) -> float:
+    """Brute force: the least sum of ``base`` over walks from ``node`` lasting more than
+    ``more_than`` seconds (the toy edges all last DUR)."""
+    ptr, dst = arrays["node_edge_ptr"], arrays["edge_dst"]
+    best = math.inf
+    stack = [(node, 0.0, 0.0)]
+    while stack:
+        n, t, c = stack.pop()
+        for e in range(ptr[n], ptr[n + 1]):
+            t1, c1 = t + DUR, c + base[e]
+            if t1 > more_than + 1e-9:
+                best = min(best, c1)
+            else:
+                stack.append((int(dst[e]), t1, c1))
+    return best
+
+
+def test_base_costs_still_to_pay_are_the_brute_force_minimum():
+    graph = toy_graph()
+    w = exact(1.0, transition_weight=0.3, label_cost=(0.0, 0.5, 2.0))
+    base = edge_base_costs(graph, w)
+    to_go = edge_base_to_go(graph, w)
+    assert to_go.inv_step == pytest.approx(1.0 / DUR)
+    for node in range(graph.num_nodes):
+        for k in range(to_go.stride):
+            want = _cheapest_base(graph.arrays, base, node, k * DUR)
+            assert to_go.cost[node * to_go.stride + k] == pytest.approx(want, rel=1e-5)
+            assert to_go.cost[node * to_go.stride + k] <= want
+
+
+def test_base_to_go_rounds_edge_durations_up_to_steps_of_the_shortest():
+    # node 0: a 0.1 s loop costing 1 and a free 0.25 s edge to node 1, whose only exit is
+    # a 0.1 s loop costing 5. The 0.25 s edge counts as 3 steps of 0.1 s (rounded up).
+    base = np.array([1.0, 0.0, 5.0])
+    to_go = base_to_go(base, np.array([0, 1, 1]), np.array([0, 2, 3]),
+                       np.array([0.1, 0.25, 0.1]), 0.3)
+    table = np.asarray(to_go.cost).reshape(2, to_go.stride)
+    assert table[1] == pytest.approx([5.0, 10.0, 15.0, 20.0], rel=1e-5)
+    # up to 0.3 s left the free edge alone is enough; more than 0.3 s takes the loop
+    # once and then the free edge (0.35 s for 1), cheaper than the free edge and node 1's
+    # loop (5)
+    assert table[0] == pytest.approx([0.0, 0.0, 0.0, 1.0], rel=1e-5)
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 60.0, 135.0, -100.0, 180.0])
+def test_bounds_and_best_first_order_keep_the_exhaustive_optimum(default_graph, heading_deg):
+    """On the bundled graph, with the controller's label costs and from nodes of every
+    kind, the pruned search ends at the exhaustive search's cost: its lower bounds (the
+    base costs still to pay, the lag behind the target) never cut the optimum."""
+    graph = default_graph
+    w = exact(0.7, label_cost=steering_label_costs(graph.labels), transition_weight=0.1)
+    for node in range(0, graph.num_nodes, graph.num_nodes // 6):
+        pose = (0.4, 1.0, -2.0)
+        pruned = steer_search(graph, node, pose, math.radians(heading_deg), w)
+        full = steer_search(graph, node, pose, math.radians(heading_deg), w, prune=False)
+        assert pruned.optimal and full.optimal
+        assert pruned.cost == pytest.approx(full.cost, rel=1e-9, abs=1e-12)
+        assert pruned.expanded <= full.expanded
