@@ -212,13 +212,15 @@ def branch_and_bound(
     t_stop = t_begin + budget_s
     ptr, dst, dur, dts = tab.ptr, tab.dst, tab.duration, tab.dt
     sxs, szs, arcs, steps, moms, ahead = tab.sx, tab.sz, tab.arc, tab.step, tab.mom, tab.ahead
+    arc_end = tab.arc_end
     seg_s, seg_ox, seg_oz, seg_dx, seg_dz = path
     h_eps = horizon_s - 1e-9
     inf = math.inf
     n_inc = len(incumbent)
     arc_speed = tab.arc_speed
     # samples still to come after time t cover at least (horizon - t - max_dt) seconds
-    max_dt = tab.max_duration / len(arcs[0])
+    n_samp = len(arcs[0])
+    max_dt = tab.max_duration / n_samp
     if to_go is not None:
         tg, tg_stride, tg_inv_q = to_go.cost, to_go.stride, to_go.inv_step
         tg_last = tg_stride - 1
@@ -259,7 +261,7 @@ def branch_and_bound(
             s = ps * kc + pc * ks
             tx = pc * kx + ps * kz + ptx
             tz = pc * kz - ps * kx + ptz
-            arc0 = parc + arcs[e_in][-1]
+            arc0 = parc + arc_end[e_in]
             j = pj
             while arc0 > seg_s[j + 1]:
                 j += 1
@@ -294,17 +296,16 @@ def branch_and_bound(
             dt = dts[e]
             t1 = t0 + dur[e]
             done = t1 >= h_eps
-            ars = arcs[e]
-            if not done and arc0 + ars[-1] <= s_next:
+            if not done and arc0 + arc_end[e] <= s_next:
                 spp, saa, bx, bz, cx, cz, da = moms[e]
-                err = spp + unit * saa + len(ars) * rr + 2.0 * (
+                err = spp + unit * saa + n_samp * rr + 2.0 * (
                     rx * cx + rz * cz - ddx * bx - ddz * bz - rd * da
                 )
                 if err < 0.0:
                     err = 0.0  # rounding of an exact zero
             else:
-                xs, zs = sxs[e], szs[e]
-                m = len(xs)
+                xs, zs, ars = sxs[e], szs[e], arcs[e]
+                m = n_samp
                 if done:
                     # only samples at times <= horizon count
                     m = min(m, int((horizon_s - t0) / dt + 1e-9))

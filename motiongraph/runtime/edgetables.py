@@ -6,6 +6,12 @@ faster than indexing an array element-wise, and numpy calls on a node's three or
 children cost more than the arithmetic. :func:`edge_tables` builds the tables once per graph
 and keeps them with it (:meth:`motiongraph.runtime.graph.MotionGraph.derived`), as a
 controller searches ten times a second on the same graph.
+
+What every child of an expanded node reads (steps, moments, the look-ahead) is made up
+front. The sample tuples, which only the per-sample loops read (a child that crosses the
+horizon or a corner of the path, an A* arrival), are made from their numpy rows the first
+time an edge needs them (:class:`EdgeRows`): making 24 Python floats for each of the 90,000
+edges of a large graph up front took seconds.
 """
 
 from __future__ import annotations
@@ -15,6 +21,29 @@ from dataclasses import dataclass
 import numpy as np
 
 from motiongraph.runtime.graph import MotionGraph
+
+
+class EdgeRows(dict):  # type: ignore[type-arg]
+    """Row ``e`` of a 2-D array as a tuple of Python floats, made on first access and kept:
+    ``rows[e]`` reads like a list of tuples.
+
+    Parameters
+    ----------
+    values : (E, K) float ndarray
+    """
+
+    def __init__(self, values: np.ndarray) -> None:
+        super().__init__()
+        self.values = np.ascontiguousarray(values, dtype=np.float64)
+
+    def __missing__(self, e: int) -> tuple[float, ...]:
+        if not 0 <= e < len(self.values):
+            raise IndexError(f"edge {e} out of range 0..{len(self.values) - 1}")
+        row = self[e] = tuple(self.values[e].tolist())
+        return row
+
+    def __len__(self) -> int:
+        return len(self.values)
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,10 +57,12 @@ class EdgeTables:
     dst : list of int, length E
     duration, dt : list of float, length E
         Edge duration and sample spacing (duration / S), seconds.
-    sx, sz : list of tuple of float, length E, each of length S
+    sx, sz : EdgeRows, length E, each of length S
         Sample positions in the edge's start frame, metres.
-    arc : list of tuple of float, length E, each of length S
+    arc : EdgeRows, length E, each of length S
         Arc length of the sample polyline (from the edge's start) at each sample, metres.
+    arc_end : list of float, length E
+        The last of those: the edge's arc length, metres.
     step : list of tuple of float, length E, each (cos turn, sin turn, dx, dz)
         ``edge_delta`` with the turn as a unit complex number, so that composing needs no trig.
     turn : list of float, length E
@@ -58,9 +89,10 @@ class EdgeTables:
     dst: list[int]
     duration: list[float]
     dt: list[float]
-    sx: list[tuple[float, ...]]
-    sz: list[tuple[float, ...]]
-    arc: list[tuple[float, ...]]
+    sx: EdgeRows
+    sz: EdgeRows
+    arc: EdgeRows
+    arc_end: list[float]
     step: list[tuple[float, float, float, float]]
     turn: list[float]
     mom: list[tuple[float, ...]]
@@ -130,17 +162,18 @@ def _build_tables(graph: MotionGraph) -> EdgeTables:
         axis=1,
     )
     return EdgeTables(
-        ptr=[int(p) for p in a["node_edge_ptr"]],
-        dst=[int(d) for d in a["edge_dst"]],
+        ptr=np.asarray(a["node_edge_ptr"], dtype=np.int64).tolist(),
+        dst=np.asarray(a["edge_dst"], dtype=np.int64).tolist(),
         duration=duration.tolist(),
         dt=dt.tolist(),
-        sx=[tuple(r) for r in samples[:, :, 0].tolist()],
-        sz=[tuple(r) for r in samples[:, :, 1].tolist()],
-        arc=[tuple(r) for r in arc.tolist()],
-        step=[tuple(r) for r in step.tolist()],  # type: ignore[misc]
+        sx=EdgeRows(samples[:, :, 0]),
+        sz=EdgeRows(samples[:, :, 1]),
+        arc=EdgeRows(arc),
+        arc_end=arc[:, -1].tolist(),
+        step=list(map(tuple, step.tolist())),  # type: ignore[arg-type]
         turn=delta[:, 0].tolist(),
-        mom=[tuple(r) for r in mom.tolist()],
-        ahead=[tuple(r) for r in ahead.tolist()],
+        mom=list(map(tuple, mom.tolist())),
+        ahead=list(map(tuple, ahead.tolist())),
         reach=np.linalg.norm(samples, axis=2).max(axis=1).tolist(),
         arc_speed=float((arc[:, -1] / duration).max()),
         top_speed=_top_speed(seg, dt, delta, duration),
