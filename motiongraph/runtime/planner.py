@@ -37,6 +37,7 @@ from motiongraph.runtime.astar import astar_iter
 from motiongraph.runtime.edgetables import edge_tables
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import TRACK_DT_S
+from motiongraph.runtime.macroedges import MacroTables, macro_tables
 from motiongraph.runtime.reachbound import reach_bounds
 from motiongraph.runtime.search import gc_paused
 
@@ -44,8 +45,12 @@ from motiongraph.runtime.search import gc_paused
 #: ε = 3 finds a plan quickly, and the last, plain A* (ε = 1), proves it optimal.
 HEURISTIC_WEIGHTS = (3.0, 2.0, 1.5, 1.0)
 #: Turning term of the inflated passes, seconds per radian of bearing (see
-#: :func:`motiongraph.runtime.astar.astar_iter`).
-TURN_S_PER_RAD = 1.0
+#: :func:`motiongraph.runtime.astar.astar_iter`). Far more than the time a turn takes (about
+#: 1 s a radian at a walk): a pass that must first turn then turns before it fans out.
+#: Measured by ``benchmarks/bench_search.py`` on the bundled and the nine-subject graphs:
+#: at 1 s/rad a target behind needed up to 9,000 expansions of the first pass, at 4 s/rad
+#: 2,400 (see the module docstring of :mod:`motiongraph.runtime.macroedges` for the rest).
+TURN_S_PER_RAD = 4.0
 
 
 @dataclass(frozen=True)
@@ -149,6 +154,39 @@ def plan_costs(graph: MotionGraph, weights: PlanWeights) -> tuple[list[float], l
     )
 
 
+def macro_plan_costs(graph: MotionGraph, weights: PlanWeights) -> tuple[list[float], list[float]]:
+    """:func:`plan_costs` summed over each macro edge's members
+    (:mod:`motiongraph.runtime.macroedges`), kept with the graph per weights."""
+
+    def compute(g: MotionGraph) -> tuple[list[float], list[float]]:
+        macros = macro_tables(g, edge_tables(g).top_speed)
+        timed, fixed = plan_costs(g, weights)
+        return macros.member_sum(np.asarray(timed)), macros.member_sum(np.asarray(fixed))
+
+    return graph.derived(
+        ("macro_plan_costs", weights.transition_weight, weights.label_cost), compute
+    )
+
+
+def _from_macros(macros: MacroTables, walk: list[int], k: int, t_arr: float, cost: float,
+                 tab: Any, timed: Sequence[float], fixed: Sequence[float], reached: bool
+                 ) -> tuple[list[int], int, float, float]:
+    """A macro pass's (edges, arrive_sample, arrive_time_s, cost) in the graph's edges. An
+    arrival at a sample of the last macro edge ends on that member, and its time and cost
+    are those of the member's sample (the kernel spread the macro's cost evenly)."""
+    if not (reached and k >= 0 and walk):
+        return macros.expand(walk), k, t_arr, cost
+    edges = macros.expand(walk[:-1])
+    j, k = divmod(k, macros.samples_per_edge)
+    edges += macros.members[walk[-1]][: j + 1]
+    n = macros.samples_per_edge
+    last = edges[-1]
+    t_arr = math.fsum(tab.duration[e] for e in edges[:-1]) + tab.duration[last] * (k + 1) / n
+    cost = (math.fsum(timed[e] + fixed[e] for e in edges[:-1]) + fixed[last]
+            + timed[last] * (k + 1) / n)
+    return edges, k, t_arr, cost
+
+
 def finish_lists(graph: MotionGraph, finish: Any) -> tuple:
     """The kernel's ``finish`` argument (:func:`motiongraph.runtime.astar.astar_iter`) for
     the routes ``finish`` (an :class:`motiongraph.runtime.idle.IdleRoutes`): plain lists,
@@ -194,6 +232,7 @@ def plan_iter(
     heuristic_weights: Sequence[float] = HEURISTIC_WEIGHTS,
     turn_s_per_rad: float = TURN_S_PER_RAD,
     finish: Any = None,
+    macro_first: bool = True,
 ) -> Generator[None, None, PlanResult]:
     """The cheapest walk from ``start_node`` that brings the root within ``radius`` of a target,
     as a generator that yields every :data:`motiongraph.runtime.astar.YIELD_EVERY` expansions
@@ -237,6 +276,12 @@ def plan_iter(
         loop (:func:`motiongraph.runtime.idle.idle_routes`), and the goal is that this route *ends*
         within the radius. ``edges`` then include the route, ``arrive_time_s`` is the time
         until the root is first within the radius, and ``arrive_sample`` is -1.
+    macro_first : bool
+        With more than one pass, run the first on macro edges
+        (:mod:`motiongraph.runtime.macroedges`: choices at most every
+        :data:`~motiongraph.runtime.macroedges.MIN_DECISION_S` along a clip), which finds a
+        first plan in several times fewer expansions on graphs with dense transitions; the
+        later passes search the full graph for cheaper plans.
 
     Returns
     -------
@@ -258,6 +303,9 @@ def plan_iter(
     timed, fixed = plan_costs(graph, w)
     reach = reach_bounds(graph)
     fin = None if finish is None else finish_lists(graph, finish)
+    if macro_first:
+        macros = macro_tables(graph, tab.top_speed)
+        timed_m, fixed_m = macro_plan_costs(graph, w)
     t_begin = clock()
     n_nodes = len(tab.ptr) - 1
     if not 0 <= int(start_node) < n_nodes:
@@ -285,10 +333,11 @@ def plan_iter(
     optimal = False
     for i, e_w in enumerate(eps):
         bound = best[4] if best is not None else math.inf
+        coarse = macro_first and i == 0 and len(eps) > 1
         edges, reached, dist, n_exp, k, t_arr, cost, finished = yield from astar_iter(
-            tab,
-            timed,
-            fixed,
+            macros if coarse else tab,
+            timed_m if coarse else timed,
+            fixed_m if coarse else fixed,
             int(start_node),
             start,
             target,
@@ -305,6 +354,9 @@ def plan_iter(
             reach,
         )
         used += n_exp
+        if coarse:
+            edges, k, t_arr, cost = _from_macros(macros, edges, k, t_arr, cost, tab, timed,
+                                                 fixed, reached)
         if reached:
             best = (edges, dist, k, t_arr, cost)
         elif best is None and (nearest is None or dist < nearest[1]):

@@ -196,9 +196,6 @@ class _CountingClock:
         return self.t
 
 
-@pytest.mark.xfail(strict=True, reason="known regression on the default character: the "
-                   "click's plan is finished unbudgeted when the edge playing ends first "
-                   "(its edges are shorter: nodes at label changes), 92 ms against 45")
 def test_refinements_run_a_slice_a_tick_and_the_click_still_ends_standing(default_graph):
     params = ControllerParams(max_expansions=400, plan_budget_s=0.045, plan_slice_s=0.008,
                               refine_budget_s=0.02)
