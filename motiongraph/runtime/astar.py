@@ -121,7 +121,7 @@ def astar_iter(
         to the target.
     """
     t_begin = clock()
-    ptr, dst, dur, sxs, szs = tab.ptr, tab.dst, tab.duration, tab.sx, tab.sz
+    ptr, dst, dur, samp = tab.ptr, tab.dst, tab.duration, tab.samp
     steps, turns, reach = tab.step, tab.turn, tab.reach
     gx, gz = float(target[0]), float(target[1])
     r2 = radius * radius
@@ -225,7 +225,8 @@ def astar_iter(
             g1 = g + timed[e] + fixed[e]
             if finish is None and d <= radius + reach[e]:
                 # the edge may pass within the radius: find the first sample that does
-                xs, zs = sxs[e], szs[e]
+                row = samp[e]
+                xs, zs = row[0], row[1]
                 n = len(xs)
                 for k in range(n):
                     px, pz = xs[k], zs[k]
@@ -324,10 +325,10 @@ def astar_iter(
     if goal >= 0:
         e, k = r_edge[goal], arrivals[goal]
         c, s = cos(r_th[goal]), sin(r_th[goal])
-        px, pz = sxs[e][k], szs[e][k]
+        px, pz = samp[e][0][k], samp[e][1][k]
         dist = hypot(c * px + s * pz + r_x[goal] - gx, c * pz - s * px + r_z[goal] - gz)
         edges = walk_to(goal)
-        t_arr = math.fsum(dur[i] for i in edges[:-1]) + dur[e] * (k + 1) / len(sxs[e])
+        t_arr = math.fsum(dur[i] for i in edges[:-1]) + dur[e] * (k + 1) / len(samp[e][0])
         return edges, True, dist, expanded, k, t_arr, r_g[goal], True
     edges = walk_to(near_rec)
     t_end = math.fsum(dur[i] for i in edges)

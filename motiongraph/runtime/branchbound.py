@@ -211,7 +211,7 @@ def branch_and_bound(
     t_begin = clock()
     t_stop = t_begin + budget_s
     ptr, dst, dur, dts = tab.ptr, tab.dst, tab.duration, tab.dt
-    sxs, szs, arcs, steps, moms, ahead = tab.sx, tab.sz, tab.arc, tab.step, tab.mom, tab.ahead
+    samp, steps, moms, ahead = tab.samp, tab.step, tab.mom, tab.ahead
     arc_end = tab.arc_end
     seg_s, seg_ox, seg_oz, seg_dx, seg_dz = path
     h_eps = horizon_s - 1e-9
@@ -219,7 +219,7 @@ def branch_and_bound(
     n_inc = len(incumbent)
     arc_speed = tab.arc_speed
     # samples still to come after time t cover at least (horizon - t - max_dt) seconds
-    n_samp = len(arcs[0])
+    n_samp = len(samp[0][0])
     max_dt = tab.max_duration / n_samp
     if to_go is not None:
         tg, tg_stride, tg_inv_q = to_go.cost, to_go.stride, to_go.inv_step
@@ -304,7 +304,7 @@ def branch_and_bound(
                 if err < 0.0:
                     err = 0.0  # rounding of an exact zero
             else:
-                xs, zs, ars = sxs[e], szs[e], arcs[e]
+                xs, zs, ars = samp[e]
                 m = n_samp
                 if done:
                     # only samples at times <= horizon count

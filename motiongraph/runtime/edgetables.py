@@ -24,22 +24,22 @@ from motiongraph.runtime.graph import MotionGraph
 
 
 class EdgeRows(dict):  # type: ignore[type-arg]
-    """Row ``e`` of a 2-D array as a tuple of Python floats, made on first access and kept:
-    ``rows[e]`` reads like a list of tuples.
+    """Row ``e`` of some (E, K) arrays as a tuple of tuples of Python floats (one per array),
+    made on first access and kept: ``rows[e]`` reads like a list.
 
     Parameters
     ----------
-    values : (E, K) float ndarray
+    *values : (E, K) float ndarrays
     """
 
-    def __init__(self, values: np.ndarray) -> None:
+    def __init__(self, *values: np.ndarray) -> None:
         super().__init__()
-        self.values = np.ascontiguousarray(values, dtype=np.float64)
+        self.values = np.ascontiguousarray(np.stack(values, axis=1), dtype=np.float64)
 
-    def __missing__(self, e: int) -> tuple[float, ...]:
+    def __missing__(self, e: int) -> tuple[tuple[float, ...], ...]:
         if not 0 <= e < len(self.values):
             raise IndexError(f"edge {e} out of range 0..{len(self.values) - 1}")
-        row = self[e] = tuple(self.values[e].tolist())
+        row = self[e] = tuple(map(tuple, self.values[e].tolist()))
         return row
 
     def __len__(self) -> int:
@@ -57,10 +57,9 @@ class EdgeTables:
     dst : list of int, length E
     duration, dt : list of float, length E
         Edge duration and sample spacing (duration / S), seconds.
-    sx, sz : EdgeRows, length E, each of length S
-        Sample positions in the edge's start frame, metres.
-    arc : EdgeRows, length E, each of length S
-        Arc length of the sample polyline (from the edge's start) at each sample, metres.
+    samp : EdgeRows, length E, each (xs, zs, arcs), tuples of length S
+        Sample positions (x, z) in the edge's start frame, and the arc length of the sample
+        polyline (from the edge's start) at each sample, metres.
     arc_end : list of float, length E
         The last of those: the edge's arc length, metres.
     step : list of tuple of float, length E, each (cos turn, sin turn, dx, dz)
@@ -89,9 +88,7 @@ class EdgeTables:
     dst: list[int]
     duration: list[float]
     dt: list[float]
-    sx: EdgeRows
-    sz: EdgeRows
-    arc: EdgeRows
+    samp: EdgeRows
     arc_end: list[float]
     step: list[tuple[float, float, float, float]]
     turn: list[float]
@@ -166,9 +163,7 @@ def _build_tables(graph: MotionGraph) -> EdgeTables:
         dst=np.asarray(a["edge_dst"], dtype=np.int64).tolist(),
         duration=duration.tolist(),
         dt=dt.tolist(),
-        sx=EdgeRows(samples[:, :, 0]),
-        sz=EdgeRows(samples[:, :, 1]),
-        arc=EdgeRows(arc),
+        samp=EdgeRows(samples[:, :, 0], samples[:, :, 1], arc),
         arc_end=arc[:, -1].tolist(),
         step=list(map(tuple, step.tolist())),  # type: ignore[arg-type]
         turn=delta[:, 0].tolist(),

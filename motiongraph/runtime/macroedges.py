@@ -53,26 +53,15 @@ class MacroSamples(dict):  # type: ignore[type-arg]
         self.poses = poses
         self.samples = samples
 
+    def __len__(self) -> int:
+        return len(self.members)
+
     def __missing__(self, m: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
         edges = self.members[m]
         pts = planar.apply_xz(self.poses[m, : len(edges), None, :], self.samples[list(edges)])
         flat = pts.reshape(-1, 2)
         out = self[m] = (tuple(flat[:, 0].tolist()), tuple(flat[:, 1].tolist()))
         return out
-
-
-class _Axis:
-    """One coordinate of :class:`MacroSamples`, indexed like a list of tuples."""
-
-    def __init__(self, rows: MacroSamples, axis: int) -> None:
-        self.rows = rows
-        self.axis = axis
-
-    def __getitem__(self, m: int) -> tuple[float, ...]:
-        return self.rows[m][self.axis]
-
-    def __len__(self) -> int:
-        return len(self.rows.members)
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,7 +76,7 @@ class MacroTables:
         Node where each macro edge ends.
     duration : list of float, length E
         Seconds.
-    sx, sz : sequences of tuple of float, length E
+    samp : MacroSamples, length E, each (xs, zs)
         Root samples of the members, in the macro's start frame, metres (made on first use).
     step : list of tuple of float, length E, each (cos turn, sin turn, dx, dz)
     turn : list of float, length E
@@ -105,8 +94,7 @@ class MacroTables:
     ptr: list[int]
     dst: list[int]
     duration: list[float]
-    sx: _Axis
-    sz: _Axis
+    samp: MacroSamples
     step: list[tuple[float, float, float, float]]
     turn: list[float]
     reach: list[float]
@@ -189,8 +177,7 @@ def _build(graph: MotionGraph, top_speed: float) -> MacroTables:
         ptr=np.asarray(a["node_edge_ptr"], dtype=np.int64).tolist(),
         dst=end.tolist(),
         duration=total.tolist(),
-        sx=_Axis(rows, 0),
-        sz=_Axis(rows, 1),
+        samp=rows,
         step=list(map(tuple, step.tolist())),  # type: ignore[arg-type]
         turn=turn.tolist(),
         reach=reach.tolist(),

@@ -55,8 +55,9 @@ def test_macro_geometry_is_that_of_its_members_played_in_turn(default_graph, mac
             pts.append(planar.apply_xz(pose, a["edge_samples"][e]))
             pose = planar.compose(pose, a["edge_delta"][e])
         pts = np.concatenate(pts)
-        assert np.array(macros.sx[m]) == pytest.approx(pts[:, 0], abs=1e-9)
-        assert np.array(macros.sz[m]) == pytest.approx(pts[:, 1], abs=1e-9)
+        xs, zs = macros.samp[m]
+        assert np.array(xs) == pytest.approx(pts[:, 0], abs=1e-9)
+        assert np.array(zs) == pytest.approx(pts[:, 1], abs=1e-9)
         c, s, dx, dz = macros.step[m]
         assert math.atan2(s, c) == pytest.approx(float(pose[0]), abs=1e-9)
         assert (dx, dz) == pytest.approx((pose[1], pose[2]), abs=1e-9)
