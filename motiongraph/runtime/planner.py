@@ -199,6 +199,18 @@ def finish_lists(graph: MotionGraph, finish: Any) -> tuple:
     return lists
 
 
+def prepare(graph: MotionGraph, weights: PlanWeights | None = None) -> None:
+    """Build the tables the planner derives from a graph (edge tables, speed tiers, macro
+    edges, per-weight costs) now rather than on the first plan: a few seconds on a graph of
+    90,000 edges, which a controller would otherwise spend inside the tick of its first
+    click."""
+    w = weights if weights is not None else PlanWeights()
+    edge_tables(graph)
+    reach_bounds(graph)
+    plan_costs(graph, w)
+    macro_plan_costs(graph, w)
+
+
 def drive(steps: Generator[None, None, Any]) -> Any:
     """Run a planning generator (:func:`motiongraph.runtime.astar.astar_iter`,
     :func:`plan_iter`) to its end and return its result."""

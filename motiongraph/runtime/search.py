@@ -258,6 +258,17 @@ def edge_base_to_go(graph: MotionGraph, weights: SearchWeights) -> BaseToGo:
     )
 
 
+def prepare(graph: MotionGraph, weights: SearchWeights | None = None) -> None:
+    """Build the tables a search with ``weights`` derives from a graph (edge tables, base
+    costs and the base costs still to pay) now rather than on the first search: about a
+    second on a graph of 90,000 edges, which a controller would otherwise spend inside its
+    first steering tick."""
+    w = weights if weights is not None else SearchWeights()
+    edge_tables(graph)
+    edge_base_costs(graph, w)
+    edge_base_to_go(graph, w)
+
+
 def path_search(
     graph: MotionGraph,
     start_node: int,

@@ -210,3 +210,22 @@ def test_bad_input_is_rejected():
         plan_to_target(graph, 0, (0.0, 0.0, 0.0), (1.0, 1.0), heuristic_weights=(0.5,))
     with pytest.raises(ValueError, match="label_cost"):
         PlanWeights(label_cost=(-1.0,))
+
+
+def test_prepare_builds_the_tables_a_plan_reads():
+    from motiongraph.runtime.planner import prepare
+
+    graph = toy_graph()
+    w = PlanWeights(label_cost=(0.0, 1.0, 1.0))
+    prepare(graph, w)
+
+    def not_again(g):
+        raise AssertionError("built again")
+
+    for key in ("edge_tables", "reach_bounds", "macro_tables",
+                ("plan_costs", w.transition_weight, w.label_cost),
+                ("macro_plan_costs", w.transition_weight, w.label_cost)):
+        graph.derived(key, not_again)
+    result = plan_to_target(graph, 0, (0.0, 0.0, 0.0), (0.0, 2.0), weights=w,
+                            budget_s=math.inf, max_expansions=5000)
+    assert result.reached

@@ -25,6 +25,9 @@ from motiongraph.runtime.search import (
     steering_label_costs,
     walk_cost,
 )
+from motiongraph.runtime.search import (
+    prepare as search_prepare,
+)
 from tests.runtime.toygraph import toy_motion_graph
 
 # ----------------------------------------------------------------------------- toy graph
@@ -426,3 +429,18 @@ def test_bounds_and_best_first_order_keep_the_exhaustive_optimum(default_graph, 
         assert pruned.optimal and full.optimal
         assert pruned.cost == pytest.approx(full.cost, rel=1e-9, abs=1e-12)
         assert pruned.expanded <= full.expanded
+
+
+def test_prepare_builds_the_tables_a_search_reads():
+    graph = toy_graph()
+    w = exact(1.0, label_cost=(0.0, 1.0, 1.0))
+    search_prepare(graph, w)
+
+    def not_again(g: MotionGraph) -> None:
+        raise AssertionError("built again")
+
+    key = ("search_base_to_go", w.transition_weight, w.label_cost, w.horizon_s)
+    table = graph.derived(key, not_again)
+    assert graph.derived("edge_tables", not_again) is edge_tables(graph)
+    steer_search(graph, 0, (0.0, 0.0, 0.0), 0.5, w)
+    assert edge_base_to_go(graph, w) is table
