@@ -283,8 +283,12 @@ def test_transition_playback_is_source_then_edge_poses_then_aligned_destination(
     pos = forward_kinematics(skeleton=sk, root_positions=play.root, rotations=play.rotations)[0]
     last_blend = np.flatnonzero(blend)[-1]
     assert play.phase[last_blend + 1] == 1
-    assert np.abs(pos[last_blend + 1] - pos[last_blend]).max() < 0.1
-    assert np.abs(pos[nb] - pos[nb - 1]).max() < 0.1
+    # no pop: entering and leaving the blend moves no joint more than the source clip's
+    # own frames do just before it (10 cm a frame at a walk, 13 cm at a run), plus 2 cm
+    step = np.abs(np.diff(pos, axis=0)).max(axis=(1, 2))
+    own = step[max(nb - 6, 0) : nb - 1].max()
+    assert step[nb - 1] <= own + 0.02
+    assert step[last_blend] <= max(own, step[last_blend + 1 :].max()) + 0.02
 
 
 def test_the_viewer_plays_a_transition_with_its_blend_and_shows_its_cost(default_graph):
