@@ -413,10 +413,16 @@ def _tile_minima(
     prev_c, next_c, edge_c = ctx.col_info
     _edge_minima(m3, rmin[:, 1:-1], rmin[:, :-2], rmin[:, 2:], prev_c, next_c, edge_c, axis=1)
     np.subtract(centre, m3, out=m3)
-    keep = m3 <= _twice_delta(dt, ctx, r0, r1, rmin[:, :nc])
+    # fl(c − m) ≤ (c − m)(1 + u): a float excess above 2·δ·(1 + 1e-3) proves the real one.
+    # The tile's largest δ first, in one pass; then each remaining cell's own δ (one
+    # window with a large extent would otherwise widen the margin of every cell).
+    keep = m3 <= _round_up(dt, 2.0 * ctx.delta_max * (1.0 + 1e-3))
     keep &= cand
-    r, c = np.divmod(np.flatnonzero(keep), nc)
-    r += r0
+    idx = np.flatnonzero(keep)
+    r, c = np.divmod(idx, nc)
+    delta = ctx.kappa * (ctx.h3_rows[r0 + r] + ctx.h3_cols[c]) + ctx.tau
+    own = m3.reshape(-1)[idx] <= 2.0 * delta * (1.0 + 1e-3)
+    r, c = r[own] + r0, c[own]
     ok = _certified_test(eflat, width, r, c, ctx)
     return r[ok], c[ok]
 
@@ -453,31 +459,6 @@ def _drop_lower_triangle(cand: np.ndarray, a0: int, b0: int) -> None:
     n_rows, n_cols = cand.shape
     for i in range(max(0, b0 - a0), n_rows):
         cand[i, : min(a0 + i - b0 + 1, n_cols)] = False
-
-
-def _twice_delta(
-    dt: type, ctx: _TileContext, r0: int, r1: int, out: np.ndarray
-) -> np.ndarray:
-    """``2·δ`` of each cell of rows ``r0 … r1 − 1``, a little rounded up, in the tile dtype.
-
-    ``δ = κ·(h3_r + h3_c) + τ`` bounds the error of a cell and of its 8 neighbours. A float
-    excess ``fl(c − m)`` above this proves a real one above ``2·δ``: the factor
-    ``1 + 2e-3`` covers the rounding of ``c − m`` (``fl(c − m) ≤ (c − m)(1 + u)``) and of
-    the float sum of the row and column parts. Per cell rather than the tile's largest
-    ``δ``: one window with a large extent would otherwise widen the margin of every cell.
-    """
-    scale = 2.0 * (1.0 + 2e-3)
-    rows = _round_up_array(dt, scale * (ctx.kappa * ctx.h3_rows[r0:r1] + ctx.tau))
-    cols = _round_up_array(dt, scale * ctx.kappa * ctx.h3_cols)
-    return np.add(rows[:, None], cols[None, :], out=out)
-
-
-def _round_up_array(dt: type, values: np.ndarray) -> np.ndarray:
-    """Each value rounded up to type ``dt`` (the smallest ``dt`` value ≥ it)."""
-    v = values.astype(dt)
-    low = v.astype(np.float64) < values
-    v[low] = np.nextafter(v[low], dt(np.inf))
-    return v
 
 
 def _round_up(dt: type, value: float) -> np.floating:
