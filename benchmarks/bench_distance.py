@@ -386,12 +386,17 @@ def load_scan(path: Path) -> RealScan:
 def child_scan(path: Path) -> int:
     """The scan of --compare, in the library of BENCH_DISTANCE_SRC: one JSON line."""
     scan = load_scan(path)
-    t0 = time.perf_counter()
-    rec = find_local_minima(scan.features, scan.threshold, scan.band)
-    seconds = time.perf_counter() - t0
-    print(json.dumps({"seconds": seconds, "minima": int(rec.size),
+    seconds, cpu, rec = timed_scan(scan)
+    print(json.dumps({"seconds": seconds, "cpu": cpu, "minima": int(rec.size),
                       "digest": minima_digest(rec)}))
     return 0
+
+
+def timed_scan(scan: RealScan) -> tuple[float, float, np.ndarray]:
+    """Wall and CPU seconds of one scan, and its minima."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    rec = find_local_minima(scan.features, scan.threshold, scan.band)
+    return time.perf_counter() - t0, time.process_time() - c0, rec
 
 
 def gemm_only_seconds(f: WindowFeatures, tile: tuple[int, int] = (512, 4096)) -> tuple[
@@ -447,15 +452,15 @@ def real_main(args: argparse.Namespace) -> int:
         if args.compare is not None:
             save_scan(npz, scan)
         b_before = bound()
-        t_scan, rec = time_scan(f, repeat=1, threshold=scan.threshold, diag_band=scan.band)
-        rows.append(("this checkout", t_scan, rec.size, minima_digest(rec)))
+        t_scan, cpu, rec = timed_scan(scan)
+        rows.append(("this checkout", t_scan, cpu, rec.size, minima_digest(rec)))
         if args.compare is not None:
             env = dict(os.environ, BENCH_DISTANCE_SRC=str(args.compare.resolve()))
             out = subprocess.run([sys.executable, __file__, "--child-scan", str(npz)],
                                  env=env, capture_output=True, text=True, check=True)
             child = json.loads(out.stdout.strip().splitlines()[-1])
-            rows.append((f"--compare {args.compare}", child["seconds"], child["minima"],
-                         child["digest"]))
+            rows.append((f"--compare {args.compare}", child["seconds"], child["cpu"],
+                         child["minima"], child["digest"]))
         b_after = bound()
     b_mean = (b_before + b_after) / 2.0
     print(f"GEMM bound: {b_before / 1e6:.1f} M pairs/s before the scans, "
@@ -466,17 +471,18 @@ def real_main(args: argparse.Namespace) -> int:
         print(f"the scan's GEMMs alone: {t_gemm:.2f} s for {g_pairs / 1e6:.0f} M computed "
               f"pairs ({g_pairs / t_gemm / 1e6:.1f} M pairs/s); combine {t_comb:.2f} s")
     print(f"load average at end: {os.getloadavg()[0]:.2f}")
-    print("\n| library | N | pairs | scan s | M pairs/s | GEMM bound M pairs/s | scan/bound "
-          "| minima | digest |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---|")
-    for name, t, m, digest in rows:
+    print("\n| library | N | pairs | scan s | CPU s | M pairs/s | GEMM bound M pairs/s "
+          "| scan/bound | minima | digest |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+    for name, t, cpu, m, digest in rows:
         rate = pairs / t
-        print(f"| {name} | {n:,} | {pairs / 1e6:.0f} M | {t:.1f} | {rate / 1e6:.1f} "
-              f"| {b_mean / 1e6:.1f} | {rate / b_mean:.2f} | {m:,} | `{digest}` |")
+        print(f"| {name} | {n:,} | {pairs / 1e6:.0f} M | {t:.1f} | {cpu:.1f} "
+              f"| {rate / 1e6:.1f} | {b_mean / 1e6:.1f} | {rate / b_mean:.2f} | {m:,} "
+              f"| `{digest}` |")
     if len(rows) > 1:
-        same = rows[0][3] == rows[1][3]
-        print(f"\nidentical minima: {'yes' if same else 'NO'}; "
-              f"speed-up {rows[1][1] / rows[0][1]:.2f}x")
+        same = rows[0][4] == rows[1][4]
+        print(f"\nidentical minima: {'yes' if same else 'NO'}; speed-up "
+              f"{rows[1][1] / rows[0][1]:.2f}x wall, {rows[1][2] / rows[0][2]:.2f}x CPU")
     print(f"\nPairs/s count all N² ordered pairs (the scan computes one triangle and "
           f"mirrors it); the bound is the float32 GEMM rate of 2048³ / {flops_per_pair} "
           "flops per pair, the mean of the two measurements.")
