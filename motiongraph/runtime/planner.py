@@ -44,6 +44,9 @@ from motiongraph.runtime.search import gc_paused
 #: Heuristic weights ε of the anytime passes (see :func:`plan_to_target`): a first pass at
 #: ε = 3 finds a plan quickly, and the last, plain A* (ε = 1), proves it optimal.
 HEURISTIC_WEIGHTS = (3.0, 2.0, 1.5, 1.0)
+#: Seconds a plan keeps back from its budget for the work after its last pass (freeing its
+#: records, the result): without it the calls ended about 0.4 ms past a 50 ms budget.
+WRAP_UP_S = 1e-3
 #: Turning term of the inflated passes, seconds per radian of bearing (see
 #: :func:`motiongraph.runtime.astar.astar_iter`). Far more than the time a turn takes (about
 #: 1 s a radian at a walk): a pass that must first turn then turns before it fans out.
@@ -269,7 +272,8 @@ def plan_iter(
         Goal radius, metres.
     weights : PlanWeights, optional
     budget_s : float
-        Wall-clock budget of the call, seconds.
+        Wall-clock budget of the call, seconds (:data:`WRAP_UP_S` of it is kept back for
+        the work after the last pass; tables built on first use do not count).
     max_expansions : int
         Cap on expanded states over all passes (deterministic alternative to the budget).
     cell : float
@@ -336,7 +340,7 @@ def plan_iter(
     eps = [float(x) for x in heuristic_weights]
     if not eps or any(not (x >= 1.0 and math.isfinite(x)) for x in eps):
         raise ValueError(f"heuristic_weights must be finite and >= 1, got {heuristic_weights}")
-    deadline = t_begin + budget_s
+    deadline = t_begin + budget_s - WRAP_UP_S
     start = (float(pose[0]), float(pose[1]), float(pose[2]))
     target = (float(goal[0]), float(goal[1]))
     best = None  # (edges, dist, k, t_arr, cost) of the cheapest arrival
