@@ -1,9 +1,11 @@
 """The branch-and-bound kernel of the steering search, over plain per-edge tables.
 
-:func:`branch_and_bound` searches depth first for the walk whose root path best follows a
-wanted floor path (see :mod:`motiongraph.runtime.search` for the cost and its units);
-:func:`path_segments` turns the wanted path into the arc-length segments it reads. Both work
-on plain Python sequences (:class:`motiongraph.runtime.edgetables.EdgeTables`), not arrays.
+:func:`branch_and_bound` searches (a first dive depth first, then best first) for the walk
+whose root path best follows a wanted floor path (see :mod:`motiongraph.runtime.search` for
+the cost and its units); :func:`base_to_go` makes its table of the path-independent costs
+still to pay; :func:`path_segments` turns the wanted path into the arc-length segments it
+reads. The kernel works on plain Python sequences
+(:class:`motiongraph.runtime.edgetables.EdgeTables`), not arrays.
 """
 
 from __future__ import annotations

@@ -1,10 +1,12 @@
 """Click-to-go: the anytime A* plan from a node to a floor target.
 
 The cost of a walk is its time plus a weighted transition cost plus label costs, and the
-heuristic is the straight-line distance left (less the goal radius) over the graph's top speed
-(:func:`motiongraph.runtime.edgetables.top_speed`), which never overestimates: a sample t
-seconds after a state is at most ``top_speed · t`` from it, and every cost term is at least
-the time taken.
+heuristic is the least time in which a walk from the state's node can cover the straight-line
+distance left (less the goal radius), by the node's speed tiers
+(:mod:`motiongraph.runtime.reachbound`: how soon faster edges can be reached from it). It
+never overestimates: a sample t seconds after a state is no farther from it than those
+speeds allow, and every cost term is at least the time taken. It is never weaker than the
+distance over the graph's top speed, and from a standing or crouching node far stronger.
 The goal test is on edge *samples*, so the walk may end mid-edge: the result says at which
 sample (and time) the root comes within the radius, and the caller stops there.
 
@@ -12,11 +14,12 @@ Two states in the same grid cell with the same heading bin at the same node are 
 one (closed set on the quantised state), which is what keeps the search small; the plan is
 therefore optimal only up to that quantisation (cell 0.25 m, 16 bins by default).
 
-Plain A* with this heuristic expands many states: the heuristic assumes the graph's top speed
-in a straight line while most plans walk slower and must first turn. So
-:func:`plan_to_target` is anytime: a first weighted pass (f = g + 3 h plus a turning term)
-finds a plan quickly, then passes with ε = 2, 1.5 and 1 look for cheaper plans, pruned by the
-best cost so far, until the budget ends. Only a finished ε = 1 pass proves the plan optimal.
+Plain A* with this heuristic still expands many states: it ignores that a plan must first
+turn. So :func:`plan_to_target` is anytime: a first weighted pass (f = g + 3 h plus a turning
+term) on macro edges (:mod:`motiongraph.runtime.macroedges`: choices at most every 0.3 s
+along a clip) finds a plan quickly, then passes with ε = 2, 1.5 and 1 on the full graph look
+for cheaper plans, pruned by the best cost so far, until the budget ends. Only a finished
+ε = 1 pass proves the plan optimal.
 
 The kernel (:func:`motiongraph.runtime.astar.astar_iter`) runs on the plain per-edge tables of
 :func:`motiongraph.runtime.edgetables.edge_tables`; :func:`plan_iter` and
@@ -52,7 +55,7 @@ WRAP_UP_S = 1e-3
 #: 1 s a radian at a walk): a pass that must first turn then turns before it fans out.
 #: Measured by ``benchmarks/bench_search.py`` on the bundled and the nine-subject graphs:
 #: at 1 s/rad a target behind needed up to 9,000 expansions of the first pass, at 4 s/rad
-#: 2,400 (see the module docstring of :mod:`motiongraph.runtime.macroedges` for the rest).
+#: 2,400.
 TURN_S_PER_RAD = 4.0
 
 

@@ -27,8 +27,10 @@ transition that gains nothing is not.
 
 Layout: :func:`motiongraph.runtime.edgetables.edge_tables` turns the baked arrays into
 per-edge Python tuples once per graph; :func:`motiongraph.runtime.branchbound.branch_and_bound`
-is the kernel over those plain sequences; this module holds the weights, the per-edge costs
-that do not depend on the path (:func:`edge_base_costs`), and the entry points
+is the kernel over those plain sequences (a first dive, then best first, cut by lower bounds
+on what the rest of the horizon must cost); this module holds the weights, the per-edge costs
+that do not depend on the path (:func:`edge_base_costs`) and the least of them still to pay
+per node and time left (:func:`edge_base_to_go`), and the entry points
 :func:`path_search` and :func:`steer_search`; :func:`walk_cost` is a plain numpy reference.
 """
 
