@@ -26,10 +26,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import bench_controller as bc  # noqa: E402  (the sibling script, as a module)
+import bench_controller as bc
 
-from motiongraph.runtime.controller import Controller  # noqa: E402
-from motiongraph.runtime.graph import MotionGraph  # noqa: E402
+from motiongraph.runtime.controller import Controller
+from motiongraph.runtime.graph import MotionGraph
 
 
 def main(argv: Sequence[str] | None = None) -> int:
