@@ -89,6 +89,8 @@ class MacroTables:
         The graph's edges each macro edge plays.
     samples_per_edge : int
         S.
+    member_table : (E, L) int64
+        ``members`` padded with -1.
     """
 
     ptr: list[int]
@@ -101,6 +103,7 @@ class MacroTables:
     top_speed: float
     members: list[tuple[int, ...]]
     samples_per_edge: int
+    member_table: np.ndarray
 
     def expand(self, macros: list[int]) -> list[int]:
         """The graph's edges of a walk of macro edges."""
@@ -108,15 +111,9 @@ class MacroTables:
 
     def member_sum(self, per_edge: np.ndarray) -> list[float]:
         """Per macro edge, the sum of ``per_edge`` ((E,) float) over its members."""
-        return _member_sum(self.members, per_edge)
-
-
-def _member_sum(members: list[tuple[int, ...]], per_edge: np.ndarray) -> list[float]:
-    v = np.asarray(per_edge, dtype=np.float64)
-    lengths = np.fromiter((len(m) for m in members), dtype=np.int64, count=len(members))
-    flat = np.fromiter((e for m in members for e in m), dtype=np.int64, count=int(lengths.sum()))
-    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
-    return np.add.reduceat(v[flat], starts).tolist()
+        v = np.asarray(per_edge, dtype=np.float64)
+        table = self.member_table
+        return np.where(table >= 0, v[np.maximum(table, 0)], 0.0).sum(axis=1).tolist()
 
 
 def macro_tables(graph: MotionGraph, top_speed: float) -> MacroTables:
@@ -167,7 +164,8 @@ def _build(graph: MotionGraph, top_speed: float) -> MacroTables:
         total[go] += dur[nxt[go]]
         end[go] = dst[nxt[go]]
     table = np.stack(cols, axis=1)
-    members = [tuple(int(e) for e in row if e >= 0) for row in table.tolist()]
+    counts = (table >= 0).sum(axis=1).tolist()  # members come first in each row
+    members = [tuple(row[:n]) for row, n in zip(table.tolist(), counts, strict=True)]
     turn = np.zeros(n_edges)
     for col in cols:
         turn += np.where(col >= 0, delta[np.maximum(col, 0), 0], 0.0)
@@ -184,4 +182,5 @@ def _build(graph: MotionGraph, top_speed: float) -> MacroTables:
         top_speed=float(top_speed),
         members=members,
         samples_per_edge=int(samples.shape[1]),
+        member_table=table,
     )
