@@ -1,10 +1,12 @@
 """Click-to-go: the anytime A* plan from a node to a floor target.
 
 The cost of a walk is its time plus a weighted transition cost plus label costs, and the
-heuristic is the straight-line distance left (less the goal radius) over the graph's top speed
-(:func:`motiongraph.runtime.edgetables.top_speed`), which never overestimates: a sample t
-seconds after a state is at most ``top_speed · t`` from it, and every cost term is at least
-the time taken.
+heuristic is the least time in which a walk from the state's node can cover the straight-line
+distance left (less the goal radius), by the node's speed tiers
+(:mod:`motiongraph.runtime.reachbound`: how soon faster edges can be reached from it). It
+never overestimates: a sample t seconds after a state is no farther from it than those
+speeds allow, and every cost term is at least the time taken. It is never weaker than the
+distance over the graph's top speed, and from a standing or crouching node far stronger.
 The goal test is on edge *samples*, so the walk may end mid-edge: the result says at which
 sample (and time) the root comes within the radius, and the caller stops there.
 
@@ -12,11 +14,12 @@ Two states in the same grid cell with the same heading bin at the same node are 
 one (closed set on the quantised state), which is what keeps the search small; the plan is
 therefore optimal only up to that quantisation (cell 0.25 m, 16 bins by default).
 
-Plain A* with this heuristic expands many states: the heuristic assumes the graph's top speed
-in a straight line while most plans walk slower and must first turn. So
-:func:`plan_to_target` is anytime: a first weighted pass (f = g + 3 h plus a turning term)
-finds a plan quickly, then passes with ε = 2, 1.5 and 1 look for cheaper plans, pruned by the
-best cost so far, until the budget ends. Only a finished ε = 1 pass proves the plan optimal.
+Plain A* with this heuristic still expands many states: it ignores that a plan must first
+turn. So :func:`plan_to_target` is anytime: a first weighted pass (f = g + 3 h plus a turning
+term) on macro edges (:mod:`motiongraph.runtime.macroedges`: choices at most every 0.3 s
+along a clip) finds a plan quickly, then passes with ε = 2, 1.5 and 1 on the full graph look
+for cheaper plans, pruned by the best cost so far, until the budget ends. Only a finished
+ε = 1 pass proves the plan optimal.
 
 The kernel (:func:`motiongraph.runtime.astar.astar_iter`) runs on the plain per-edge tables of
 :func:`motiongraph.runtime.edgetables.edge_tables`; :func:`plan_iter` and
@@ -44,12 +47,15 @@ from motiongraph.runtime.search import gc_paused
 #: Heuristic weights ε of the anytime passes (see :func:`plan_to_target`): a first pass at
 #: ε = 3 finds a plan quickly, and the last, plain A* (ε = 1), proves it optimal.
 HEURISTIC_WEIGHTS = (3.0, 2.0, 1.5, 1.0)
+#: Seconds a plan keeps back from its budget for the work after its last pass (freeing its
+#: records, the result): without it the calls ended about 0.4 ms past a 50 ms budget.
+WRAP_UP_S = 1e-3
 #: Turning term of the inflated passes, seconds per radian of bearing (see
 #: :func:`motiongraph.runtime.astar.astar_iter`). Far more than the time a turn takes (about
 #: 1 s a radian at a walk): a pass that must first turn then turns before it fans out.
 #: Measured by ``benchmarks/bench_search.py`` on the bundled and the nine-subject graphs:
 #: at 1 s/rad a target behind needed up to 9,000 expansions of the first pass, at 4 s/rad
-#: 2,400 (see the module docstring of :mod:`motiongraph.runtime.macroedges` for the rest).
+#: 2,400.
 TURN_S_PER_RAD = 4.0
 
 
@@ -269,7 +275,8 @@ def plan_iter(
         Goal radius, metres.
     weights : PlanWeights, optional
     budget_s : float
-        Wall-clock budget of the call, seconds.
+        Wall-clock budget of the call, seconds (:data:`WRAP_UP_S` of it is kept back for
+        the work after the last pass; tables built on first use do not count).
     max_expansions : int
         Cap on expanded states over all passes (deterministic alternative to the budget).
     cell : float
@@ -336,7 +343,7 @@ def plan_iter(
     eps = [float(x) for x in heuristic_weights]
     if not eps or any(not (x >= 1.0 and math.isfinite(x)) for x in eps):
         raise ValueError(f"heuristic_weights must be finite and >= 1, got {heuristic_weights}")
-    deadline = t_begin + budget_s
+    deadline = t_begin + budget_s - WRAP_UP_S
     start = (float(pose[0]), float(pose[1]), float(pose[2]))
     target = (float(goal[0]), float(goal[1]))
     best = None  # (edges, dist, k, t_arr, cost) of the cheapest arrival
