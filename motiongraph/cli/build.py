@@ -258,7 +258,8 @@ def format_summary(result, out: Path, total: float) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``mgbuild``."""
-    return run_cli("mgbuild", _main, argv)
+    return run_cli("mgbuild", _main, argv, interrupted_hint=(
+        "; the finished distance tiles are kept: run the same command with --resume to go on"))
 
 
 if __name__ == "__main__":

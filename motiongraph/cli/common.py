@@ -24,6 +24,7 @@ def run_cli(
     prog: str,
     body: Callable[[Sequence[str] | None], int | None],
     argv: Sequence[str] | None,
+    interrupted_hint: str = "",
 ) -> int:
     """Run ``body(argv)``; report library errors as one line on stderr, never a traceback.
 
@@ -35,6 +36,8 @@ def run_cli(
         The tool's real main; returns an exit code or None for 0.
     argv : sequence of str or None
         Arguments (None: ``sys.argv[1:]``).
+    interrupted_hint : str
+        Appended to the message after Ctrl-C (what the user can do next).
 
     Returns
     -------
@@ -49,7 +52,7 @@ def run_cli(
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print(f"{prog}: interrupted", file=sys.stderr)
+        print(f"{prog}: interrupted{interrupted_hint}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         return 0

@@ -138,3 +138,15 @@ def test_os_errors_on_a_temp_file_name_the_target():
     assert os_error_text(exc) == "/out/walk.bvh: cannot write: Permission denied"
     plain = FileNotFoundError(2, "No such file or directory", "/out/walk.bvh")
     assert os_error_text(plain) == "/out/walk.bvh: No such file or directory"
+
+
+def test_an_interrupted_mgbuild_says_how_to_go_on(monkeypatch, capsys):
+    from motiongraph.cli import build as cli_build
+
+    def interrupted(argv):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli_build, "_main", interrupted)
+    assert cli_build.main([]) == 130
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "interrupted" in err and "--resume" in err
