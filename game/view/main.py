@@ -61,6 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run the window loop with no display (SDL offscreen + EGL), for tests")
     p.add_argument("--duration", type=positive_number, metavar="SECONDS",
                    help="quit the window after this many seconds")
+    p.add_argument("--scene", metavar="FILE|default",
+                   help="draw the clips in a room: a scene file (JSON), or 'default' for the "
+                        "bundled room")
     g = p.add_argument_group("export (no window)")
     g.add_argument("--export", metavar="DIR|VIDEO",
                    help="write numbered images and JSON sidecars into DIR, or a video "
@@ -83,12 +86,18 @@ def _main(argv: Sequence[str] | None) -> int:
     dest = Path(args.export) if args.export else None
     if dest is not None and dest.suffix.lower() in VIDEO_SUFFIXES:
         find_ffmpeg(dest)  # fail before loading anything
+    room = None
+    if args.scene is not None:
+        from motiongraph.scene import load_scene
+
+        room = load_scene(args.scene)
     source = load_sources(args.inputs, args.asf)
     viewer = Viewer(source, overlay=args.overlay, context=args.context, paused=args.paused,
                     clip=args.clip, edge=args.transition)
     if dest is not None:
         frames = parse_range(args.range, viewer.show.num_frames)
-        print(f"{PROG}: {export(viewer, dest, args.format, frames, args.fps, size, args.hud)}")
+        print(f"{PROG}: "
+              f"{export(viewer, dest, args.format, frames, args.fps, size, args.hud, room)}")
         return 0
     asf = args.asf
 
@@ -96,7 +105,8 @@ def _main(argv: Sequence[str] | None) -> int:
         return load_sources([path], asf if Path(path).suffix.lower() == ".amc" else None)
 
     app = ViewerApp(viewer, size=size, offscreen=args.offscreen, state_path=args.state,
-                    shot_format=args.shot_format, duration=args.duration, loader=loader)
+                    shot_format=args.shot_format, duration=args.duration, loader=loader,
+                    scene=room)
     try:
         return app.run()
     except DisplayUnavailable as exc:

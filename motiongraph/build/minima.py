@@ -4,7 +4,9 @@ The candidate transitions of a motion graph are the local minima of the N×N ima
 window distances (:mod:`motiongraph.build.distance`). :func:`find_local_minima` computes
 it tile by tile with the GEMM form (:mod:`motiongraph.build.gemm`), tests each tile's
 cells against their neighbours, and keeps only the minima, so the image is never held
-whole.
+whole. The tiles are tasks (:mod:`motiongraph.build.tiles`) that an executor runs
+(:mod:`motiongraph.build.executor`); this module holds the scan's front end and the
+per-tile minimum test (:func:`_tile_minima`).
 """
 
 from __future__ import annotations
@@ -13,23 +15,24 @@ import logging
 import math
 import os
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from functools import partial
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from motiongraph.build.decisions import (
-    certify_minima,
-    gemm_error_factor,
-    half_norms,
-    reference_half_distance,
-)
+from motiongraph.build.decisions import certify_minima
 from motiongraph.build.descent import descend
 from motiongraph.build.distance import check_band, in_band, pair_terms, translation
-from motiongraph.build.gemm import Operands, combine, gemms
+
+# gemms: the tile task (motiongraph.build.tiles) calls it through this module, the one place
+# the GEMMs of the scan are named (the decision tests perturb it here).
+from motiongraph.build.gemm import combine, gemms  # noqa: F401
 from motiongraph.build.windows import WindowFeatures
+
+if TYPE_CHECKING:
+    from motiongraph.build.executor import TileExecutor
 
 log = logging.getLogger(__name__)
 
@@ -49,14 +52,18 @@ MINIMA_DTYPE = np.dtype(
 
 # Below this share of below-threshold pairs in a tile, the minimum test gathers the 8
 # neighbours of each candidate; above it, separable 3×3 minimum filters over the whole tile
-# are cheaper.
-_SPARSE_FRACTION = 0.05
+# are cheaper. The filters cost a few ns per cell and a gathered test about 1 µs per
+# candidate, so they pay for themselves from a few candidates per thousand cells.
+_SPARSE_FRACTION = 0.002
 # Tiles with fewer cells than this run their element-wise passes inline: a thread pool
 # round trip costs more than it saves on small tiles.
 _PARALLEL_MIN_CELLS = 1 << 18
 # Rows per element-wise block: 64 rows of a 4096-column float32 tile are 1 MB, about one L2.
 _ROW_BLOCK = 64
 _MAX_THREADS = 8
+#: Rows × columns (windows) of a tile at k·J ≤ 400 points (30 Hz): about 0.2–0.3 s of one
+#: core, inside the 0.1–1 s that keeps a task scheduler's ~1 ms per task negligible.
+DEFAULT_TILE = (512, 4096)
 _NEIGHBOUR_OFFSETS = tuple((dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc)
 
 
@@ -64,10 +71,14 @@ def find_local_minima(
     features: WindowFeatures,
     threshold: float,
     diag_band: int,
-    tile: int | tuple[int, int] = (512, 4096),
+    tile: int | tuple[int, int] = DEFAULT_TILE,
     stride: int = 1,
     exclude_clip_pairs: ArrayLike | None = None,
     progress: Callable[[int, int], None] | None = None,
+    *,
+    executor: TileExecutor | None = None,
+    parts: str | os.PathLike[str] | None = None,
+    resumed: Callable[[int, int], None] | None = None,
 ) -> np.ndarray:
     """Local minima of the window distance image below a threshold, scanned in tiles.
 
@@ -79,14 +90,17 @@ def find_local_minima(
     reported (``a == b`` never is) but still count as neighbours, so the valley along the
     diagonal does not leave spurious minima on the band's edge.
 
-    The image is never held whole. Tiles are row strips of ``tile[0]`` windows against column
-    blocks of ``tile[1]`` windows, each computed with a one-window halo so minima on tile
-    borders are found exactly once. ``D`` is symmetric, so only tiles on or above the diagonal
+    The image is never held whole. Each tile is a task
+    (:func:`motiongraph.build.tiles.scan_tile`) that an executor runs, and the results are
+    merged in plan order. Tiles are row strips of ``tile[0]`` windows against column blocks
+    of ``tile[1]`` windows, each computed with a one-window halo so minima on tile borders
+    are found exactly once. ``D`` is symmetric, so only tiles on or above the diagonal
     are computed and each minimum ``(a, b)`` is mirrored to ``(b, a)``: both directions are in
     the result (they are different transitions with the same ``d``). Memory is about
-    ``3·(tile[0]+2)·(tile[1]+2)`` values (25 MB at the default tile in float32) plus GEMM
-    operands of ``4·L + 4`` values per window (90 MB for N = 18,000 and k·J = 310), on top of
-    the features themselves (``3·L`` values per window).
+    ``3·(tile[0]+2)·(tile[1]+2)`` values (25 MB at the default tile in float32) plus the
+    GEMM operands of one tile's rows and columns (``5·L + 4`` values per window, 25 MB at
+    the default tile and k·J = 310) per process running tiles, on top of the features
+    themselves (``3·L`` values per window, which may be memory-mapped).
 
     Which pairs are minima below the threshold is decided on a float64 reference value
     of each pair that does not depend on the BLAS thread count or summation order; the
@@ -116,7 +130,18 @@ def find_local_minima(
         example ``np.eye(C, dtype=bool)`` keeps only transitions between different clips.
     progress : callable(done, total), optional
         Called after each tile with the number of tiles done and the total (to drive a
-        progress bar from the CLI).
+        progress bar from the CLI); first with the number of reused tiles when ``parts``
+        had some.
+    executor : TileExecutor, optional
+        Runs the tiles (:mod:`motiongraph.build.executor`); default: one after another in
+        this process. The result is the same whichever runs them.
+    parts : path-like, optional
+        Folder of finished tiles' minima (:class:`motiongraph.build.tiles.TileParts`, in
+        a subfolder named by the scan): tiles with a part there are not computed again,
+        and each tile computed is saved there as it finishes.
+    resumed : callable(reused, total), optional
+        Called once, before any tile is computed, with the number of tiles whose minima
+        came from ``parts`` and the number of tiles.
 
     Returns
     -------
@@ -153,10 +178,10 @@ def find_local_minima(
     else:
         offset = np.arange(n_win) - features.clip_window_starts[features.window_clip]
         sel = np.flatnonzero(offset % stride == 0)
-    ops = Operands.build(features, sel)
-    clip = features.window_clip if sel is None else features.window_clip[sel]
-    start = features.window_start if sel is None else features.window_start[sel]
-    a, b = _scan_upper(features, sel, ops, clip, start, thr, band, tile_rc, excl, progress)
+    clip = np.asarray(features.window_clip if sel is None else features.window_clip[sel])
+    start = np.asarray(features.window_start if sel is None else features.window_start[sel])
+    a, b = _scan_upper(features, sel, clip, start, thr, band, tile_rc, excl, progress,
+                       executor, parts, resumed)
     if sel is not None:
         a, b = descend(features, sel[a], sel[b])
         swap = a > b
@@ -198,6 +223,20 @@ def find_local_minima(
     return rec
 
 
+def default_tile(n_points: int) -> tuple[int, int]:
+    """The tile of :data:`DEFAULT_TILE`'s cost per pair times pairs for windows of
+    ``n_points`` points: fewer columns as windows grow (a multiple of 256, at least 1,024),
+    so that a tile stays near 0.3 s of one core at 120 Hz too (1,520 points: 512 × 1,024).
+
+    Examples
+    --------
+    >>> default_tile(380), default_tile(1520)
+    ((512, 4096), (512, 1024))
+    """
+    cols = int(DEFAULT_TILE[1] * 400 / max(int(n_points), 1)) // 256 * 256
+    return DEFAULT_TILE[0], max(1024, min(DEFAULT_TILE[1], cols))
+
+
 def _combine_rows(a: np.ndarray, b: np.ndarray, g: np.ndarray, lo: int, hi: int) -> None:
     combine(a[lo:hi], b[lo:hi], g[lo:hi])
 
@@ -205,7 +244,6 @@ def _combine_rows(a: np.ndarray, b: np.ndarray, g: np.ndarray, lo: int, hi: int)
 def _scan_upper(
     features: WindowFeatures,
     sel: np.ndarray | None,
-    ops: Operands,
     clip: np.ndarray,
     start: np.ndarray,
     threshold: float,
@@ -213,114 +251,55 @@ def _scan_upper(
     tile: tuple[int, int],
     excl: np.ndarray | None,
     progress: Callable[[int, int], None] | None,
+    executor: TileExecutor | None,
+    parts: str | os.PathLike[str] | None,
+    resumed: Callable[[int, int], None] | None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Local minima ``(a, b)`` with ``a < b``, below threshold, outside the band, by tiles.
+    """Local minima ``(a, b)`` with ``a < b``, below threshold, outside the band, by tiles:
+    plan the tiles, reuse saved parts, run the rest with the executor, merge in plan order.
 
     Indices are of the scanned windows (``sel``, or all windows when None).
     """
-    n = clip.size
-    dt = ops.xz.dtype
-    # The tiles hold D/2; halving is exact in binary floating point.
-    thr_half = threshold / 2.0
-    kappa, tau = gemm_error_factor(features.n_points, dt)
-    h3 = _neighbourhood_max(half_norms(features) if sel is None else half_norms(features)[sel])
-    index = np.arange(features.n_windows) if sel is None else sel
+    # Imported here: tiles and executor run this module's tile kernel, so they import it.
+    from motiongraph.build.executor import SerialExecutor
+    from motiongraph.build.tiles import ScanContext, TileParts, plan_tiles
 
-    def reference(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        return reference_half_distance(features, index[rows], index[cols])
-
-    prev_ok = np.zeros(n, dtype=bool)
-    prev_ok[1:] = clip[1:] == clip[:-1]
-    next_ok = np.zeros(n, dtype=bool)
-    next_ok[:-1] = prev_ok[1:]
-    edge = ~(prev_ok & next_ok)
-
-    t_rows, t_cols = min(tile[0], n), min(tile[1], n)
-    # Column blocks start at each strip's first row, so only the triangle inside the first
-    # block of a strip is computed twice: about N·t_rows/2 extra pairs in all.
-    tiles = []
-    for i0 in range(0, n, t_rows):
-        i1 = min(i0 + t_rows, n)
-        for j0 in range(i0, n, t_cols):
-            j1 = min(j0 + t_cols, n)
-            if not _tile_is_empty(clip, start, i0, i1, j0, j1, band, excl):
-                tiles.append((i0, i1, j0, j1))
-    ebuf = np.empty((t_rows + 2, t_cols + 2), dtype=dt)
-    abuf = np.empty_like(ebuf)
-    bbuf = np.empty_like(ebuf)
-    eflat = ebuf.reshape(-1)
-    width = ebuf.shape[1]
-    out_a: list[np.ndarray] = []
-    out_b: list[np.ndarray] = []
-    n_threads = _elementwise_threads()
-    pool = ThreadPoolExecutor(n_threads) if n_threads > 1 else None
+    context = ScanContext.build(features, sel, threshold, band, excl)
+    tiles = plan_tiles(clip, start, tile, band, excl)
+    found: list[tuple[np.ndarray, np.ndarray] | None] = [None] * len(tiles)
+    store = None if parts is None else TileParts(Path(parts) / context.token(features))
+    todo = []
+    for k, t in enumerate(tiles):
+        saved = None if store is None else store.load(t)
+        if saved is None:
+            todo.append(k)
+        else:
+            found[k] = saved
+    done = len(tiles) - len(todo)
+    if resumed is not None:
+        resumed(done, len(tiles))
+    if progress is not None and done:
+        progress(done, len(tiles))
+    runner_of = SerialExecutor() if executor is None else executor
+    runner = runner_of.run(features, context, [tiles[k] for k in todo])
     try:
-        for done, (i0, i1, j0, j1) in enumerate(tiles, start=1):
-            r_lo, r_hi = max(i0 - 1, 0), min(i1 + 1, n)
-            c_lo, c_hi = max(j0 - 1, 0), min(j1 + 1, n)
-            nr, nc = i1 - i0, j1 - j0
-            e = ebuf[: nr + 2, : nc + 2]
-            ro, co = r_lo - (i0 - 1), c_lo - (j0 - 1)
-            # Halo cells outside the matrix are +inf: never lower than a centre.
-            if ro:
-                e[0] = np.inf
-            if r_hi < i1 + 1:
-                e[nr + 1] = np.inf
-            if co:
-                e[:, 0] = np.inf
-            if c_hi < j1 + 1:
-                e[:, nc + 1] = np.inf
-            hr, hc = r_hi - r_lo, c_hi - c_lo
-            a, b, g = gemms(
-                ops.xz[r_lo:r_hi],
-                ops.yr[r_lo:r_hi],
-                ops.xz[c_lo:c_hi],
-                ops.zmx[c_lo:c_hi],
-                ops.yc[c_lo:c_hi],
-                e[ro : ro + hr, co : co + hc],
-                abuf[:hr, :hc],
-                bbuf[:hr, :hc],
-            )
-            ctx = _TileContext(
-                threshold_half=thr_half,
-                row_info=(prev_ok[i0:i1], next_ok[i0:i1], edge[i0:i1]),
-                col_info=(prev_ok[j0:j1], next_ok[j0:j1], edge[j0:j1]),
-                i0=i0,
-                j0=j0,
-                h3_rows=h3[i0:i1],
-                h3_cols=h3[j0:j1],
-                kappa=kappa,
-                tau=tau,
-                reference=reference,
-            )
-            combine = partial(_combine_rows, a, b, g)
-            minima = partial(_tile_minima, e, eflat, width, ctx)
-            if pool is None or nr * nc < _PARALLEL_MIN_CELLS:
-                combine(0, hr)
-                r, c = minima(0, nr)
-            else:
-                # numpy releases the GIL in these loops; row blocks of ~1 MB also stay in
-                # cache between the passes. The GEMMs are already threaded by BLAS.
-                list(pool.map(combine, *_row_blocks(hr)))
-                found = list(pool.map(minima, *_row_blocks(nr)))
-                r = np.concatenate([x[0] for x in found])
-                c = np.concatenate([x[1] for x in found])
-            a_idx = r + i0
-            b_idx = c + j0
-            keep = (a_idx < b_idx) & ~in_band(clip, start, a_idx, b_idx, band)
-            if excl is not None:
-                ca, cb = clip[a_idx], clip[b_idx]
-                keep &= ~(excl[ca, cb] & excl[cb, ca])
-            out_a.append(a_idx[keep])
-            out_b.append(b_idx[keep])
+        for pos, minima in runner:
+            k = todo[pos]
+            found[k] = minima
+            if store is not None:
+                store.save(tiles[k], minima)
+            done += 1
             if progress is not None:
                 progress(done, len(tiles))
     finally:
-        if pool is not None:
-            pool.shutdown()
-    if not out_a:
+        runner.close()
+        if executor is None:
+            runner_of.close()
+    if not found:
         return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-    return np.concatenate(out_a), np.concatenate(out_b)
+    # Plan order, never completion order: the same result from any executor.
+    return (np.concatenate([f[0] for f in found]).astype(np.int64, copy=False),
+            np.concatenate([f[1] for f in found]).astype(np.int64, copy=False))
 
 
 def _elementwise_threads() -> int:
@@ -376,16 +355,18 @@ def _tile_minima(
 
     ``e`` is (nr+2, nc+2) and is a view at offset 0 of the contiguous buffer ``eflat`` whose
     rows are ``width`` long. The passes here only discard cells that the error bound proves
-    are not minima below the threshold; :func:`_certified_test` decides the rest.
+    are not minima below the threshold, and cells on or below the diagonal (``a ≥ b``),
+    which the scan never reports (they still count as neighbours);
+    :func:`_certified_test` decides the rest.
     """
     es = e[r0 : r1 + 2]
     nr, nc = r1 - r0, e.shape[1] - 2
     centre = es[1:-1, 1:-1]
     dt = e.dtype.type
-    delta_max = ctx.delta_max
     # Rounded up to the tile dtype, so the float comparison keeps every cell that could be
     # below the threshold in float64.
-    cand = centre < _round_up(dt, ctx.threshold_half + delta_max)
+    cand = centre < _round_up(dt, ctx.threshold_half + ctx.delta_max)
+    _drop_lower_triangle(cand, ctx.i0 + r0, ctx.j0)
     n_cand = np.count_nonzero(cand)
     if n_cand == 0:
         empty = np.empty(0, dtype=np.int64)
@@ -396,25 +377,66 @@ def _tile_minima(
         ok = _certified_test(eflat, width, r, c, ctx)
         return r[ok], c[ok]
 
-    # Dense: 3×3 minimum filter as two separable passes (4 np.minimum instead of 8
-    # comparisons). A cell more than two error bounds above that minimum surely has a lower
-    # neighbour; the filter ignores clip edges, so cells on an edge always go to the test.
+    # Dense: the minimum over each cell's existing neighbours and itself, as two separable
+    # passes (4 np.minimum instead of 8 comparisons): a neighbour exists along an axis
+    # independently of the other axis, so the minimum over rows, then over columns, is the
+    # minimum over the neighbourhood. Only clip edges need their own rows and columns. A
+    # cell more than two error bounds above that minimum surely has a lower neighbour.
     rmin = np.minimum(es[:-2], es[1:-1])
     np.minimum(rmin, es[2:], out=rmin)
+    prev_r, next_r, edge_r = (info[r0:r1] for info in ctx.row_info)
+    _edge_minima(rmin, es[1:-1], es[:-2], es[2:], prev_r, next_r, edge_r, axis=0)
     m3 = np.minimum(rmin[:, :-2], rmin[:, 1:-1])
     np.minimum(m3, rmin[:, 2:], out=m3)
+    prev_c, next_c, edge_c = ctx.col_info
+    _edge_minima(m3, rmin[:, 1:-1], rmin[:, :-2], rmin[:, 2:], prev_c, next_c, edge_c, axis=1)
     np.subtract(centre, m3, out=m3)
     # fl(c − m) ≤ (c − m)(1 + u): a float excess above 2·δ·(1 + 1e-3) proves the real one.
-    keep = m3 <= _round_up(dt, 2.0 * delta_max * (1.0 + 1e-3))
+    # The tile's largest δ first, in one pass; then each remaining cell's own δ (one
+    # window with a large extent would otherwise widen the margin of every cell).
+    keep = m3 <= _round_up(dt, 2.0 * ctx.delta_max * (1.0 + 1e-3))
     keep &= cand
-    edge_r = np.flatnonzero(ctx.row_info[2][r0:r1])
-    edge_c = np.flatnonzero(ctx.col_info[2])
-    keep[edge_r] |= cand[edge_r]
-    keep[:, edge_c] |= cand[:, edge_c]
-    r, c = np.divmod(np.flatnonzero(keep), nc)
-    r += r0
+    idx = np.flatnonzero(keep)
+    r, c = np.divmod(idx, nc)
+    delta = ctx.kappa * (ctx.h3_rows[r0 + r] + ctx.h3_cols[c]) + ctx.tau
+    own = m3.reshape(-1)[idx] <= 2.0 * delta * (1.0 + 1e-3)
+    r, c = r[own] + r0, c[own]
     ok = _certified_test(eflat, width, r, c, ctx)
     return r[ok], c[ok]
+
+
+def _edge_minima(
+    out: np.ndarray,
+    centre: np.ndarray,
+    before: np.ndarray,
+    after: np.ndarray,
+    has_before: np.ndarray,
+    has_after: np.ndarray,
+    edge: np.ndarray,
+    axis: int,
+) -> None:
+    """Redo one pass of the separable minimum filter on the rows (``axis=0``) or columns
+    (``axis=1``) on a clip edge: ``out = min(centre, before where it exists, after where it
+    exists)`` there. ``centre``, ``before`` and ``after`` are the same-shaped views of the
+    line itself and of its two neighbour lines."""
+    idx = np.flatnonzero(edge)
+    if idx.size == 0:
+        return
+    sel = (idx, slice(None)) if axis == 0 else (slice(None), idx)
+    shape = (-1, 1) if axis == 0 else (1, -1)
+    inf = out.dtype.type(np.inf)
+    m = centre[sel].copy()
+    np.minimum(m, np.where(has_before[idx].reshape(shape), before[sel], inf), out=m)
+    np.minimum(m, np.where(has_after[idx].reshape(shape), after[sel], inf), out=m)
+    out[sel] = m
+
+
+def _drop_lower_triangle(cand: np.ndarray, a0: int, b0: int) -> None:
+    """Clear the cells with ``a ≥ b`` of a candidate mask whose cell ``[i, j]`` is the pair
+    ``(a0 + i, b0 + j)``. Only the first column block of a row strip has any."""
+    n_rows, n_cols = cand.shape
+    for i in range(max(0, b0 - a0), n_rows):
+        cand[i, : min(a0 + i - b0 + 1, n_cols)] = False
 
 
 def _round_up(dt: type, value: float) -> np.floating:

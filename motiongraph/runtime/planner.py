@@ -1,10 +1,12 @@
 """Click-to-go: the anytime A* plan from a node to a floor target.
 
 The cost of a walk is its time plus a weighted transition cost plus label costs, and the
-heuristic is the straight-line distance left (less the goal radius) over the graph's top speed
-(:func:`motiongraph.runtime.edgetables.top_speed`), which never overestimates: a sample t
-seconds after a state is at most ``top_speed · t`` from it, and every cost term is at least
-the time taken.
+heuristic is the least time in which a walk from the state's node can cover the straight-line
+distance left (less the goal radius), by the node's speed tiers
+(:mod:`motiongraph.runtime.reachbound`: how soon faster edges can be reached from it). It
+never overestimates: a sample t seconds after a state is no farther from it than those
+speeds allow, and every cost term is at least the time taken. It is never weaker than the
+distance over the graph's top speed, and from a standing or crouching node far stronger.
 The goal test is on edge *samples*, so the walk may end mid-edge: the result says at which
 sample (and time) the root comes within the radius, and the caller stops there.
 
@@ -12,11 +14,12 @@ Two states in the same grid cell with the same heading bin at the same node are 
 one (closed set on the quantised state), which is what keeps the search small; the plan is
 therefore optimal only up to that quantisation (cell 0.25 m, 16 bins by default).
 
-Plain A* with this heuristic expands many states: the heuristic assumes the graph's top speed
-in a straight line while most plans walk slower and must first turn. So
-:func:`plan_to_target` is anytime: a first weighted pass (f = g + 3 h plus a turning term)
-finds a plan quickly, then passes with ε = 2, 1.5 and 1 look for cheaper plans, pruned by the
-best cost so far, until the budget ends. Only a finished ε = 1 pass proves the plan optimal.
+Plain A* with this heuristic still expands many states: it ignores that a plan must first
+turn. So :func:`plan_to_target` is anytime: a first weighted pass (f = g + 3 h plus a turning
+term) on macro edges (:mod:`motiongraph.runtime.macroedges`: choices at most every 0.3 s
+along a clip) finds a plan quickly, then passes with ε = 2, 1.5 and 1 on the full graph look
+for cheaper plans, pruned by the best cost so far, until the budget ends. Only a finished
+ε = 1 pass proves the plan optimal.
 
 The kernel (:func:`motiongraph.runtime.astar.astar_iter`) runs on the plain per-edge tables of
 :func:`motiongraph.runtime.edgetables.edge_tables`; :func:`plan_iter` and
@@ -37,14 +40,23 @@ from motiongraph.runtime.astar import astar_iter
 from motiongraph.runtime.edgetables import edge_tables
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import TRACK_DT_S
+from motiongraph.runtime.macroedges import MacroTables, macro_tables
+from motiongraph.runtime.reachbound import reach_bounds
 from motiongraph.runtime.search import gc_paused
 
 #: Heuristic weights ε of the anytime passes (see :func:`plan_to_target`): a first pass at
 #: ε = 3 finds a plan quickly, and the last, plain A* (ε = 1), proves it optimal.
 HEURISTIC_WEIGHTS = (3.0, 2.0, 1.5, 1.0)
+#: Seconds a plan keeps back from its budget for the work after its last pass (freeing its
+#: records, the result): without it the calls ended about 0.4 ms past a 50 ms budget.
+WRAP_UP_S = 1e-3
 #: Turning term of the inflated passes, seconds per radian of bearing (see
-#: :func:`motiongraph.runtime.astar.astar_iter`).
-TURN_S_PER_RAD = 1.0
+#: :func:`motiongraph.runtime.astar.astar_iter`). Far more than the time a turn takes (about
+#: 1 s a radian at a walk): a pass that must first turn then turns before it fans out.
+#: Measured by ``benchmarks/bench_search.py`` on the bundled and the nine-subject graphs:
+#: at 1 s/rad a target behind needed up to 9,000 expansions of the first pass, at 4 s/rad
+#: 2,400.
+TURN_S_PER_RAD = 4.0
 
 
 @dataclass(frozen=True)
@@ -148,6 +160,63 @@ def plan_costs(graph: MotionGraph, weights: PlanWeights) -> tuple[list[float], l
     )
 
 
+def macro_plan_costs(graph: MotionGraph, weights: PlanWeights) -> tuple[list[float], list[float]]:
+    """:func:`plan_costs` summed over each macro edge's members
+    (:mod:`motiongraph.runtime.macroedges`), kept with the graph per weights."""
+
+    def compute(g: MotionGraph) -> tuple[list[float], list[float]]:
+        macros = macro_tables(g, edge_tables(g).top_speed)
+        timed, fixed = plan_costs(g, weights)
+        return macros.member_sum(np.asarray(timed)), macros.member_sum(np.asarray(fixed))
+
+    return graph.derived(
+        ("macro_plan_costs", weights.transition_weight, weights.label_cost), compute
+    )
+
+
+def _from_macros(macros: MacroTables, walk: list[int], k: int, t_arr: float, cost: float,
+                 tab: Any, timed: Sequence[float], fixed: Sequence[float], reached: bool
+                 ) -> tuple[list[int], int, float, float]:
+    """A macro pass's (edges, arrive_sample, arrive_time_s, cost) in the graph's edges. An
+    arrival at a sample of the last macro edge ends on that member, and its time and cost
+    are those of the member's sample (the kernel spread the macro's cost evenly)."""
+    if not (reached and k >= 0 and walk):
+        return macros.expand(walk), k, t_arr, cost
+    edges = macros.expand(walk[:-1])
+    j, k = divmod(k, macros.samples_per_edge)
+    edges += macros.members[walk[-1]][: j + 1]
+    n = macros.samples_per_edge
+    last = edges[-1]
+    t_arr = math.fsum(tab.duration[e] for e in edges[:-1]) + tab.duration[last] * (k + 1) / n
+    cost = (math.fsum(timed[e] + fixed[e] for e in edges[:-1]) + fixed[last]
+            + timed[last] * (k + 1) / n)
+    return edges, k, t_arr, cost
+
+
+def finish_lists(graph: MotionGraph, finish: Any) -> tuple:
+    """The kernel's ``finish`` argument (:func:`motiongraph.runtime.astar.astar_iter`) for
+    the routes ``finish`` (an :class:`motiongraph.runtime.idle.IdleRoutes`): plain lists,
+    made once per routes object and kept with the graph."""
+    # the cached value holds the routes object, so its id is not reused while the graph
+    # keeps the lists
+    _, lists = graph.derived(("finish_lists", id(finish)), lambda g: (finish, (
+        finish.cost_s.tolist(), finish.end[:, 1].tolist(), finish.end[:, 2].tolist(),
+        finish.time_s.tolist(), finish.track, TRACK_DT_S)))
+    return lists
+
+
+def prepare(graph: MotionGraph, weights: PlanWeights | None = None) -> None:
+    """Build the tables the planner derives from a graph (edge tables, speed tiers, macro
+    edges, per-weight costs) now rather than on the first plan: a few seconds on a graph of
+    90,000 edges, which a controller would otherwise spend inside the tick of its first
+    click."""
+    w = weights if weights is not None else PlanWeights()
+    edge_tables(graph)
+    reach_bounds(graph)
+    plan_costs(graph, w)
+    macro_plan_costs(graph, w)
+
+
 def drive(steps: Generator[None, None, Any]) -> Any:
     """Run a planning generator (:func:`motiongraph.runtime.astar.astar_iter`,
     :func:`plan_iter`) to its end and return its result."""
@@ -181,6 +250,7 @@ def plan_iter(
     heuristic_weights: Sequence[float] = HEURISTIC_WEIGHTS,
     turn_s_per_rad: float = TURN_S_PER_RAD,
     finish: Any = None,
+    macro_first: bool = True,
 ) -> Generator[None, None, PlanResult]:
     """The cheapest walk from ``start_node`` that brings the root within ``radius`` of a target,
     as a generator that yields every :data:`motiongraph.runtime.astar.YIELD_EVERY` expansions
@@ -205,7 +275,8 @@ def plan_iter(
         Goal radius, metres.
     weights : PlanWeights, optional
     budget_s : float
-        Wall-clock budget of the call, seconds.
+        Wall-clock budget of the call, seconds (:data:`WRAP_UP_S` of it is kept back for
+        the work after the last pass; tables built on first use do not count).
     max_expansions : int
         Cap on expanded states over all passes (deterministic alternative to the budget).
     cell : float
@@ -224,6 +295,12 @@ def plan_iter(
         loop (:func:`motiongraph.runtime.idle.idle_routes`), and the goal is that this route *ends*
         within the radius. ``edges`` then include the route, ``arrive_time_s`` is the time
         until the root is first within the radius, and ``arrive_sample`` is -1.
+    macro_first : bool
+        With more than one pass, run the first on macro edges
+        (:mod:`motiongraph.runtime.macroedges`: choices at most every
+        :data:`~motiongraph.runtime.macroedges.MIN_DECISION_S` along a clip), which finds a
+        first plan in several times fewer expansions on graphs with dense transitions; the
+        later passes search the full graph for cheaper plans.
 
     Returns
     -------
@@ -239,9 +316,16 @@ def plan_iter(
     Stop where the root arrives: play ``r.edges[:-1]`` in full, then the last edge up to
     ``(r.arrive_sample + 1) / S`` of its duration (samples are at 1/S … S/S of an edge).
     """
-    t_begin = clock()
     w = weights if weights is not None else PlanWeights()
+    # the graph's tables, built on first use, do not count against the budget
     tab = edge_tables(graph)
+    timed, fixed = plan_costs(graph, w)
+    reach = reach_bounds(graph)
+    fin = None if finish is None else finish_lists(graph, finish)
+    if macro_first:
+        macros = macro_tables(graph, tab.top_speed)
+        timed_m, fixed_m = macro_plan_costs(graph, w)
+    t_begin = clock()
     n_nodes = len(tab.ptr) - 1
     if not 0 <= int(start_node) < n_nodes:
         raise ValueError(f"start_node {start_node} out of range 0..{n_nodes - 1}")
@@ -259,12 +343,7 @@ def plan_iter(
     eps = [float(x) for x in heuristic_weights]
     if not eps or any(not (x >= 1.0 and math.isfinite(x)) for x in eps):
         raise ValueError(f"heuristic_weights must be finite and >= 1, got {heuristic_weights}")
-    timed, fixed = plan_costs(graph, w)
-    fin = None
-    if finish is not None:
-        fin = (finish.cost_s.tolist(), finish.end[:, 1].tolist(), finish.end[:, 2].tolist(),
-               finish.time_s.tolist(), finish.track, TRACK_DT_S)
-    deadline = t_begin + budget_s
+    deadline = t_begin + budget_s - WRAP_UP_S
     start = (float(pose[0]), float(pose[1]), float(pose[2]))
     target = (float(goal[0]), float(goal[1]))
     best = None  # (edges, dist, k, t_arr, cost) of the cheapest arrival
@@ -273,10 +352,11 @@ def plan_iter(
     optimal = False
     for i, e_w in enumerate(eps):
         bound = best[4] if best is not None else math.inf
+        coarse = macro_first and i == 0 and len(eps) > 1
         edges, reached, dist, n_exp, k, t_arr, cost, finished = yield from astar_iter(
-            tab,
-            timed,
-            fixed,
+            macros if coarse else tab,
+            timed_m if coarse else timed,
+            fixed_m if coarse else fixed,
             int(start_node),
             start,
             target,
@@ -290,8 +370,12 @@ def plan_iter(
             int(max_expansions) - used,
             clock,
             fin,
+            reach,
         )
         used += n_exp
+        if coarse:
+            edges, k, t_arr, cost = _from_macros(macros, edges, k, t_arr, cost, tab, timed,
+                                                 fixed, reached)
         if reached:
             best = (edges, dist, k, t_arr, cost)
         elif best is None and (nearest is None or dist < nearest[1]):

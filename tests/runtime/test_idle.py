@@ -195,10 +195,6 @@ class _CountingClock:
         return self.t
 
 
-@pytest.mark.xfail(strict=True, reason="known limit on the default character: A*'s heuristic "
-                   "divides by the graph's top speed, 5.1 m/s with the sprint (3.3 on subject "
-                   "16 alone), so the click's first plan does not arrive within its 45 ms and "
-                   "the click plans again a second later (85 ms of planning in all)")
 def test_refinements_run_a_slice_a_tick_and_the_click_still_ends_standing(default_graph):
     params = ControllerParams(max_expansions=400, plan_budget_s=0.045, plan_slice_s=0.008,
                               refine_budget_s=0.02)
