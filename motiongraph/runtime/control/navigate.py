@@ -20,7 +20,7 @@ import numpy as np
 
 from motiongraph.core.graphschema import CLIP
 from motiongraph.runtime import search
-from motiongraph.runtime.control.actions import ActionRoutes, follow
+from motiongraph.runtime.control.actions import LOCOMOTION_LABELS, ActionRoutes, follow
 from motiongraph.runtime.control.intent import Intent
 from motiongraph.runtime.control.mode import Mode, ModeStage
 from motiongraph.runtime.control.params import ControllerParams
@@ -60,6 +60,11 @@ class Navigator:
         self.clock = clock
         self._run = graph.label_index("run")
         self._walk = graph.label_index("walk")
+        self._jump = graph.label_index("jump")
+        #: label indices of the action keys' actions and other labels that are not
+        #: locomotion (sneak, hop, crouch, …)
+        self._actions = {i for i, n in enumerate(graph.labels)
+                         if n not in LOCOMOTION_LABELS and n != "other"}
         #: when steering (or seeking) last searched, seconds
         self.last_search_t = -1e9
 
@@ -98,6 +103,8 @@ class Navigator:
             self._act(due or settled or not queue)
         elif mode in (Mode.STOPPING, Mode.STANDING):
             pass  # the queue holds the way into the standing loop; next_edge loops in it
+        elif self._landing_edge(self.playhead.end_state()[0]) is not None:
+            self.playhead.queue.clear()  # the jump plays on to its landing (next_edge)
         elif self._wants_run_route():
             node, _ = self.playhead.end_state()
             self.playhead.queue = follow(self.graph, self.routes.run_hops, node, self._run,
@@ -131,6 +138,10 @@ class Navigator:
             e = self._idle_edge(node)  # a plan that ends standing has arrived: stand
             if e is not None:
                 return e
+        if not ph.queue and mode.mode is Mode.STEERING:
+            e = self._landing_edge(node)
+            if e is not None:
+                return e
         if not ph.queue:
             now_mode = mode.mode
             if now_mode is Mode.GOING:
@@ -162,10 +173,13 @@ class Navigator:
         if action is None:
             label_cost = search.steering_label_costs(self.graph.labels, run=self.intent.running,
                                                      cost=p.steer_label_cost)
-            if self.intent.running and self._walk is not None:
-                # with Shift held, a way out into walking is no way to turn
-                label_cost = tuple(p.steer_walk_cost_running if i == self._walk else c
-                                   for i, c in enumerate(label_cost))
+            # with Shift held a way out into walking is no way to turn (nor, without it, a
+            # way into running), and a bridge into a jump's takeoff or an action is never
+            # a way to follow the wanted direction: Space and the action keys take those
+            changes_gait = self._actions | {self._jump,
+                                            self._walk if self.intent.running else self._run}
+            label_cost = tuple(p.steer_gait_cost if i in changes_gait else c
+                               for i, c in enumerate(label_cost))
         else:  # every label but the action's is priced
             label_cost = tuple(0.0 if i == action else p.steer_label_cost
                                for i in range(len(self.graph.labels)))
@@ -290,6 +304,17 @@ class Navigator:
         node, _ = ph.end_state()
         ph.queue = follow(self.graph, hops, node, label, self.params.max_route_edges)
         self.last_search_t = ph.tick.now
+
+    def _landing_edge(self, node: int) -> int | None:
+        """While a jump taken while steering plays on (:attr:`ModeStage.landing_until`), the
+        jump clip's own next edge from ``node`` (a clip edge of the jump label), else None."""
+        if self._jump is None or self.playhead.tick.now >= self.mode.landing_until:
+            return None
+        a = self._a
+        for e in self.graph.out_edges(node):
+            if a["edge_kind"][e] == CLIP and int(a["edge_label"][e]) == self._jump:
+                return int(e)
+        return None
 
     def _idle_edge(self, node: int) -> int | None:
         """The edge to stand on from a node of the standing loop: the clip goes on where
