@@ -56,9 +56,10 @@ class IdleRoutes:
     end : (N, 3) float64
         Planar transform (turn, dx, dz) from the node's frame to the frame where the route
         enters the loop, radians and metres.
-    track : (N, K, 2) float64
+    track : (N, K, 2) float64 or RouteTracks
         Root floor position (x, z) along the route in the node's frame, metres, at times
-        ``TRACK_DT_S · (1 … K)``; after the route ends, its end.
+        ``TRACK_DT_S · (1 … K)``; after the route ends, its end. ``track[node]`` is that
+        node's (K, 2) track (a :class:`RouteTracks` makes it on first use).
     """
 
     edge: np.ndarray
@@ -87,19 +88,30 @@ def standing_edges(a: Mapping[str, np.ndarray]) -> np.ndarray:
     path = np.concatenate([np.zeros((e_count, 1, 2)), samples], axis=1)
     step = np.linalg.norm(np.diff(path, axis=1), axis=2).max(axis=1)
     speed = step / np.maximum(dur / s_count, 1e-9)
-    height = np.asarray(a["frame_root"])[:, 1]
-    f0 = np.asarray(a["edge_frame"])
-    n = np.asarray(a["edge_length"])
-    kind = np.asarray(a["edge_kind"])
-    trans = np.asarray(a["edge_transition"])
-    rise = np.empty(e_count)
-    for e in range(e_count):
-        h = height[f0[e] : f0[e] + n[e] + 1]
-        if kind[e] != CLIP:
-            b0 = int(a["trans_dst"][trans[e]])
-            h = np.concatenate([h, height[b0 : b0 + n[e]]])
-        rise[e] = np.ptp(h)
+    height = np.asarray(a["frame_root"])[:, 1].astype(np.float64)
+    f0 = np.asarray(a["edge_frame"], dtype=np.int64)
+    n = np.asarray(a["edge_length"], dtype=np.int64)
+    # the height over the edge's frames (one more: where it ends), and for a transition
+    # over the destination's frames it blends in too
+    low, high = _range_min_max(height, f0, f0 + n + 1)
+    moved = np.asarray(a["edge_kind"]) != CLIP
+    b0 = np.asarray(a["trans_dst"], dtype=np.int64)[np.asarray(a["edge_transition"])[moved]]
+    low_b, high_b = _range_min_max(height, b0, b0 + n[moved])
+    low[moved] = np.minimum(low[moved], low_b)
+    high[moved] = np.maximum(high[moved], high_b)
+    rise = high - low
     return (speed < STAND_SPEED_M_S) & (rise < STAND_RISE_M)
+
+
+def _range_min_max(x: np.ndarray, start: np.ndarray, stop: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The least and greatest of ``x[start[i]:stop[i]]`` for each i (slices not empty), by
+    :func:`numpy.ufunc.reduceat` over interleaved bounds."""
+    bounds = np.empty(2 * len(start), dtype=np.int64)
+    bounds[0::2], bounds[1::2] = start, np.minimum(stop, len(x))
+    padded = np.append(x, x[-1])  # (a bound may be len(x))
+    return (np.minimum.reduceat(padded, bounds)[0::2],
+            np.maximum.reduceat(padded, bounds)[0::2])
 
 
 def idle_routes(graph: MotionGraph, labels: Sequence[str]) -> IdleRoutes | None:
@@ -139,37 +151,104 @@ def _compute(a: Mapping[str, np.ndarray], labels: tuple[str, ...]) -> IdleRoutes
     jump = labels.index("jump") if "jump" in labels else -1
     price = dur * np.where((label == jump) & ~stand, JUMP_PENALTY, 1.0)
     cost, hop, order = quickest_routes(src, dst, price, node)
-    # where each route ends, in the node's frame: settled in order of cost, so a node's
-    # next node is always done before it
-    end = np.zeros((n_nodes, 3))
-    time_s = np.zeros(n_nodes)
     delta = np.asarray(a["edge_delta"], dtype=np.float64)
-    samples = np.asarray(a["edge_samples"], dtype=np.float64)
-    s_count = samples.shape[1]
-    # the root's path along each route as (t, x, z) points, the next node's path appended
-    paths: dict[int, np.ndarray] = {}
-    for v in order:
-        e = hop[v]
-        if e < 0:
-            paths[v] = np.zeros((1, 3))
-            continue
-        w = int(dst[e])
-        end[v] = planar.compose(delta[e], end[w])
-        time_s[v] = dur[e] + time_s[w]
-        t_e = dur[e] * np.arange(1, s_count + 1) / s_count
-        rest = paths[w]
-        moved = planar.apply_xz(delta[e], rest[1:, 1:])
-        paths[v] = np.concatenate([
-            np.zeros((1, 3)),
-            np.column_stack([t_e, samples[e]]),
-            np.column_stack([rest[1:, 0] + dur[e], moved]),
-        ])
-    time_s[~np.isfinite(cost)] = np.inf
+    end, time_s = _route_ends(hop, dst, delta, dur, order, n_nodes)
     finite = np.isfinite(time_s)
     k_count = max(1, int(np.ceil(time_s[finite].max() / TRACK_DT_S)) + 1)
-    grid = TRACK_DT_S * np.arange(1, k_count + 1)
-    track = np.zeros((n_nodes, k_count, 2))
-    for v, path in paths.items():
-        track[v, :, 0] = np.interp(grid, path[:, 0], path[:, 1])
-        track[v, :, 1] = np.interp(grid, path[:, 0], path[:, 2])
+    track = RouteTracks(hop, dst, delta, dur, np.asarray(a["edge_samples"], np.float64),
+                        k_count)
     return IdleRoutes(edge, node, hop, time_s, cost, end, track)
+
+
+def _route_ends(hop: np.ndarray, dst: np.ndarray, delta: np.ndarray, dur: np.ndarray,
+                order: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Where each node's route ends ((N, 3) planar transform in the node's frame) and how
+    long it takes ((N,) s; inf: no route), a level of routes at a time: the nodes one edge
+    from the loop, then two, … (``order``: cheapest first, so a node's next node is done
+    before it)."""
+    end = np.zeros((n_nodes, 3))
+    time_s = np.full(n_nodes, np.inf)
+    time_s[order] = 0.0
+    depth = np.full(n_nodes, -1, dtype=np.int64)
+    routed = order[hop[order] >= 0]
+    depth[order[hop[order] < 0]] = 0
+    nxt = dst[hop[routed]]
+    # a route's length in edges: one more than its next node's (which comes before it)
+    depth_l, nxt_l = depth.tolist(), nxt.tolist()
+    for v, w in zip(routed.tolist(), nxt_l, strict=True):
+        depth_l[v] = depth_l[w] + 1
+    depth = np.asarray(depth_l, dtype=np.int64)
+    for level in range(1, int(depth.max(initial=0)) + 1):
+        v = np.flatnonzero(depth == level)
+        e = hop[v]
+        w = dst[e]
+        end[v] = planar.compose(delta[e], end[w])
+        time_s[v] = dur[e] + time_s[w]
+    return end, time_s
+
+
+class RouteTracks:
+    """The (N, K, 2) tracks of :attr:`IdleRoutes.track`, each made the first time it is
+    asked for (a graph of 30,000 nodes would take seconds and 100 MB for all of them).
+
+    ``tracks[node]`` is the (K, 2) track of ``node``: the root's floor position (x, z) in
+    the node's frame along its route into the loop at times ``TRACK_DT_S · (1 … K)``,
+    metres, linear between the edges' stored root samples; after the route ends, its end.
+    ``tracks[node, k]`` and the like index into it.
+
+    Parameters
+    ----------
+    hop, dst : (N,) and (E,) int
+        The routes' first edges and the edges' ends.
+    delta : (E, 3) float64
+        Each edge's planar transform from its start to its end.
+    dur : (E,) float64
+        Edge durations, seconds.
+    samples : (E, S, 2) float64
+        Root floor positions along each edge at ``1/S … S/S`` of its duration.
+    k_count : int
+        K.
+    """
+
+    def __init__(self, hop: np.ndarray, dst: np.ndarray, delta: np.ndarray, dur: np.ndarray,
+                 samples: np.ndarray, k_count: int) -> None:
+        self._hop, self._dst, self._delta, self._dur = hop, dst, delta, dur
+        self._samples = samples
+        self.shape = (len(hop), k_count, 2)
+        self._grid = TRACK_DT_S * np.arange(1, k_count + 1)
+        self._made: dict[int, np.ndarray] = {}
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def __getitem__(self, key: int | tuple) -> np.ndarray:
+        node, rest = (key[0], key[1:]) if isinstance(key, tuple) else (key, ())
+        node = int(node)
+        track = self._made.get(node)
+        if track is None:
+            track = self._made[node] = self._make(node)
+        return track[rest] if rest else track
+
+    def _make(self, node: int) -> np.ndarray:
+        route = []
+        v = node
+        while self._hop[v] >= 0 and len(route) < len(self._hop):
+            e = int(self._hop[v])
+            route.append(e)
+            v = int(self._dst[e])
+        if not route:
+            return np.zeros(self.shape[1:])
+        edges = np.asarray(route)
+        # each edge's start in the node's frame: the transforms composed along the route
+        starts = np.zeros((len(edges), 3))
+        for i in range(1, len(edges)):
+            starts[i] = planar.compose(starts[i - 1], self._delta[edges[i - 1]])
+        s_count = self._samples.shape[1]
+        dur = self._dur[edges]
+        t0 = np.concatenate([[0.0], np.cumsum(dur)[:-1]])
+        times = t0[:, None] + dur[:, None] * np.arange(1, s_count + 1) / s_count
+        points = planar.apply_xz(starts[:, None, :], self._samples[edges])
+        times = np.concatenate([[0.0], times.ravel()])
+        points = np.concatenate([np.zeros((1, 2)), points.reshape(-1, 2)])
+        return np.column_stack([np.interp(self._grid, times, points[:, 0]),
+                                np.interp(self._grid, times, points[:, 1])])

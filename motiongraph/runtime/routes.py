@@ -2,24 +2,26 @@
 
 from __future__ import annotations
 
-import heapq
 from collections.abc import Mapping
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 
 def quickest_routes(
     src: np.ndarray, dst: np.ndarray, price: np.ndarray, goal: np.ndarray,
     goal_hop: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray, list[int]]:
-    """Each node's cheapest way to a goal node: one reverse Dijkstra over the edges.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each node's cheapest way to a goal node: one reverse Dijkstra over the edges
+    (:func:`scipy.sparse.csgraph.dijkstra` from all goal nodes at once).
 
     Parameters
     ----------
     src, dst : (E,) int
         Edge ends.
     price : (E,) float
-        Non-negative edge costs.
+        Positive edge costs.
     goal : (N,) bool
         Goal nodes (cost 0).
     goal_hop : (N,) int, optional
@@ -30,34 +32,36 @@ def quickest_routes(
     cost : (N,) float64
         Inf where no goal is reachable.
     hop : (N,) int64
-        First edge of the cheapest route; at goal nodes ``goal_hop`` (or -1).
-    order : list of int
-        Nodes in the order they were settled (cheapest first), so that a node's next node
-        always comes before it.
+        First edge of the cheapest route (of parallel edges, the cheapest, then the lowest
+        index); at goal nodes ``goal_hop`` (or -1).
+    order : (M,) int64
+        The nodes that reach a goal, cheapest first, so that a node's next node always
+        comes before it.
     """
     n = len(goal)
-    cost = np.full(n, np.inf)
+    src = np.asarray(src, dtype=np.int64)
+    dst = np.asarray(dst, dtype=np.int64)
+    price = np.asarray(price, dtype=np.float64)
     hop = np.full(n, -1, dtype=np.int64) if goal_hop is None else np.array(goal_hop, np.int64)
-    incoming: list[list[int]] = [[] for _ in range(n)]
-    for e, d in enumerate(dst.tolist()):
-        incoming[d].append(e)
-    src_l, price_l = src.tolist(), np.asarray(price, dtype=np.float64).tolist()
-    heap = [(0.0, int(v)) for v in np.flatnonzero(goal)]
-    cost[goal] = 0.0
-    heapq.heapify(heap)
-    order: list[int] = []
-    while heap:
-        d, v = heapq.heappop(heap)
-        if d > cost[v]:
-            continue
-        order.append(v)
-        for e in incoming[v]:
-            u = src_l[e]
-            nd = d + price_l[e]
-            if nd < cost[u]:
-                cost[u] = nd
-                hop[u] = e
-                heapq.heappush(heap, (nd, u))
+    cost = np.full(n, np.inf)
+    goals = np.flatnonzero(goal)
+    if not len(goals):
+        return cost, hop, np.zeros(0, dtype=np.int64)
+    # of parallel edges keep the cheapest (then the lowest index): a sparse matrix would sum
+    # them
+    edge = np.lexsort((np.arange(len(src)), price, dst, src))
+    key = src[edge] * n + dst[edge]
+    first = np.ones(len(edge), dtype=bool)
+    first[1:] = key[1:] != key[:-1]
+    edge, key = edge[first], key[first]
+    reverse = csr_matrix((price[edge], (dst[edge], src[edge])), shape=(n, n))
+    cost, pred = dijkstra(reverse, directed=True, indices=goals, min_only=True,
+                          return_predecessors=True)[:2]
+    routed = (pred >= 0) & ~np.asarray(goal, dtype=bool)
+    u = np.flatnonzero(routed)
+    hop[u] = edge[np.searchsorted(key, u * n + pred[u])]
+    finite = np.flatnonzero(np.isfinite(cost))
+    order = finite[np.argsort(cost[finite], kind="stable")]
     return cost, hop, order
 
 
@@ -82,21 +86,24 @@ def flight_edges(arrays: Mapping[str, np.ndarray], min_frames: int = 3,
     air = ~np.asarray(arrays["frame_contact"]).any(axis=1)
     if label is not None:
         air &= np.asarray(arrays["frame_label"]) == label
-    f0 = np.asarray(arrays["edge_frame"])
-    n = np.asarray(arrays["edge_length"])
+    f0 = np.asarray(arrays["edge_frame"], dtype=np.int64)
+    n = np.asarray(arrays["edge_length"], dtype=np.int64)
     kind = np.asarray(arrays["edge_kind"])
     trans = np.asarray(arrays["edge_transition"])
-    dst = np.asarray(arrays["trans_dst"])
-    out = np.zeros(len(f0), dtype=bool)
-    for e in range(len(f0)):
-        spans = [air[f0[e] : f0[e] + n[e]]]
-        if kind[e] != 0:  # a transition: its destination frames play too
-            spans.append(air[dst[trans[e]] : dst[trans[e]] + n[e]])
-        for s in spans:
-            run = 0
-            for flying in s:
-                run = run + 1 if flying else 0
-                if run >= min_frames:
-                    out[e] = True
-                    break
+    # flying[f]: frames f - min_frames + 1 … f are all in the air; a span [s, s + n) holds a
+    # flight when one of its frames s + min_frames - 1 … s + n - 1 is such a frame
+    flying = air.copy()
+    for k in range(1, min_frames):
+        flying[k:] &= air[:-k]
+        flying[:k] = False
+    count = np.concatenate([[0], np.cumsum(flying)])
+
+    def holds_flight(start: np.ndarray, length: np.ndarray) -> np.ndarray:
+        return count[start + length] > count[np.minimum(start + min_frames - 1,
+                                                        start + length)]
+
+    out = holds_flight(f0, n)
+    moved = kind != 0  # a transition: its destination frames play too
+    b0 = np.asarray(arrays["trans_dst"], dtype=np.int64)[trans[moved]]
+    out[moved] |= holds_flight(b0, n[moved])
     return out
