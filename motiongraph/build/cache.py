@@ -11,7 +11,9 @@ features (memory-mapped, :func:`motiongraph.build.windows.open_features`) and th
 of every finished distance tile (:class:`motiongraph.build.tiles.TileParts`), so that a
 killed build can resume (``mgbuild --resume``). ``KEY`` (:func:`work_key`) hashes the
 loaded clip data, the parameters and the build's source, so a folder is only ever reused
-by the very same build. A successful build removes its folder.
+by the very same build. A successful build removes its folder; opening one prunes the
+folders no build holds that were left longer than :data:`STALE_WORK_DAYS` ago, and those
+of same-key builds run side by side (``KEY.PID``), which no ``--resume`` finds.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import json
 import logging
 import os
 import shutil
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -174,6 +177,50 @@ def work_key(
     return h.hexdigest()[:24]
 
 
+#: Work folders that no build holds and that nothing was written to for this many days are
+#: removed when a build opens its own: a build killed and never resumed.
+STALE_WORK_DAYS = 14.0
+
+
+def prune_work(root: Path, keep: str, max_age_days: float = STALE_WORK_DAYS) -> list[Path]:
+    """Remove stale work folders under ``root``: those no build holds (their lock is free)
+    that were last written to more than ``max_age_days`` ago, and every free ``KEY.PID``
+    folder (a same-key build's, which ``--resume`` never finds). ``keep`` (a folder name)
+    is left alone.
+
+    Returns
+    -------
+    list of Path
+        The folders removed.
+    """
+    removed: list[Path] = []
+    try:
+        folders = [f for f in Path(root).iterdir() if f.is_dir() and f.name != keep]
+    except OSError:
+        return removed
+    cutoff = time.time() - max_age_days * 86400.0
+    for folder in folders:
+        try:
+            newest = max([folder.stat().st_mtime]
+                         + [p.stat().st_mtime for p in folder.rglob("*")])
+            fd = os.open(folder / BuildWork.LOCK, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue  # a build runs in it
+        try:
+            if "." in folder.name or newest < cutoff:
+                shutil.rmtree(folder, ignore_errors=True)
+                removed.append(folder)
+                log.info("removed the stale build work folder %s", folder)
+        finally:
+            os.close(fd)
+    return removed
+
+
 class BuildWork:
     """The work folder of one build, locked for as long as the build runs.
 
@@ -217,6 +264,7 @@ class BuildWork:
             The folder cannot be created or locked.
         """
         base = builds_dir() if root is None else Path(root)
+        prune_work(base, keep=key)
         for name in (key, f"{key}.{os.getpid()}"):
             folder = base / name
             try:

@@ -47,3 +47,34 @@ def test_the_key_is_sixteen_hex_digits_and_stable():
     key = default_graph_key(params)
     assert len(key) == 16 and int(key, 16) >= 0
     assert default_graph_key(params) == key
+
+
+def test_opening_a_build_prunes_old_free_work_folders_but_not_held_or_recent_ones(tmp_path):
+    import os
+    import time
+
+    from motiongraph.build.cache import STALE_WORK_DAYS, BuildWork
+
+    old = time.time() - (STALE_WORK_DAYS + 1) * 86400.0
+
+    def left_behind(name: str, age: float) -> Path:
+        folder = tmp_path / name
+        (folder / "parts").mkdir(parents=True)
+        (folder / "parts" / "0_0.npy").write_bytes(b"x")
+        for p in (folder / "parts" / "0_0.npy", folder / "parts", folder):
+            os.utime(p, (age, age))
+        return folder
+
+    stale = left_behind("a" * 24, old)
+    recent = left_behind("b" * 24, time.time())
+    twin = left_behind(f"{'c' * 24}.12345", time.time())  # a same-key build's: never resumed
+    held = BuildWork.open("d" * 24, True, tmp_path)
+    for p in (held.folder, *held.folder.iterdir()):
+        os.utime(p, (old, old))
+    work = BuildWork.open("e" * 24, False, tmp_path)
+    try:
+        assert not stale.exists() and not twin.exists()
+        assert recent.is_dir() and held.folder.is_dir() and work.folder.is_dir()
+    finally:
+        work.remove()
+        held.remove()
