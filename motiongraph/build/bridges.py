@@ -211,19 +211,18 @@ def _join_lost(clips: ClipSet, candidates: Transitions, keep: np.ndarray,
                                   & played[arrive])
             if not len(ins) or not len(outs):
                 continue
-            ok = arrive[ins][:, None] <= leave[outs][None, :]
-            if not ok.any():
+            pair = _best_pair(arrive[ins], cost[ins], leave[outs], cost[outs])
+            if pair is None:
                 continue
-            worse = np.where(ok, np.maximum(cost[ins][:, None], cost[outs][None, :]), np.inf)
-            i, o = np.unravel_index(int(np.argmin(worse)), worse.shape)
-            if lab in best and best[lab][0] <= worse[i, o]:
+            i, o, worst = pair
+            if lab in best and best[lab][0] <= worst:
                 continue
             before = ins[arrive[ins] <= leave[outs[o]]]
             after = outs[leave[outs] >= arrive[ins[i]]]
             chosen = np.concatenate([[ins[i], outs[o]],
                                      before[np.argsort(cost[before], kind="stable")[:per_clip]],
                                      after[np.argsort(cost[after], kind="stable")[:per_clip]]])
-            best[lab] = (float(worse[i, o]), chosen, lo)
+            best[lab] = (worst, chosen, lo)
         added = 0
         for lab, (worst, chosen, lo) in sorted(best.items()):
             keep[chosen] = True
@@ -233,6 +232,36 @@ def _join_lost(clips: ClipSet, candidates: Transitions, keep: np.ndarray,
         if not added:
             break
     return keep
+
+
+def _best_pair(arrive: np.ndarray, in_cost: np.ndarray, leave: np.ndarray,
+               out_cost: np.ndarray) -> tuple[int, int, float] | None:
+    """The way in ``i`` and way out ``o`` with ``arrive[i] <= leave[o]`` whose worse cost
+    ``max(in_cost[i], out_cost[o])`` is least (of equals, the lowest ``i``, then the lowest
+    ``o``), and that cost; None when no way out follows a way in. O(n log n + m log m) time
+    and O(n + m) memory, where the table of all pairs would take n × m.
+
+    Parameters
+    ----------
+    arrive, in_cost : (n,)
+        Where each way in arrives (frame) and its cost.
+    leave, out_cost : (m,)
+        Where each way out leaves (frame) and its cost.
+    """
+    by_arrival = np.argsort(arrive, kind="stable")
+    cheapest_in = np.minimum.accumulate(in_cost[by_arrival])
+    # for each way out, the cheapest way in that arrives before it leaves
+    count = np.searchsorted(arrive[by_arrival], leave, side="right")
+    reach = count > 0
+    if not reach.any():
+        return None
+    worst = float(np.maximum(cheapest_in[count[reach] - 1], out_cost[reach]).min())
+    # the lowest i of a pair at that cost, then the lowest o for it
+    fits_out = out_cost <= worst
+    latest = leave[fits_out].max()
+    i = int(np.flatnonzero((in_cost <= worst) & (arrive <= latest))[0])
+    o = int(np.flatnonzero(fits_out & (leave >= arrive[i]))[0])
+    return i, o, worst
 
 
 def quick_ways(

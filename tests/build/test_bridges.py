@@ -88,3 +88,24 @@ def test_walking_reaches_a_takeoff_without_stopping_first(walk_run_graph):
     assert leaves.any()
     times = _route_times(g, np.flatnonzero(leaves), flight)
     assert times.min() <= TAKEOFF_S + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_best_join_pair_is_the_one_the_table_of_all_pairs_gives(seed):
+    """A lost label's join: the way in and way out after it with the least worse cost, of
+    equals the first in the table's order, found without the n × m table."""
+    from motiongraph.build.bridges import _best_pair
+
+    rng = np.random.default_rng(seed)
+    n, m = rng.integers(1, 30, 2)
+    arrive, leave = rng.integers(0, 50, n), rng.integers(0, 50, m)
+    # few distinct costs: ties are common
+    in_cost, out_cost = rng.integers(0, 4, n) / 4.0, rng.integers(0, 4, m) / 4.0
+    ok = arrive[:, None] <= leave[None, :]
+    got = _best_pair(arrive, in_cost, leave, out_cost)
+    if not ok.any():
+        assert got is None
+        return
+    worse = np.where(ok, np.maximum(in_cost[:, None], out_cost[None, :]), np.inf)
+    i, o = np.unravel_index(int(np.argmin(worse)), worse.shape)
+    assert got == (i, o, worse[i, o])
