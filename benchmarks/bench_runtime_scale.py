@@ -9,13 +9,18 @@ per tick). The full bench_controller.py also measures turns, paths, skate, jumps
 which take half an hour on a 90,000-edge graph; these two sections are what issue 14's
 big-graph targets name.
 
-Usage: ``python benchmarks/bench_runtime_scale.py GRAPH [--clicks 30] [--seconds 60]``.
+With ``--against DIR`` (a checkout of another commit) the controller's set-up is also timed
+with that code, each in a fresh process, and the ratio printed.
+
+Usage: ``python benchmarks/bench_runtime_scale.py GRAPH [--clicks 30] [--seconds 60]
+[--against DIR]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
 import time
 from collections.abc import Sequence
@@ -31,12 +36,33 @@ import bench_controller as bc
 from motiongraph.runtime.controller import Controller
 from motiongraph.runtime.graph import MotionGraph
 
+#: Times a fresh process's first ``Controller(graph)`` (what it derives from the graph).
+_SETUP = """
+import sys, time
+from motiongraph.runtime.controller import Controller
+from motiongraph.runtime.graph import MotionGraph
+graph = MotionGraph.load(sys.argv[1])
+t0 = time.perf_counter()
+Controller(graph)
+print(time.perf_counter() - t0)
+"""
+
+
+def setup_seconds(graph: str, code: Path) -> float:
+    """Seconds of a fresh process's first ``Controller(graph)`` with the package at ``code``."""
+    env = dict(os.environ, PYTHONPATH=str(code))
+    out = subprocess.run([sys.executable, "-c", _SETUP, graph], env=env, check=True,
+                         capture_output=True, text=True, cwd=code)
+    return float(out.stdout.split()[-1])
+
 
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("graph", help="baked graph file")
     p.add_argument("--clicks", type=int, default=30, help="click-to-go targets")
     p.add_argument("--seconds", type=float, default=60.0, help="seconds of steering")
+    p.add_argument("--against", type=Path,
+                   help="a checkout of another commit: time its controller set-up too")
     args = p.parse_args(argv)
     print("# bench_runtime_scale")
     print(f"cpus: {os.cpu_count()}, load average at start: {os.getloadavg()[0]:.2f}")
@@ -70,6 +96,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         ("search per tick, ms p50 / p99",
          f"{bc.pct(searches, 50):.2f} / {bc.pct(searches, 99):.2f}"),
     ]
+    if args.against is not None:
+        here = Path(__file__).resolve().parents[1]
+        ours, theirs = [], []
+        for _ in range(2):  # interleaved: the load falls on both alike
+            ours.append(setup_seconds(args.graph, here))
+            theirs.append(setup_seconds(args.graph, args.against))
+        rows.insert(3, (f"Controller set-up, fresh process, s: this code / {args.against}",
+                        f"{min(ours):.2f} / {min(theirs):.2f} "
+                        f"(ratio {min(theirs) / min(ours):.1f}× quicker)"))
     print()
     print("| measure | value |")
     print("| --- | --- |")
