@@ -1,0 +1,346 @@
+"""Steering policies by value iteration over the graph's edges (Lee and Lee 2004; Treuille,
+Lee and Popović 2007; McCann and Pollard 2007), baked with the graph.
+
+The steering search (:mod:`motiongraph.runtime.search`) scores a walk of horizon H against
+a ray from the character along the wanted heading:
+
+    f = Σ_samples ‖P′ − P(s)‖² dt + Σ_edges base_e (+ w_h (1 − cos heading error at H))
+
+with ``base_e = transition_weight · edge_cost + label_cost[label] · duration``, only samples
+at times ≤ H counted and a walk complete once it lasts H. Solved here offline, by backward
+induction over the time left τ (in frames, since every edge lasts whole frames), for every
+node n and wanted heading θ relative to the character (B bins, linear interpolation between
+them).
+
+What the state must also carry is the character's offset r from the ray's point at the arc
+length it has walked: a sample of the next edge is off by ``r + p_k − a_k w`` (``p_k`` the
+sample in the edge's frame, ``a_k`` its arc length, ``w`` the wanted direction). The offset
+stays with every later sample, so for any fixed walk the cost is ``v₀ + g·r + τ‖r‖²``: one
+value and one gradient per state, and the ``τ‖r‖²`` term is the same for every walk. The
+table keeps, per (τ, n, θ), v₀ and g of the walk best at r = 0 (exact there; elsewhere the
+bound of one of the affine pieces of the true minimum); after edge e the offset is
+``R(−Δ_e)(d_e − A_e w)`` in the next node's frame. One backup is E × B work, all numpy.
+
+What is stored is Q, the value of starting with each edge at the full horizon, per (edge,
+θ bin), with its gradient g in the edge's start frame: at run time the choice at a node is
+a few interpolated look-ups and an argmin over its out-edges
+(:mod:`motiongraph.runtime.policy`). A policy is baked per weight set (walking, and running
+with Shift held); the weights are passed in as plain numbers so that this module needs
+nothing of the runtime.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from motiongraph.core.errors import BuildError
+
+#: Heading bins of a steering policy unless asked otherwise.
+DEFAULT_BINS = 32
+
+#: Prefix of the graph file's policy arrays: ``policy_<name>_q`` and ``policy_<name>_g``.
+ARRAY_PREFIX = "policy_"
+
+
+@dataclass(frozen=True)
+class SteerCosts:
+    """The steering search's weights, as plain numbers (see
+    :class:`motiongraph.runtime.search.SearchWeights`).
+
+    Attributes
+    ----------
+    transition_weight : float
+        m·s per metre of RMS transition cost.
+    label_cost : tuple of float
+        m² per second of edge, by label index (missing labels cost 0).
+    horizon_s : float
+        The horizon, seconds.
+    heading_weight : float
+        m²·s times ``1 − cos`` of the heading error at the horizon.
+    """
+
+    transition_weight: float
+    label_cost: tuple[float, ...] = field(default=())
+    horizon_s: float = 1.0
+    heading_weight: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "label_cost", tuple(float(c) for c in self.label_cost))
+        values = (self.transition_weight, self.horizon_s, self.heading_weight, *self.label_cost)
+        if not all(math.isfinite(v) and v >= 0 for v in values) or self.horizon_s <= 0:
+            raise BuildError(f"steering policy weights must be finite and >= 0 with a "
+                             f"positive horizon, got {self}")
+
+    def as_dict(self) -> dict[str, Any]:
+        """The weights as JSON values (the graph file's metadata)."""
+        return {"transition_weight": self.transition_weight,
+                "label_cost": list(self.label_cost), "horizon_s": self.horizon_s,
+                "heading_weight": self.heading_weight}
+
+
+@dataclass(frozen=True)
+class SteerPolicy:
+    """A solved steering policy.
+
+    Attributes
+    ----------
+    q : (E, B) float32
+        Cost (m²·s) of a walk of the horizon that starts with edge e, for the wanted heading
+        ``2π b / B`` relative to the character at the edge's start (radians, 0 ahead, +π/2
+        to its +X side), on the ray from its start, playing the policy afterwards.
+    g : (E, B, 2) float32
+        Gradient of that cost in the character's offset from the ray (x, z in the edge's
+        start frame), m·s: with offset r the cost is about ``q + g·r + H‖r‖²``.
+    act : (H + 1, N, B) uint8 (uint16 where a node has more than 256 out-edges)
+        The best out-edge (its index among the node's, edges sorted by source) with τ
+        frames of the horizon left, per node and heading bin (row 0 unused): the rest of
+        the walk the policy plays along one ray.
+    costs : SteerCosts
+    seconds : float
+        Time the solve took.
+    """
+
+    q: np.ndarray
+    g: np.ndarray
+    act: np.ndarray
+    costs: SteerCosts
+    seconds: float
+
+
+def _prefix(values: np.ndarray) -> np.ndarray:
+    """(E, S+1, ...) running sums over axis 1 of (E, S, ...), from 0."""
+    zero = np.zeros((values.shape[0], 1, *values.shape[2:]))
+    return np.concatenate([zero, np.cumsum(values, axis=1)], axis=1)
+
+
+def solve_steering(
+    arrays: Mapping[str, np.ndarray],
+    fps: float,
+    costs: SteerCosts,
+    bins: int = DEFAULT_BINS,
+) -> SteerPolicy:
+    """Solve the steering policy of a graph for one weight set.
+
+    Parameters
+    ----------
+    arrays : mapping of str to ndarray
+        The graph's arrays (``node_edge_ptr``, ``edge_src``, ``edge_dst``, ``edge_cost``,
+        ``edge_label``, ``edge_delta``, ``edge_samples``, ``edge_duration``).
+    fps : float
+        The graph's rate, Hz: edge durations are whole frames of it.
+    costs : SteerCosts
+    bins : int
+        Heading bins B (at least 4).
+
+    Returns
+    -------
+    SteerPolicy
+
+    Raises
+    ------
+    BuildError
+        Fewer than 4 bins.
+    """
+    t_begin = time.perf_counter()
+    if bins < 4:
+        raise BuildError(f"a steering policy needs at least 4 heading bins, got {bins}")
+    ptr = np.asarray(arrays["node_edge_ptr"], dtype=np.int64)
+    src = np.asarray(arrays["edge_src"], dtype=np.int64)
+    dst = np.asarray(arrays["edge_dst"], dtype=np.int64)
+    samples = np.asarray(arrays["edge_samples"], dtype=np.float64)
+    delta = np.asarray(arrays["edge_delta"], dtype=np.float64)
+    duration = np.asarray(arrays["edge_duration"], dtype=np.float64)
+    label = np.asarray(arrays["edge_label"], dtype=np.int64)
+    n_nodes, n_edges, n_samp = len(ptr) - 1, len(src), samples.shape[1]
+    lc = np.zeros(max(int(label.max()) + 1, len(costs.label_cost)))
+    lc[: len(costs.label_cost)] = costs.label_cost
+    base = (costs.transition_weight * np.asarray(arrays["edge_cost"], dtype=np.float64)
+            + lc[label] * duration)
+
+    frames = np.rint(duration * fps).astype(np.int64)
+    h_frames = max(1, math.ceil(costs.horizon_s * fps - 1e-6))
+    dt = duration / n_samp
+    # per edge, sums over its first m samples (m = 0..S) of the terms of ‖r + p − a w‖²
+    seg = np.linalg.norm(np.diff(np.concatenate([np.zeros((n_edges, 1, 2)), samples], 1),
+                                 axis=1), axis=2)
+    arc = np.cumsum(seg, axis=1)
+    s_pp = _prefix((samples**2).sum(axis=2))  # Σ‖p‖²
+    s_aa = _prefix(arc**2)  # Σa²
+    s_ap = _prefix(arc[..., None] * samples)  # Σ a p, (E, S+1, 2)
+    s_p = _prefix(samples)  # Σ p
+    s_a = _prefix(arc)  # Σ a
+
+    theta = 2.0 * np.pi * np.arange(bins) / bins
+    wx, wz = np.sin(theta)[None, :], np.cos(theta)[None, :]  # wanted direction, (1, B)
+    cd, sd = np.cos(delta[:, :1]), np.sin(delta[:, :1])  # (E, 1)
+    theta_next = theta[None, :] - delta[:, :1]  # (E, B)
+    # offset at the edge's end from the ray's point there, in the next node's frame
+    end_x = samples[:, -1, 0:1] - arc[:, -1:] * wx
+    end_z = samples[:, -1, 1:2] - arc[:, -1:] * wz
+    off_x = end_x * cd - end_z * sd
+    off_z = end_x * sd + end_z * cd
+    off_rr = end_x**2 + end_z**2
+    terminal = costs.heading_weight * (1.0 - np.cos(theta_next))
+    dst_col = dst[:, None]
+    starts = ptr[:-1]
+
+    def local(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Error (E, B) and its gradient in r (E, B) x 2 over each edge's first m samples."""
+        rows = np.arange(n_edges)
+        ap, p = s_ap[rows, m], s_p[rows, m]
+        err = dt[:, None] * (s_pp[rows, m][:, None] + s_aa[rows, m][:, None]
+                             - 2.0 * (ap[:, 0:1] * wx + ap[:, 1:2] * wz))
+        gx = 2.0 * dt[:, None] * (p[:, 0:1] - s_a[rows, m][:, None] * wx)
+        gz = 2.0 * dt[:, None] * (p[:, 1:2] - s_a[rows, m][:, None] * wz)
+        return err, gx, gz
+
+    # the value and its gradient per time left (frames 0..H), node and heading bin
+    v_tab = np.zeros((h_frames + 1, n_nodes, bins), dtype=np.float32)
+    g_tab = np.zeros((h_frames + 1, n_nodes, bins, 2), dtype=np.float32)
+    q = gq_x = gq_z = None
+    cols = np.arange(bins)
+    degree = int(np.diff(ptr).max())
+    act = np.zeros((h_frames + 1, n_nodes, bins), dtype="<u1" if degree <= 256 else "<u2")
+    for tau in range(1, h_frames + 1):
+        # samples at times <= tau count: all of them on an edge that ends before
+        m = np.minimum(n_samp, (tau * n_samp + 1e-6) // np.maximum(frames, 1)).astype(np.int64)
+        done = frames >= tau
+        err, gq_x, gq_z = local(m)
+        q = err + base[:, None] + np.where(done[:, None], terminal, 0.0)
+        go = ~done
+        if go.any():
+            left = tau - frames[go]  # frames left after the edge, >= 1
+            v_next = _interp_time(v_tab, left, dst_col[go], theta_next[go])
+            g_next = _interp_time(g_tab, left, dst_col[go], theta_next[go])
+            t_left = (left / fps)[:, None]
+            ox, oz = off_x[go], off_z[go]
+            q[go] += v_next + g_next[..., 0] * ox + g_next[..., 1] * oz + t_left * off_rr[go]
+            # gradient back in this edge's start frame: R(Δ) (g' + 2 t r'')
+            hx = g_next[..., 0] + 2.0 * t_left * ox
+            hz = g_next[..., 1] + 2.0 * t_left * oz
+            c, s = cd[go], sd[go]
+            gq_x[go] += hx * c + hz * s
+            gq_z[go] += -hx * s + hz * c
+        best = _argmin_by_node(q, starts, n_edges)
+        act[tau] = best - starts[:, None]
+        v_tab[tau] = q[best, cols]
+        g_tab[tau, :, :, 0] = gq_x[best, cols]
+        g_tab[tau, :, :, 1] = gq_z[best, cols]
+    assert q is not None and gq_x is not None and gq_z is not None
+    g = np.stack([gq_x, gq_z], axis=2).astype(np.float32)
+    return SteerPolicy(q.astype(np.float32), g, act, costs, time.perf_counter() - t_begin)
+
+
+def _interp_time(table: np.ndarray, layer: np.ndarray, node: np.ndarray,
+                 theta: np.ndarray) -> np.ndarray:
+    """``table[layer, node, θ]`` interpolated in θ; table (T, N, B, ...), layer (K,), node
+    (K, 1), theta (K, B)."""
+    bins = table.shape[2]
+    f = np.mod(theta, 2.0 * np.pi) * (bins / (2.0 * np.pi))
+    i0 = np.floor(f).astype(np.int64)
+    frac = f - i0
+    i0 %= bins
+    i1 = (i0 + 1) % bins
+    lay = layer[:, None]
+    a = table[lay, node, i0].astype(np.float64)
+    b = table[lay, node, i1].astype(np.float64)
+    if table.ndim == 4:
+        frac = frac[..., None]
+    return a + (b - a) * frac
+
+
+def _argmin_by_node(q: np.ndarray, starts: np.ndarray, n_edges: int) -> np.ndarray:
+    """(N, B) the first edge of each node (edges sorted by source) with the least q, per
+    column."""
+    low = np.minimum.reduceat(q, starts, axis=0)
+    counts = np.diff(np.append(starts, n_edges))
+    is_min = q <= np.repeat(low, counts, axis=0)
+    index = np.where(is_min, np.arange(n_edges)[:, None], n_edges)
+    return np.minimum.reduceat(index, starts, axis=0)
+
+
+def policy_arrays(policies: Mapping[str, SteerPolicy]) -> tuple[dict[str, np.ndarray],
+                                                                 dict[str, Any]]:
+    """The graph file's arrays and the ``policies`` metadata of solved policies.
+
+    Parameters
+    ----------
+    policies : mapping of name to SteerPolicy
+        Names are lower-case words ("walk", "run").
+
+    Returns
+    -------
+    arrays : dict of str to ndarray
+        ``policy_<name>_q`` (E, B) and ``policy_<name>_g`` (E, B, 2), float32, and
+        ``policy_<name>_act`` (H + 1, N, B), uint8 or uint16.
+    meta : dict
+        ``{"steer": {name: {"bins", "transition_weight", "label_cost", "horizon_s",
+        "heading_weight", "seconds"}}, "bytes": total}``.
+    """
+    arrays: dict[str, np.ndarray] = {}
+    steer: dict[str, Any] = {}
+    for name, pol in sorted(policies.items()):
+        if not name.isidentifier() or not name.islower():
+            raise BuildError(f"policy names are lower-case words, got {name!r}")
+        arrays[f"{ARRAY_PREFIX}{name}_q"] = np.ascontiguousarray(pol.q, dtype="<f4")
+        arrays[f"{ARRAY_PREFIX}{name}_g"] = np.ascontiguousarray(pol.g, dtype="<f4")
+        arrays[f"{ARRAY_PREFIX}{name}_act"] = np.ascontiguousarray(pol.act)
+        steer[name] = pol.costs.as_dict() | {"bins": int(pol.q.shape[1]),
+                                             "seconds": round(pol.seconds, 3)}
+    total = int(sum(a.nbytes for a in arrays.values()))
+    return arrays, {"steer": steer, "bytes": total}
+
+
+def bake_policies(
+    arrays: Mapping[str, np.ndarray],
+    fps: float,
+    weight_sets: Mapping[str, SteerCosts],
+    bins: int = DEFAULT_BINS,
+) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Solve a steering policy per weight set and return what the graph file stores.
+
+    Parameters
+    ----------
+    arrays : mapping of str to ndarray
+        The baked graph's arrays.
+    fps : float
+    weight_sets : mapping of name to SteerCosts
+    bins : int
+
+    Returns
+    -------
+    arrays, meta
+        As :func:`policy_arrays`; ``meta["seconds"]`` is the total solve time.
+    """
+    t0 = time.perf_counter()
+    solved = {name: solve_steering(arrays, fps, c, bins) for name, c in weight_sets.items()}
+    out, meta = policy_arrays(solved)
+    meta["seconds"] = round(time.perf_counter() - t0, 3)
+    return out, meta
+
+
+def steer_weight_sets(
+    labels: Sequence[str], sets: Mapping[str, Mapping[str, Any]]
+) -> dict[str, SteerCosts]:
+    """:class:`SteerCosts` from JSON-like weight dicts (``label_cost`` by label name).
+
+    Parameters
+    ----------
+    labels : sequence of str
+        The graph's labels.
+    sets : mapping of name to dict
+        ``{"transition_weight", "label_cost": {name: cost}, "horizon_s", "heading_weight"}``.
+    """
+    out = {}
+    for name, s in sets.items():
+        by_name = s.get("label_cost", {})
+        out[name] = SteerCosts(float(s["transition_weight"]),
+                               tuple(float(by_name.get(lab, 0.0)) for lab in labels),
+                               float(s["horizon_s"]), float(s.get("heading_weight", 0.0)))
+    return out

@@ -1,0 +1,229 @@
+"""Steering by a baked policy: the choice at a node is a table look-up.
+
+``mgbuild`` solves, per weight set, the value of starting the steering horizon with each
+edge for each wanted heading relative to the character (see
+:mod:`motiongraph.build.policy`, which writes the tables into the graph file; this module
+only reads them). At a node the character takes the out-edge whose value, interpolated
+linearly between heading bins, is least; with an offset r from the ray (a walk chosen
+edge by edge along one ray) the value is corrected to first order, ``q + g·r`` (the
+``H‖r‖²`` term is the same for every edge).
+
+Costs are those of :mod:`motiongraph.runtime.search` (m²·s). A table answers only for the
+weights it was baked with (:meth:`PolicySet.for_weights`); other weights (an action key's,
+changed settings) are the search's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from motiongraph.runtime.edgetables import edge_tables
+from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.search import SearchWeights
+
+#: Prefix of the graph file's policy arrays (``policy_<name>_q``, ``policy_<name>_g``).
+ARRAY_PREFIX = "policy_"
+
+_TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True, eq=False)
+class SteerTable:
+    """One baked steering policy.
+
+    Attributes
+    ----------
+    name : str
+        "walk", "run", …
+    q : (E, B) float32
+        Value of starting the horizon with edge e for wanted heading ``2π b / B`` relative to
+        the character (radians), m²·s.
+    g : (E, B, 2) float32
+        Its gradient in the offset from the ray (edge start frame, x, z), m·s.
+    act : (H + 1, N, B) uint8 or uint16
+        The best out-edge (index among the node's) with τ frames of the horizon left.
+    weights : SearchWeights
+        The weights it was solved for (budget and expansion fields unused).
+    fps : float
+        The graph's rate (τ is in its frames).
+    """
+
+    name: str
+    q: np.ndarray
+    g: np.ndarray
+    act: np.ndarray
+    weights: SearchWeights
+    fps: float
+
+    @property
+    def bins(self) -> int:
+        """Heading bins B."""
+        return int(self.q.shape[1])
+
+    def matches(self, w: SearchWeights) -> bool:
+        """Whether ``w`` asks for the steering costs this table was solved with."""
+        mine, theirs = self.weights, w
+        n = max(len(mine.label_cost), len(theirs.label_cost))
+        return (math.isclose(mine.transition_weight, theirs.transition_weight, abs_tol=1e-12)
+                and math.isclose(mine.horizon_s, theirs.horizon_s, abs_tol=1e-9)
+                and math.isclose(mine.heading_weight, theirs.heading_weight, abs_tol=1e-12)
+                and np.allclose(mine.label_cost_array(n), theirs.label_cost_array(n),
+                                rtol=0, atol=1e-12))
+
+    def values(self, first: int, stop: int, theta: float, rx: float = 0.0,
+               rz: float = 0.0) -> np.ndarray:
+        """(stop − first,) values of edges ``first … stop−1`` at relative heading ``theta``
+        (radians) and offset (rx, rz) from the ray (metres, in the character's frame)."""
+        f = (theta % _TWO_PI) * (self.bins / _TWO_PI)
+        i0 = int(f)
+        frac = f - i0
+        i0 %= self.bins
+        i1 = (i0 + 1) % self.bins
+        q = self.q[first:stop]
+        out = q[:, i0] * (1.0 - frac) + q[:, i1] * frac
+        if rx or rz:
+            g = self.g[first:stop]
+            gx = g[:, i0, 0] * (1.0 - frac) + g[:, i1, 0] * frac
+            gz = g[:, i0, 1] * (1.0 - frac) + g[:, i1, 1] * frac
+            out = out + gx * rx + gz * rz
+        return out
+
+
+class PolicySet:
+    """The steering policies of a graph, read from its arrays.
+
+    Parameters
+    ----------
+    graph : MotionGraph
+    """
+
+    def __init__(self, graph: MotionGraph) -> None:
+        self.graph = graph
+        meta = graph.meta.get("policies") or {}
+        self.meta: dict[str, Any] = dict(meta)
+        self.tables: list[SteerTable] = []
+        for name, spec in sorted((meta.get("steer") or {}).items()):
+            q = graph.arrays.get(f"{ARRAY_PREFIX}{name}_q")
+            g = graph.arrays.get(f"{ARRAY_PREFIX}{name}_g")
+            act = graph.arrays.get(f"{ARRAY_PREFIX}{name}_act")
+            if q is None or g is None or act is None:
+                continue
+            w = SearchWeights(transition_weight=float(spec["transition_weight"]),
+                              label_cost=tuple(spec["label_cost"]),
+                              horizon_s=float(spec["horizon_s"]),
+                              heading_weight=float(spec["heading_weight"]))
+            self.tables.append(SteerTable(name, q, g, act, w, graph.fps))
+        tab = edge_tables(graph)
+        self._ptr = tab.ptr
+        self._dst = tab.dst
+        self._dur = tab.duration
+        self._turn = tab.turn
+        self._ahead = tab.ahead
+
+    @classmethod
+    def of(cls, graph: MotionGraph) -> PolicySet:
+        """The graph's policy set, made once and kept with the graph."""
+        return graph.derived("policy_set", cls)
+
+    def __bool__(self) -> bool:
+        return bool(self.tables)
+
+    def for_weights(self, w: SearchWeights) -> SteerTable | None:
+        """The table baked for these steering weights, or None."""
+        for t in self.tables:
+            if t.matches(w):
+                return t
+        return None
+
+    def choose(self, table: SteerTable, node: int, theta: float, rx: float = 0.0,
+               rz: float = 0.0) -> int:
+        """The out-edge of ``node`` with the least value at relative heading ``theta``
+        (radians) and offset (rx, rz) from the ray, metres."""
+        lo, hi = self._ptr[node], self._ptr[node + 1]
+        if hi - lo == 1:
+            return lo
+        return lo + int(np.argmin(table.values(lo, hi, theta, rx, rz)))
+
+    def walk(self, table: SteerTable, node: int, heading: float, wanted: float,
+             horizon_s: float | None = None, max_edges: int = 64) -> list[int]:
+        """The walk the policy plays along one ray for the horizon: the first edge by
+        :meth:`choose`, the rest by the solve's own choice for the time left (nearest
+        heading bin).
+
+        Parameters
+        ----------
+        table : SteerTable
+        node : int
+            Start node.
+        heading : float
+            The character's heading at the start, radians.
+        wanted : float
+            World heading to go in, radians.
+        horizon_s : float, optional
+            Default: the table's.
+        max_edges : int
+
+        Returns
+        -------
+        list of int
+            Consecutive edges from ``node``, at least one.
+        """
+        h = table.weights.horizon_s if horizon_s is None else horizon_s
+        t, rx, rz, out = 0.0, 0.0, 0.0, []
+        bins, act, fps = table.bins, table.act, table.fps
+        h_frames = len(act) - 1
+        while t < h - 1e-9 and len(out) < max_edges:
+            theta = wanted - heading
+            left = round((h - t) * fps)
+            if not out or left > h_frames:
+                e = self.choose(table, node, theta, rx, rz)
+            else:
+                b = round((theta % _TWO_PI) * (bins / _TWO_PI)) % bins
+                e = self._ptr[node] + int(act[left, node, b])
+            out.append(e)
+            # offset at the edge's end from the ray's point there, in the next node's frame
+            lx, lz, arc, kc, ks, _ = self._ahead[e]
+            wx, wz = math.sin(theta), math.cos(theta)
+            ex, ez = rx + lx - arc * wx, rz + lz - arc * wz
+            rx, rz = ex * kc - ez * ks, ex * ks + ez * kc
+            heading += self._turn[e]
+            t += self._dur[e]
+            node = self._dst[e]
+        return out
+
+
+def has_policies(graph: MotionGraph) -> bool:
+    """Whether the graph file holds steering policies (files before format 2 never do)."""
+    return bool(PolicySet.of(graph))
+
+
+def describe(graph: MotionGraph) -> list[str]:
+    """Lines for ``mginfo``: the policies, their bins, solve time and size, or that there
+    are none."""
+    pols = PolicySet.of(graph)
+    if not pols:
+        version = graph.meta.get("format_version", "?")
+        return [f"policies: none (format {version}; build with mgbuild --policies)"]
+    meta = pols.meta
+    lines = [f"policies: {len(pols.tables)} steering "
+             f"({', '.join(t.name for t in pols.tables)}), "
+             f"{meta.get('bytes', 0) / 1e6:.1f} MB, solved in {meta.get('seconds', 0):.1f} s"]
+    for t in pols.tables:
+        w = t.weights
+        lines.append(f"  {t.name}: {t.bins} heading bins, horizon {w.horizon_s:g} s, "
+                     f"transition weight {w.transition_weight:g}")
+    return lines
+
+
+def wanted_relative(wanted: float, heading: float) -> float:
+    """The wanted heading relative to the character's, radians in [0, 2π)."""
+    return (wanted - heading) % _TWO_PI
+
+
+__all__: Sequence[str] = ("PolicySet", "SteerTable", "describe", "has_policies",
+                          "wanted_relative")
