@@ -114,6 +114,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop and stand when the arrow keys are let go (default: walk on)")
     p.add_argument("--blend", choices=("crossfade", "inertialize"), default="crossfade",
                    help="how transitions are blended (default crossfade)")
+    p.add_argument("--control", choices=("policy", "search", "hybrid"), default=None,
+                   help="how steering picks edges: the policy baked with the graph "
+                        "(mgbuild --policies; a graph without one searches), the "
+                        "branch-and-bound search, or the search refining the policy's walk "
+                        "(default: the controller's, see README)")
     p.add_argument("--scene", metavar="FILE|default",
                    help="walk in a room: a scene file (JSON), or 'default' for the bundled "
                         "room; the log gains each tick's clearance (the character does not "
@@ -208,7 +213,8 @@ def _main(argv: Sequence[str] | None) -> int:
 
     params = ControllerParams(foot_lock=not args.no_footlock, blend=args.blend,
                               heading_assist_deg_s=args.turn_assist,
-                              stop_on_release=args.stop_on_release)
+                              stop_on_release=args.stop_on_release,
+                              control=args.control or ControllerParams.control)
     if args.headless:
         return _headless(graph, script, args, params, scene)
     from game.play.app import GameApp

@@ -11,7 +11,7 @@ import dataclasses
 import logging
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,6 +28,7 @@ from motiongraph.build.cache import BuildWork, work_key
 from motiongraph.build.clipset import ClipSet, load_clipset
 from motiongraph.build.executor import ClusterError, TileExecutor
 from motiongraph.build.manifest import ClipSpec
+from motiongraph.build.policy import SteerCosts, bake_policies
 from motiongraph.build.structure import GraphStructure, build_structure, prune, strongly_connected
 from motiongraph.build.target import claim_target
 from motiongraph.build.transitions import (
@@ -98,6 +99,10 @@ class RunOptions:
     notify: Callable[[str], None] | None = None
 
 
+#: What ``build(policies=...)`` takes: the graph's labels -> the steering weight sets to bake.
+PolicyRequest = Callable[[Sequence[str]], Mapping[str, SteerCosts]]
+
+
 @dataclass
 class BuildResult:
     """What a build produced, for the summary and the report."""
@@ -119,6 +124,7 @@ def build(
     *,
     target: Target | None = None,
     run: RunOptions | None = None,
+    policies: PolicyRequest | None = None,
 ) -> BuildResult:
     """Build a motion graph from clips and write it to ``output`` (atomically).
 
@@ -134,6 +140,9 @@ def build(
         clip's skeleton, names matched as they are or by the shipped humanoid map.
     run : RunOptions, optional
         Who computes the distance tiles, and whether to resume a killed run.
+    policies : callable(labels) -> {name: SteerCosts}, optional
+        Bake a steering policy per weight set (:mod:`motiongraph.build.policy`) into the
+        graph file; given the graph's labels, it says the weights. None: no policies.
 
     The window features and each finished distance tile go to the build's work folder
     (:class:`motiongraph.build.cache.BuildWork`) as the build runs; it is removed when the
@@ -152,11 +161,11 @@ def build(
     target = target or Target()
     run = run or RunOptions()
     if output is None:
-        return _run(specs, params, None, progress, target, run)
+        return _run(specs, params, None, progress, target, run, policies)
     with claim_target(output) as removed:
         for tmp in removed:
             log.warning("removed %s, left by a build of %s that was killed", tmp.name, output)
-        return _run(specs, params, output, progress, target, run)
+        return _run(specs, params, output, progress, target, run, policies)
 
 
 @dataclass(frozen=True)
@@ -184,6 +193,7 @@ def _run(
     progress: ProgressFactory | None,
     target: Target,
     run: RunOptions,
+    policies: PolicyRequest | None = None,
 ) -> BuildResult:
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
@@ -201,9 +211,9 @@ def _run(
             raise
         # A cache folder that cannot be written (a read-only home) costs only resuming.
         log.warning("%s; building in memory (not resumable)", exc)
-        return _build_graph(clips, params, output, progress, run, None, timings)
+        return _build_graph(clips, params, output, progress, run, None, timings, policies)
     try:
-        result = _build_graph(clips, params, output, progress, run, work, timings)
+        result = _build_graph(clips, params, output, progress, run, work, timings, policies)
     except ClusterError:
         work.release()  # the finished tiles are what --resume starts from
         raise
@@ -236,6 +246,7 @@ def _build_graph(
     run: RunOptions,
     work: BuildWork | None,
     timings: dict[str, float],
+    policies: PolicyRequest | None = None,
 ) -> BuildResult:
     if work is not None and run.resume and run.notify is not None and not work.found:
         run.notify(f"nothing to resume for this build (no work in {work.folder}): "
@@ -275,9 +286,18 @@ def _build_graph(
             "version": __version__,
         }, stats
     )
-    if output is not None:
-        write_graph_file(output, arrays, meta)
     timings["bake"] = time.perf_counter() - t0
+    if policies is not None:
+        t0 = time.perf_counter()
+        pol_arrays, pol_meta = bake_policies(arrays, float(meta["fps"]),
+                                             policies(list(meta["labels"])))
+        arrays = {**arrays, **pol_arrays}
+        meta = {**meta, "policies": pol_meta}
+        timings["policies"] = time.perf_counter() - t0
+    if output is not None:
+        t0 = time.perf_counter()
+        write_graph_file(output, arrays, meta)
+        timings["bake"] += time.perf_counter() - t0
     return BuildResult(clips, search, full, graph, stats, timings, meta)
 
 

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -63,12 +63,15 @@ class SteerCosts:
         The horizon, seconds.
     heading_weight : float
         m²·s times ``1 − cos`` of the heading error at the horizon.
+    bins : int
+        Heading bins B to solve with (at least 4).
     """
 
     transition_weight: float
     label_cost: tuple[float, ...] = field(default=())
     horizon_s: float = 1.0
     heading_weight: float = 0.0
+    bins: int = DEFAULT_BINS
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "label_cost", tuple(float(c) for c in self.label_cost))
@@ -76,12 +79,14 @@ class SteerCosts:
         if not all(math.isfinite(v) and v >= 0 for v in values) or self.horizon_s <= 0:
             raise BuildError(f"steering policy weights must be finite and >= 0 with a "
                              f"positive horizon, got {self}")
+        if self.bins < 4:
+            raise BuildError(f"a steering policy needs at least 4 heading bins, got {self.bins}")
 
     def as_dict(self) -> dict[str, Any]:
         """The weights as JSON values (the graph file's metadata)."""
         return {"transition_weight": self.transition_weight,
                 "label_cost": list(self.label_cost), "horizon_s": self.horizon_s,
-                "heading_weight": self.heading_weight}
+                "heading_weight": self.heading_weight, "bins": self.bins}
 
 
 @dataclass(frozen=True)
@@ -120,10 +125,7 @@ def _prefix(values: np.ndarray) -> np.ndarray:
 
 
 def solve_steering(
-    arrays: Mapping[str, np.ndarray],
-    fps: float,
-    costs: SteerCosts,
-    bins: int = DEFAULT_BINS,
+    arrays: Mapping[str, np.ndarray], fps: float, costs: SteerCosts
 ) -> SteerPolicy:
     """Solve the steering policy of a graph for one weight set.
 
@@ -135,21 +137,14 @@ def solve_steering(
     fps : float
         The graph's rate, Hz: edge durations are whole frames of it.
     costs : SteerCosts
-    bins : int
-        Heading bins B (at least 4).
+        The weights, and the heading bins B.
 
     Returns
     -------
     SteerPolicy
-
-    Raises
-    ------
-    BuildError
-        Fewer than 4 bins.
     """
     t_begin = time.perf_counter()
-    if bins < 4:
-        raise BuildError(f"a steering policy needs at least 4 heading bins, got {bins}")
+    bins = costs.bins
     ptr = np.asarray(arrays["node_edge_ptr"], dtype=np.int64)
     src = np.asarray(arrays["edge_src"], dtype=np.int64)
     dst = np.asarray(arrays["edge_dst"], dtype=np.int64)
@@ -291,17 +286,13 @@ def policy_arrays(policies: Mapping[str, SteerPolicy]) -> tuple[dict[str, np.nda
         arrays[f"{ARRAY_PREFIX}{name}_q"] = np.ascontiguousarray(pol.q, dtype="<f4")
         arrays[f"{ARRAY_PREFIX}{name}_g"] = np.ascontiguousarray(pol.g, dtype="<f4")
         arrays[f"{ARRAY_PREFIX}{name}_act"] = np.ascontiguousarray(pol.act)
-        steer[name] = pol.costs.as_dict() | {"bins": int(pol.q.shape[1]),
-                                             "seconds": round(pol.seconds, 3)}
+        steer[name] = pol.costs.as_dict() | {"seconds": round(pol.seconds, 3)}
     total = int(sum(a.nbytes for a in arrays.values()))
     return arrays, {"steer": steer, "bytes": total}
 
 
 def bake_policies(
-    arrays: Mapping[str, np.ndarray],
-    fps: float,
-    weight_sets: Mapping[str, SteerCosts],
-    bins: int = DEFAULT_BINS,
+    arrays: Mapping[str, np.ndarray], fps: float, weight_sets: Mapping[str, SteerCosts]
 ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """Solve a steering policy per weight set and return what the graph file stores.
 
@@ -311,7 +302,6 @@ def bake_policies(
         The baked graph's arrays.
     fps : float
     weight_sets : mapping of name to SteerCosts
-    bins : int
 
     Returns
     -------
@@ -319,28 +309,7 @@ def bake_policies(
         As :func:`policy_arrays`; ``meta["seconds"]`` is the total solve time.
     """
     t0 = time.perf_counter()
-    solved = {name: solve_steering(arrays, fps, c, bins) for name, c in weight_sets.items()}
+    solved = {name: solve_steering(arrays, fps, c) for name, c in weight_sets.items()}
     out, meta = policy_arrays(solved)
     meta["seconds"] = round(time.perf_counter() - t0, 3)
     return out, meta
-
-
-def steer_weight_sets(
-    labels: Sequence[str], sets: Mapping[str, Mapping[str, Any]]
-) -> dict[str, SteerCosts]:
-    """:class:`SteerCosts` from JSON-like weight dicts (``label_cost`` by label name).
-
-    Parameters
-    ----------
-    labels : sequence of str
-        The graph's labels.
-    sets : mapping of name to dict
-        ``{"transition_weight", "label_cost": {name: cost}, "horizon_s", "heading_weight"}``.
-    """
-    out = {}
-    for name, s in sets.items():
-        by_name = s.get("label_cost", {})
-        out[name] = SteerCosts(float(s["transition_weight"]),
-                               tuple(float(by_name.get(lab, 0.0)) for lab in labels),
-                               float(s["horizon_s"]), float(s.get("heading_weight", 0.0)))
-    return out

@@ -115,6 +115,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="distance tile of ROWS x COLS windows (default 512 x 4096, fewer "
                    "columns for windows of over 400 points, as at 120 Hz); only the "
                    "speed and the task size change, never the graph")
+    p.add_argument("--policies", action="store_true",
+                   help="also bake the controller's steering policies into the graph file "
+                        "(value iteration; mgplay --control policy looks its choices up)")
+    p.add_argument("--policy-bins", type=bounded_int(4, 360), default=32, metavar="B",
+                   help="heading bins of the steering policies (default 32)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
     return p
 
@@ -184,7 +189,9 @@ def _main(argv: Sequence[str] | None) -> int:
                          tile=tuple(args.tile) if args.tile else None,
                          notify=lambda text: bars.write(f"mgbuild: {text}"))
         try:
-            result = build(specs, params, out, progress=bars, target=target, run=run)
+            result = build(specs, params, out, progress=bars, target=target, run=run,
+                           policies=_policy_request(args.policy_bins) if args.policies
+                           else None)
         finally:
             bars.close()
     total = time.perf_counter() - t0
@@ -213,6 +220,20 @@ def _executor(args: argparse.Namespace) -> Iterator[TileExecutor | None]:
         yield executor
     finally:
         executor.close()
+
+
+def _policy_request(bins: int):
+    """The build's policy request: the controller's default steering weights (walking and
+    running) for the graph's labels, solved with ``bins`` heading bins."""
+    from motiongraph.build.policy import SteerCosts
+    from motiongraph.runtime.control.steerpolicy import steering_weight_sets
+
+    def request(labels):
+        return {name: SteerCosts(w.transition_weight, w.label_cost, w.horizon_s,
+                                 w.heading_weight, bins)
+                for name, w in steering_weight_sets(labels).items()}
+
+    return request
 
 
 def _target(args: argparse.Namespace):
@@ -253,6 +274,12 @@ def format_summary(result, out: Path, total: float) -> str:
     reused = f", {search.tiles_reused} reused" if search.tiles_reused else ""
     lines.append(f"  distance: {s['window_pairs'] / 1e6:.1f} M window pairs, "
                  f"{pairs_s / 1e6:.1f} M pairs/s, {search.tiles} tiles{reused}")
+    pol = result.meta.get("policies")
+    if pol:
+        names = ", ".join(f"{k} ({v['bins']} bins, {v['seconds']:.1f} s)"
+                          for k, v in pol["steer"].items())
+        lines.append(f"  policies: steering {names}; {pol['bytes'] / 1e6:.1f} MB, "
+                     f"{pol['seconds']:.1f} s")
     return "\n".join(lines)
 
 

@@ -39,8 +39,9 @@ def graph_summary(path: str, graphml: str | None = None) -> dict:
     -------
     dict
         The counts and build metadata of the file, ``label_reachability`` (see
-        :func:`motiongraph.cli.nx_graph.label_reachability`) and ``label_seconds`` (see
-        :func:`label_seconds`).
+        :func:`motiongraph.cli.nx_graph.label_reachability`), ``label_seconds`` (see
+        :func:`label_seconds`) and ``policies`` (the baked steering policies' weights, bins,
+        solve seconds and bytes, see :mod:`motiongraph.build.policy`; None: none).
     """
     from motiongraph.cli.nx_graph import label_reachability, to_networkx, write_graphml
     from motiongraph.runtime.graph import MotionGraph
@@ -73,6 +74,7 @@ def graph_summary(path: str, graphml: str | None = None) -> dict:
         "sources": [{"file": c["source"], "sha256": c["sha256"]} for c in g.meta["clips"]],
         "label_reachability": label_reachability(nxg, g.labels),
         "label_seconds": label_seconds(g),
+        "policies": g.meta.get("policies"),
     }
 
 
@@ -145,6 +147,15 @@ def _main(argv: Sequence[str] | None) -> int:
         far = r["max_edges_to_reach"]
         print(f"  reach {lab:>6}: from {r['nodes_reaching']}/{n_nodes} nodes, "
               f"at most {'-' if far is None else far} edges away; from every node of: {every}")
+    pol = info["policies"]
+    if not pol:
+        print(f"  policies: none (format {info['format_version']}); mgbuild --policies bakes "
+              "them")
+    else:
+        names = ", ".join(f"{k} ({v['bins']} heading bins, horizon {v['horizon_s']:g} s, "
+                          f"{v['seconds']:.1f} s)" for k, v in pol["steer"].items())
+        print(f"  policies: steering {names}; {pol['bytes'] / 1e6:.1f} MB, solved in "
+              f"{pol['seconds']:.1f} s")
     return 0
 
 

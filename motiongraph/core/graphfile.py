@@ -64,7 +64,10 @@ from motiongraph.core.errors import GraphFileError
 MAGIC: bytes = b"\x89MGR\r\n\x1a\n"
 
 #: The newest format version this module writes and reads. Bump it for any layout change.
-FORMAT_VERSION: int = 1
+#: 2: a graph may hold baked control policies (``policy_*`` arrays and ``meta["policies"]``,
+#: see :func:`motiongraph.core.graphschema.check_policies`); files of format 1 still load
+#: and have none.
+FORMAT_VERSION: int = 2
 
 #: Every array payload starts on a multiple of this many bytes (a cache line, and enough
 #: for any SIMD load), measured from the file start; mmap bases are page-aligned.

@@ -268,6 +268,61 @@ def _check_content(
     _check_node_index(a, d, path)
     _check_edges(a, meta["window"], len(meta["labels"]), d, path)
     _check_clips_and_skeleton(a, meta, d, path)
+    check_policies(a, meta, d, path)
+
+
+#: Prefix of the arrays of baked control policies (format 2; see
+#: :mod:`motiongraph.build.policy`).
+POLICY_PREFIX = "policy_"
+
+
+def check_policies(
+    a: Mapping[str, np.ndarray], meta: Mapping[str, Any], d: GraphDims, path: str = ""
+) -> None:
+    """Check the steering policies a graph holds, if any.
+
+    ``meta["policies"]["steer"]`` names each policy; policy ``p`` has ``policy_p_q`` (E, B)
+    and ``policy_p_g`` (E, B, 2) float32, finite, and ``policy_p_act`` (H + 1, N, B)
+    unsigned, each entry below the node's out-degree. A graph without ``policies`` (every
+    file of format 1) has none.
+
+    Raises
+    ------
+    GraphFileError
+    """
+    pol = meta.get("policies")
+    if pol is None:
+        return
+    steer = pol.get("steer") if isinstance(pol, dict) else None
+    if not isinstance(steer, dict):
+        raise _fail(path, f"metadata 'policies' should hold a 'steer' object, found {pol!r:.60}")
+    degree = np.diff(np.asarray(a["node_edge_ptr"]))
+    for name, spec in steer.items():
+        bins = spec.get("bins") if isinstance(spec, dict) else None
+        if not isinstance(bins, int) or bins < 4:
+            raise _fail(path, f"policies.steer[{name!r}] should say its bins (>= 4), "
+                              f"found {spec!r:.60}")
+        want = {"q": ((d.E, bins), "<f4"), "g": ((d.E, bins, 2), "<f4")}
+        for part, (shape, dtype) in want.items():
+            key = f"{POLICY_PREFIX}{name}_{part}"
+            x = a.get(key)
+            if x is None:
+                raise GraphFileError(f"{path}: incomplete graph file: no array '{key}'")
+            if x.shape != shape or x.dtype != np.dtype(dtype):
+                raise _fail(path, f"{key} should be {dtype} of shape {shape}, found "
+                                  f"{x.dtype.str} of shape {x.shape}")
+            if x.size and not (math.isfinite(x.min()) and math.isfinite(x.max())):
+                raise _fail(path, f"{key} is not finite")
+        key = f"{POLICY_PREFIX}{name}_act"
+        act = a.get(key)
+        if act is None:
+            raise GraphFileError(f"{path}: incomplete graph file: no array '{key}'")
+        if (act.ndim != 3 or act.shape[1:] != (d.N, bins) or act.dtype.kind != "u"
+                or len(act) < 2):
+            raise _fail(path, f"{key} should be unsigned of shape (H + 1, {d.N}, {bins}), "
+                              f"found {act.dtype.str} of shape {act.shape}")
+        if act.size and np.any(act.max(axis=(0, 2)) >= degree):
+            raise _fail(path, f"{key} names an out-edge a node does not have")
 
 
 def _check_rates(meta: Mapping[str, Any], d: GraphDims, path: str) -> None:

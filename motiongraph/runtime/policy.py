@@ -202,28 +202,4 @@ def has_policies(graph: MotionGraph) -> bool:
     return bool(PolicySet.of(graph))
 
 
-def describe(graph: MotionGraph) -> list[str]:
-    """Lines for ``mginfo``: the policies, their bins, solve time and size, or that there
-    are none."""
-    pols = PolicySet.of(graph)
-    if not pols:
-        version = graph.meta.get("format_version", "?")
-        return [f"policies: none (format {version}; build with mgbuild --policies)"]
-    meta = pols.meta
-    lines = [f"policies: {len(pols.tables)} steering "
-             f"({', '.join(t.name for t in pols.tables)}), "
-             f"{meta.get('bytes', 0) / 1e6:.1f} MB, solved in {meta.get('seconds', 0):.1f} s"]
-    for t in pols.tables:
-        w = t.weights
-        lines.append(f"  {t.name}: {t.bins} heading bins, horizon {w.horizon_s:g} s, "
-                     f"transition weight {w.transition_weight:g}")
-    return lines
-
-
-def wanted_relative(wanted: float, heading: float) -> float:
-    """The wanted heading relative to the character's, radians in [0, 2π)."""
-    return (wanted - heading) % _TWO_PI
-
-
-__all__: Sequence[str] = ("PolicySet", "SteerTable", "describe", "has_policies",
-                          "wanted_relative")
+__all__: Sequence[str] = ("PolicySet", "SteerTable", "has_policies")

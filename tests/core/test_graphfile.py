@@ -217,7 +217,7 @@ def test_preamble_header_and_trailer_follow_the_documented_layout(tmp_path):
     magic, version, header_len, size = PREAMBLE.unpack_from(data)
     assert magic == MAGIC
     assert len(MAGIC) == 8
-    assert version == FORMAT_VERSION == 1
+    assert version == FORMAT_VERSION == 2
     assert size == len(data)
     doc = json.loads(data[PREAMBLE.size : PREAMBLE.size + header_len].decode("utf-8"))
     assert set(doc) == {"arrays", "file_size", "meta"}

@@ -26,6 +26,7 @@ from motiongraph.runtime.control.mode import Mode, ModeStage
 from motiongraph.runtime.control.params import ControllerParams
 from motiongraph.runtime.control.planning import PlanScheduler
 from motiongraph.runtime.control.playhead import Playhead
+from motiongraph.runtime.control.steerpolicy import PolicySteering
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.graph import MotionGraph
 
@@ -62,6 +63,8 @@ class Navigator:
         self._walk = graph.label_index("walk")
         #: when steering (or seeking) last searched, seconds
         self.last_search_t = -1e9
+        #: the graph's baked steering policies, unless the controller only searches
+        self.policy = PolicySteering(graph) if params.control != "search" else None
 
     def wanted_heading(self) -> float | None:
         """Wanted heading (radians) while steering (or steering an action), else None."""
@@ -184,6 +187,9 @@ class Navigator:
         edges are the only ones not priced."""
         node, pose = self.playhead.end_state()
         wanted = self.wanted_heading()
+        if self._policy_steer(node, pose, wanted if wanted is not None else pose[0],
+                              self._weights(action)):
+            return
         t0 = time.perf_counter()
         queue = self.playhead.queue
         queued = bool(queue) and int(self._a["edge_src"][queue[0]]) == node
@@ -232,6 +238,8 @@ class Navigator:
         if not reached:
             # seek: steer along the ray toward the target, searched again every tick period
             toward = math.atan2(target[0] - pose[1], target[1] - pose[2])
+            if self._policy_steer(node, pose, toward, self._weights()):
+                return
             found = search.steer_search(
                 self.graph, node, pose, toward, weights=self._weights(), clock=self.clock
             )
@@ -239,6 +247,26 @@ class Navigator:
         self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
         self.last_search_t = now
         ph.queue = edges
+
+    def _policy_steer(self, node: int, pose: np.ndarray, heading: float,
+                      weights: search.SearchWeights) -> bool:
+        """Steer toward ``heading`` (radians) by the baked policy ("policy"), or by the
+        search starting from the policy's walk ("hybrid"); False (nothing done) when the
+        controller only searches or no policy was baked for ``weights``."""
+        if self.policy is None:
+            return False
+        t0 = time.perf_counter()
+        walk = self.policy.walk(node, float(pose[0]), heading, weights)
+        if walk is None:
+            return False
+        if self.params.control == "hybrid":
+            found = search.steer_search(self.graph, node, pose, heading, weights=weights,
+                                        clock=self.clock, incumbent=walk)
+            walk = list(found.edges) or walk
+        self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
+        self.last_search_t = self.playhead.tick.now
+        self.playhead.queue = walk
+        return True
 
     # -- routes ----------------------------------------------------------------------------
     def _route_to_jump(self) -> None:

@@ -13,6 +13,9 @@ from fractions import Fraction
 
 #: The blends a controller can play transitions with.
 BLENDS = ("crossfade", "inertialize")
+#: How steering chooses edges: the graph's baked policy (a table look-up), the
+#: branch-and-bound search, or the search started from the policy's walk.
+CONTROLS = ("policy", "search", "hybrid")
 
 
 @dataclass(frozen=True)
@@ -130,12 +133,19 @@ class ControllerParams:
         Queued edges whose clip-space frames are prepared ahead, at most one a tick.
     segment_cache_edges : int
         Edges whose clip-space frames are kept (about 10 kB each).
+    control : {"policy", "search", "hybrid"}
+        How steering (and seeking toward a click) picks edges: "policy" looks the choice
+        up in the policy baked with the graph (``mgbuild --policies``; weights it was not
+        baked for, such as an action key's, and graphs without policies search instead);
+        "search" runs branch and bound within ``search_budget_s``; "hybrid" searches with
+        the policy's walk as the incumbent, so the budget refines a near-optimal walk.
 
     Raises
     ------
     ValueError
-        When a value is not finite, out of its range, or ``blend`` is not one of
-        :data:`BLENDS`; the message names the field and the range.
+        When a value is not finite, out of its range, ``blend`` is not one of
+        :data:`BLENDS` or ``control`` one of :data:`CONTROLS`; the message names the field
+        and the range.
     """
 
     replan_interval_s: float = 0.1
@@ -177,6 +187,7 @@ class ControllerParams:
     planned_path_edges: int = 40
     prefetch_edges: int = 3
     segment_cache_edges: int = 1024
+    control: str = "search"
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -188,6 +199,11 @@ class ControllerParams:
                 if value not in BLENDS:
                     raise ValueError(
                         f"blend must be 'crossfade' or 'inertialize', not {value!r}"
+                    )
+            elif f.name == "control":
+                if value not in CONTROLS:
+                    raise ValueError(
+                        f"control must be 'policy', 'search' or 'hybrid', not {value!r}"
                     )
             elif f.name in _COUNTS:
                 if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
