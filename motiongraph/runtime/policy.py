@@ -118,6 +118,7 @@ class PolicySet:
                               horizon_s=float(spec["horizon_s"]),
                               heading_weight=float(spec["heading_weight"]))
             self.tables.append(SteerTable(name, q, g, act, w, graph.fps))
+        self._rows: dict[int, _Rows] = {id(t): _Rows(t) for t in self.tables}
         tab = edge_tables(graph)
         self._ptr = tab.ptr
         self._dst = tab.dst
@@ -147,7 +148,23 @@ class PolicySet:
         lo, hi = self._ptr[node], self._ptr[node + 1]
         if hi - lo == 1:
             return lo
-        return lo + int(np.argmin(table.values(lo, hi, theta, rx, rz)))
+        bins = table.bins
+        f = (theta % _TWO_PI) * (bins / _TWO_PI)
+        i0 = int(f)
+        frac = f - i0
+        i0 %= bins
+        i1 = (i0 + 1) % bins
+        rows = self._rows[id(table)] if id(table) in self._rows else _Rows(table)
+        best, best_v = lo, math.inf
+        for e in range(lo, hi):
+            q, gx, gz = rows[e]
+            v = q[i0] + (q[i1] - q[i0]) * frac
+            if rx or rz:
+                v += ((gx[i0] + (gx[i1] - gx[i0]) * frac) * rx
+                      + (gz[i0] + (gz[i1] - gz[i0]) * frac) * rz)
+            if v < best_v:
+                best, best_v = e, v
+        return best
 
     def walk(self, table: SteerTable, node: int, heading: float, wanted: float,
              horizon_s: float | None = None, max_edges: int = 64) -> list[int]:
@@ -195,6 +212,22 @@ class PolicySet:
             t += self._dur[e]
             node = self._dst[e]
         return out
+
+
+class _Rows(dict):  # type: ignore[type-arg]
+    """Edge e's (q, g_x, g_z) rows of a table as tuples of Python floats, made on first
+    use: a choice among a node's three or four edges in pure Python costs a few
+    microseconds, where numpy calls on such small slices cost tens."""
+
+    def __init__(self, table: SteerTable) -> None:
+        super().__init__()
+        self.table = table
+
+    def __missing__(self, e: int) -> tuple[tuple[float, ...], ...]:
+        t = self.table
+        row = self[e] = (tuple(t.q[e].tolist()), tuple(t.g[e, :, 0].tolist()),
+                         tuple(t.g[e, :, 1].tolist()))
+        return row
 
 
 def has_policies(graph: MotionGraph) -> bool:

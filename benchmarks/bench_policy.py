@@ -1,0 +1,244 @@
+"""Baked steering policies against the branch-and-bound search, side by side (issue 15).
+
+On one graph, in one run, for each control ("search", "policy", and "hybrid" with
+``--hybrid``):
+
+1. steering quality: the cost of the walk each gives (the search's 4 ms anytime answer;
+   the policy's walk along the same ray, :meth:`PolicySet.walk`) over the exhaustive
+   optimum of the same call, with the controller's steering weights (walking; running with
+   Shift held too), and how often the first edge is the optimum's;
+2. decision time: ms per steering answer (the search call; the policy's walk over the
+   horizon, and its single choice at a node);
+3. controller tick: ms per tick with the steering answer included, keys changing every
+   1.5 s;
+4. turn time: seconds to face within 15° of a new wanted heading, 90° and 180°, walking
+   and running, with the default turn assist;
+5. click-to-go: share of targets 2–15 m away reached, time to arrive and whether the
+   character ends standing.
+
+If the graph has no policies, they are solved first (``mgbuild --policies`` does the same
+at build time) and the solve time and table size are reported. Run as ``python
+benchmarks/bench_policy.py GRAPH [--calls 200] [--optimum-calls 40] [--trials 20]
+[--clicks 20] [--seconds 30]``; it prints a markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_controller import DT, graph_walk_speed, responsiveness
+
+from motiongraph.build.policy import SteerCosts, bake_policies
+from motiongraph.runtime.control.params import ControllerParams
+from motiongraph.runtime.control.steerpolicy import steering_weight_sets
+from motiongraph.runtime.controller import Command, Controller
+from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.policy import PolicySet
+from motiongraph.runtime.search import (
+    SearchWeights,
+    prepare,
+    steer_ray,
+    steer_search,
+    walk_cost,
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("graph", help="graph file (with or without baked policies)")
+    p.add_argument("--calls", type=int, default=200, help="steering calls timed")
+    p.add_argument("--optimum-calls", type=int, default=40,
+                   help="calls also searched to the proven optimum (per weight set)")
+    p.add_argument("--trials", type=int, default=20, help="turn trials per case")
+    p.add_argument("--clicks", type=int, default=20, help="click-to-go targets")
+    p.add_argument("--seconds", type=float, default=30.0, help="seconds of tick timing")
+    p.add_argument("--bins", type=int, default=32, help="heading bins if solving here")
+    p.add_argument("--hybrid", action="store_true", help="also measure control=hybrid")
+    p.add_argument("--seed", type=int, default=0)
+    return p
+
+
+def pct(values: Sequence[float], q: float) -> float:
+    v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
+    return float(np.percentile(v, q)) if len(v) else math.inf
+
+
+def with_policies(graph: MotionGraph, bins: int) -> tuple[MotionGraph, str]:
+    """The graph with its policies (solved now if it has none), and where they came from."""
+    if PolicySet.of(graph):
+        m = graph.meta["policies"]
+        return graph, f"baked: {m['bytes'] / 1e6:.1f} MB, solved in {m['seconds']:.1f} s"
+    sets = {k: SteerCosts(w.transition_weight, w.label_cost, w.horizon_s, w.heading_weight, bins)
+            for k, w in steering_weight_sets(graph.labels).items()}
+    arrays, meta = bake_policies(graph.arrays, graph.fps, sets)
+    g = MotionGraph.from_arrays({**graph.arrays, **arrays}, {**graph.meta, "policies": meta},
+                                graph.path)
+    return g, f"solved here: {meta['bytes'] / 1e6:.1f} MB, {meta['seconds']:.1f} s"
+
+
+def starts(graph: MotionGraph, n: int, rng: np.random.Generator):
+    out = []
+    for _ in range(n):
+        node = int(rng.integers(graph.num_nodes))
+        pose = np.array([rng.uniform(-np.pi, np.pi), *rng.uniform(-5.0, 5.0, 2)])
+        out.append((node, pose, float(rng.uniform(-np.pi, np.pi))))
+    return out
+
+
+def steering_quality(graph: MotionGraph, name: str, w: SearchWeights, calls, n_opt: int):
+    """Rows: cost over the optimum (search, policy), first-edge agreement, decision ms."""
+    pols = PolicySet.of(graph)
+    tab = pols.for_weights(w)
+    assert tab is not None, name
+    exhaustive = replace(w, budget_s=math.inf, max_expansions=10**9)
+    r_search, r_policy, agree, opt_ms = [], [], 0, []
+    for node, pose, heading in calls[:n_opt]:
+        t0 = time.perf_counter()
+        best = steer_search(graph, node, pose, heading, exhaustive)
+        opt_ms.append((time.perf_counter() - t0) * 1e3)
+        quick = steer_search(graph, node, pose, heading, w)
+        walk = pols.walk(tab, node, float(pose[0]), heading)
+        ray = steer_ray(graph, pose, heading, w.horizon_s)
+        cost = walk_cost(graph, pose, walk, ray, 0.0, w)
+        r_search.append((quick.cost + 1e-9) / (best.cost + 1e-9))
+        r_policy.append((cost + 1e-9) / (best.cost + 1e-9))
+        agree += walk[0] == best.edges[0]
+    search_ms, walk_ms, choose_ms = [], [], []
+    for node, pose, heading in calls:
+        t0 = time.perf_counter()
+        steer_search(graph, node, pose, heading, w)
+        search_ms.append((time.perf_counter() - t0) * 1e3)
+        t0 = time.perf_counter()
+        pols.walk(tab, node, float(pose[0]), heading)
+        walk_ms.append((time.perf_counter() - t0) * 1e3)
+        t0 = time.perf_counter()
+        pols.choose(tab, node, heading - float(pose[0]))
+        choose_ms.append((time.perf_counter() - t0) * 1e3)
+    n = len(r_policy)
+    f = "{:.3f} / {:.3f} / {:.3f}"
+    return [
+        (f"{name}: cost / exhaustive optimum, p50 / p90 / max ({n} calls), search "
+         f"{w.budget_s * 1e3:g} ms", f.format(pct(r_search, 50), pct(r_search, 90),
+                                             max(r_search))),
+        (f"{name}: the same, policy", f.format(pct(r_policy, 50), pct(r_policy, 90),
+                                               max(r_policy))),
+        (f"{name}: policy's first edge is the optimum's", f"{agree / n:.0%}"),
+        (f"{name}: exhaustive optimum, ms p50 / max", f"{pct(opt_ms, 50):.0f} / "
+                                                     f"{max(opt_ms):.0f}"),
+        (f"{name}: decision ms p50 / p99 / max, search ({len(calls)} calls)",
+         f"{pct(search_ms, 50):.3f} / {pct(search_ms, 99):.3f} / {max(search_ms):.3f}"),
+        (f"{name}: decision ms p50 / p99 / max, policy walk over the horizon",
+         f"{pct(walk_ms, 50):.4f} / {pct(walk_ms, 99):.4f} / {max(walk_ms):.4f}"),
+        (f"{name}: decision ms p50 / p99 / max, policy choice at one node",
+         f"{pct(choose_ms, 50):.4f} / {pct(choose_ms, 99):.4f} / {max(choose_ms):.4f}"),
+    ]
+
+
+def ticks(graph: MotionGraph, params: ControllerParams, seconds: float, rng) -> list[float]:
+    """ms per controller tick, the steering answer included."""
+    ctl = Controller(graph, params)
+    out, keys = [], {"up"}
+    for i in range(round(seconds / DT)):
+        if i % 90 == 0:
+            keys = {str(rng.choice(["up", "left", "right", "down"]))}
+            if rng.random() < 0.3:
+                keys.add("shift")
+        t0 = time.perf_counter()
+        ctl.step(DT, Command(frozenset(keys), None, 0.0))
+        out.append((time.perf_counter() - t0) * 1e3)
+    return out
+
+
+def clicks(graph: MotionGraph, params: ControllerParams, n: int, rng, walk_speed: float):
+    """(reached, arrival s, standing) per target 2–15 m away."""
+    out = []
+    for _ in range(n):
+        ctl = Controller(graph, params)
+        r, th = rng.uniform(2, 15), rng.uniform(-math.pi, math.pi)
+        start = ctl.pose.root[[0, 2]]
+        target = (float(start[0] + r * math.sin(th)), float(start[1] + r * math.cos(th)))
+        limit = max(3 * (1.3 * r / walk_speed + 1.5), 20.0)
+        t, arrived, standing = 0.0, None, False
+        while t < limit:
+            ctl.step(DT, Command(frozenset(), target if t == 0.0 else None, 0.0))
+            t += DT
+            if arrived is None and any(e == "arrived" for _, e in ctl.events):
+                arrived = t
+            if ctl.standing:
+                standing = True
+                break
+        out.append((arrived is not None, arrived if arrived is not None else math.inf,
+                    standing))
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    rng = np.random.default_rng(args.seed)
+    graph, origin = with_policies(MotionGraph.load(args.graph), args.bins)
+    sets = steering_weight_sets(graph.labels)
+    for w in sets.values():
+        prepare(graph, w)
+    print("# bench_policy")
+    print(f"python {platform.python_version()}, numpy {np.__version__}; cpus {os.cpu_count()}, "
+          f"load average at start {os.getloadavg()[0]:.2f}")
+    print(f"graph {args.graph}: {graph.num_nodes} nodes, {graph.num_edges} edges, "
+          f"{graph.fps:g} Hz; policies {origin}")
+    rows: list[tuple[str, str]] = []
+    calls = starts(graph, args.calls, rng)
+    for name, w in sets.items():
+        rows += steering_quality(graph, f"steer ({name})", w, calls, args.optimum_calls)
+    # the issue's own figure: the search's defaults (1.5 s horizon, nothing priced)
+    t0 = time.perf_counter()
+    d = SearchWeights()
+    arrays, meta = bake_policies(graph.arrays, graph.fps, {"defaults": SteerCosts(
+        d.transition_weight, d.label_cost, d.horizon_s, d.heading_weight, args.bins)})
+    g_def = MotionGraph.from_arrays({**graph.arrays, **arrays},
+                                    {**graph.meta, "policies": meta}, graph.path)
+    prepare(g_def, d)
+    rows.append(("search defaults (1.5 s horizon): policy solved in s, MB",
+                 f"{time.perf_counter() - t0:.1f}, {meta['bytes'] / 1e6:.1f}"))
+    rows += steering_quality(g_def, "steer (search defaults)", d, calls, args.optimum_calls)
+    controls = ["search", "policy"] + (["hybrid"] if args.hybrid else [])
+    walk_speed = graph_walk_speed(graph)
+    for control in controls:
+        params = ControllerParams(control=control)
+        tk = ticks(graph, params, args.seconds, np.random.default_rng(args.seed))
+        rows.append((f"{control}: tick ms p50 / p99 / max (steering included, "
+                     f"{len(tk)} ticks)", f"{pct(tk, 50):.3f} / {pct(tk, 99):.3f} / "
+                                          f"{max(tk):.3f}"))
+        for run in (False, True):
+            for deg in (90, 180):
+                took, _ = responsiveness(graph, deg, run, args.trials,
+                                         np.random.default_rng(args.seed), params)
+                rows.append((f"{control}: turn {deg}° {'running' if run else 'walking'}, "
+                             f"s p50 / p95 ({args.trials} trials)",
+                             f"{pct(took, 50):.2f} / {pct(took, 95):.2f}"))
+        res = clicks(graph, params, args.clicks, np.random.default_rng(args.seed), walk_speed)
+        ok = [r for r in res if r[0]]
+        rows.append((f"{control}: click-to-go reached / ended standing ({len(res)} targets)",
+                     f"{len(ok) / len(res):.0%} / {sum(r[2] for r in res) / len(res):.0%}"))
+        rows.append((f"{control}: click-to-go arrival s p50 / p90",
+                     f"{pct([r[1] for r in res], 50):.2f} / {pct([r[1] for r in res], 90):.2f}"))
+    print("| measure | value |")
+    print("|---|---|")
+    for k, v in rows:
+        print(f"| {k} | {v} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
