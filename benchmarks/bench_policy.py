@@ -116,7 +116,8 @@ def steering_quality(graph: MotionGraph, name: str, w: SearchWeights, calls, n_o
         r_search.append((quick.cost + 1e-9) / (best.cost + 1e-9))
         r_policy.append((cost + 1e-9) / (best.cost + 1e-9))
         agree += walk[0] == best.edges[0]
-    search_ms, walk_ms, choose_ms = [], [], []
+    search_ms, walk_ms, short_ms, choose_ms = [], [], [], []
+    short = ControllerParams().prefetch_edges + 1
     for node, pose, heading in calls:
         t0 = time.perf_counter()
         steer_search(graph, node, pose, heading, w)
@@ -124,6 +125,9 @@ def steering_quality(graph: MotionGraph, name: str, w: SearchWeights, calls, n_o
         t0 = time.perf_counter()
         pols.walk(tab, node, float(pose[0]), heading)
         walk_ms.append((time.perf_counter() - t0) * 1e3)
+        t0 = time.perf_counter()
+        pols.walk(tab, node, float(pose[0]), heading, max_edges=short)
+        short_ms.append((time.perf_counter() - t0) * 1e3)
         t0 = time.perf_counter()
         pols.choose(tab, node, heading - float(pose[0]))
         choose_ms.append((time.perf_counter() - t0) * 1e3)
@@ -142,6 +146,9 @@ def steering_quality(graph: MotionGraph, name: str, w: SearchWeights, calls, n_o
          f"{pct(search_ms, 50):.3f} / {pct(search_ms, 99):.3f} / {max(search_ms):.3f}"),
         (f"{name}: decision ms p50 / p99 / max, policy walk over the horizon",
          f"{pct(walk_ms, 50):.4f} / {pct(walk_ms, 99):.4f} / {max(walk_ms):.4f}"),
+        (f"{name}: decision ms p50 / p99 / max, policy walk of the {short} edges the "
+         "navigator queues", f"{pct(short_ms, 50):.4f} / {pct(short_ms, 99):.4f} / "
+                            f"{max(short_ms):.4f}"),
         (f"{name}: decision ms p50 / p99 / max, policy choice at one node",
          f"{pct(choose_ms, 50):.4f} / {pct(choose_ms, 99):.4f} / {max(choose_ms):.4f}"),
     ]

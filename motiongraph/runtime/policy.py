@@ -119,6 +119,10 @@ class PolicySet:
                               heading_weight=float(spec["heading_weight"]))
             self.tables.append(SteerTable(name, q, g, act, w, graph.fps))
         self._rows: dict[int, _Rows] = {id(t): _Rows(t) for t in self.tables}
+        # the next-edge tables flat, read an int at a time (a memoryview index is a plain
+        # Python int, where an array index makes a numpy scalar)
+        self._act: dict[int, memoryview] = {
+            id(t): memoryview(np.ascontiguousarray(t.act).reshape(-1)) for t in self.tables}
         tab = edge_tables(graph)
         self._ptr = tab.ptr
         self._dst = tab.dst
@@ -192,16 +196,19 @@ class PolicySet:
         """
         h = table.weights.horizon_s if horizon_s is None else horizon_s
         t, rx, rz, out = 0.0, 0.0, 0.0, []
-        bins, act, fps = table.bins, table.act, table.fps
-        h_frames = len(act) - 1
+        bins, fps = table.bins, table.fps
+        h_frames, n_nodes = len(table.act) - 1, table.act.shape[1]
+        act = self._act[id(table)] if id(table) in self._act else memoryview(
+            np.ascontiguousarray(table.act).reshape(-1))
+        scale = bins / _TWO_PI
         while t < h - 1e-9 and len(out) < max_edges:
             theta = wanted - heading
-            left = round((h - t) * fps)
+            left = int((h - t) * fps + 0.5)
             if not out or left > h_frames:
                 e = self.choose(table, node, theta, rx, rz)
             else:
-                b = round((theta % _TWO_PI) * (bins / _TWO_PI)) % bins
-                e = self._ptr[node] + int(act[left, node, b])
+                b = int((theta % _TWO_PI) * scale + 0.5) % bins
+                e = self._ptr[node] + act[(left * n_nodes + node) * bins + b]
             out.append(e)
             # offset at the edge's end from the ray's point there, in the next node's frame
             lx, lz, arc, kc, ks, _ = self._ahead[e]

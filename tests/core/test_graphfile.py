@@ -303,7 +303,7 @@ def test_newer_version_asks_to_upgrade_or_rebuild(tmp_path):
     path.write_bytes(bytes(data))
     expect_error(
         path,
-        r"written by a newer motiongraph \(format 3\); this one reads format 1: "
+        r"written by a newer motiongraph \(format 3\); this one reads format 2: "
         "upgrade motiongraph or rebuild the graph with mgbuild",
     )
 

@@ -113,8 +113,8 @@ def test_policy_control_queues_the_policys_walk_and_turns(policy_graph):
     assert nav.policy is not None and nav.policy.last_decision_ms > 0
     node, pose = ctl.playhead.end_state()
     tab = nav.policy.table(nav._weights())
-    expect = PolicySet.of(policy_graph).walk(tab, node, float(pose[0]),
-                                            nav.wanted_heading())
+    expect = PolicySet.of(policy_graph).walk(tab, node, float(pose[0]), nav.wanted_heading(),
+                                            max_edges=ctl.params.prefetch_edges + 1)
     nav.steer()
     assert ctl.playhead.queue == expect
     # "left" wants +90°: after 2 s the character faces within 15° of it

@@ -256,10 +256,14 @@ class Navigator:
         if self.policy is None:
             return False
         t0 = time.perf_counter()
-        walk = self.policy.walk(node, float(pose[0]), heading, weights)
+        hybrid = self.params.control == "hybrid"
+        # the policy chooses again at every node, so it queues only the edges the playhead
+        # prepares ahead (the search gets the whole horizon as its incumbent)
+        walk = self.policy.walk(node, float(pose[0]), heading, weights,
+                                64 if hybrid else self.params.prefetch_edges + 1)
         if walk is None:
             return False
-        if self.params.control == "hybrid":
+        if hybrid:
             found = search.steer_search(self.graph, node, pose, heading, weights=weights,
                                         clock=self.clock, incumbent=walk)
             walk = list(found.edges) or walk

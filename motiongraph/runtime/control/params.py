@@ -187,7 +187,7 @@ class ControllerParams:
     planned_path_edges: int = 40
     prefetch_edges: int = 3
     segment_cache_edges: int = 1024
-    control: str = "search"
+    control: str = "policy"
 
     def __post_init__(self) -> None:
         for f in fields(self):

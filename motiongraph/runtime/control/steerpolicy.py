@@ -109,14 +109,15 @@ class PolicySteering:
             self._tables[key] = self.policies.for_weights(w)
         return self._tables[key]
 
-    def walk(self, node: int, heading: float, wanted: float,
-             w: SearchWeights) -> list[int] | None:
+    def walk(self, node: int, heading: float, wanted: float, w: SearchWeights,
+             max_edges: int = 64) -> list[int] | None:
         """The policy's walk over the horizon from ``node`` (heading and wanted heading in
-        radians, world), or None where no table was baked for ``w``."""
+        radians, world), at most ``max_edges`` long, or None where no table was baked for
+        ``w``."""
         t0 = time.perf_counter()
         tab = self.table(w)
         if tab is None:
             return None
-        out = self.policies.walk(tab, node, heading, wanted, w.horizon_s)
+        out = self.policies.walk(tab, node, heading, wanted, w.horizon_s, max_edges)
         self.last_decision_ms = (time.perf_counter() - t0) * 1e3
         return out
