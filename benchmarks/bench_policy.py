@@ -67,6 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=float, default=30.0, help="seconds of tick timing")
     p.add_argument("--bins", type=int, default=32, help="heading bins if solving here")
     p.add_argument("--hybrid", action="store_true", help="also measure control=hybrid")
+    p.add_argument("--skip-defaults", action="store_true",
+                   help="skip the policy of the search's default weights (a second solve)")
     p.add_argument("--seed", type=int, default=0)
     return p
 
@@ -209,6 +211,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name, w in sets.items():
         rows += steering_quality(graph, f"steer ({name})", w, calls, args.optimum_calls)
     # the issue's own figure: the search's defaults (1.5 s horizon, nothing priced)
+    if not args.skip_defaults:
+        rows += defaults_rows(graph, calls, args)
+    rows += controller_rows(graph, args)
+    print("| measure | value |")
+    print("|---|---|")
+    for k, v in rows:
+        print(f"| {k} | {v} |")
+    return 0
+
+
+def defaults_rows(graph: MotionGraph, calls, args: argparse.Namespace) -> list[tuple[str, str]]:
+    """Steering quality with the search's default weights, whose policy is solved here."""
+    rows: list[tuple[str, str]] = []
     t0 = time.perf_counter()
     d = SearchWeights()
     arrays, meta = bake_policies(graph.arrays, graph.fps, {"defaults": SteerCosts(
@@ -219,6 +234,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows.append(("search defaults (1.5 s horizon): policy solved in s, MB",
                  f"{time.perf_counter() - t0:.1f}, {meta['bytes'] / 1e6:.1f}"))
     rows += steering_quality(g_def, "steer (search defaults)", d, calls, args.optimum_calls)
+    return rows
+
+
+def controller_rows(graph: MotionGraph, args: argparse.Namespace) -> list[tuple[str, str]]:
+    """Tick cost, turn times and click-to-go of the controller per control."""
+    rows: list[tuple[str, str]] = []
     controls = ["search", "policy"] + (["hybrid"] if args.hybrid else [])
     walk_speed = graph_walk_speed(graph)
     for control in controls:
@@ -240,11 +261,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                      f"{len(ok) / len(res):.0%} / {sum(r[2] for r in res) / len(res):.0%}"))
         rows.append((f"{control}: click-to-go arrival s p50 / p90",
                      f"{pct([r[1] for r in res], 50):.2f} / {pct([r[1] for r in res], 90):.2f}"))
-    print("| measure | value |")
-    print("|---|---|")
-    for k, v in rows:
-        print(f"| {k} | {v} |")
-    return 0
+    return rows
 
 
 if __name__ == "__main__":
