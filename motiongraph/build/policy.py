@@ -44,7 +44,7 @@ from motiongraph.core.errors import BuildError
 #: Heading bins of a steering policy unless asked otherwise.
 DEFAULT_BINS = 32
 
-#: Prefix of the graph file's policy arrays: ``policy_<name>_q`` and ``policy_<name>_g``.
+#: Prefix of the graph file's policy arrays: ``policy_<name>_q`` and ``policy_<name>_act``.
 ARRAY_PREFIX = "policy_"
 
 
@@ -272,8 +272,9 @@ def policy_arrays(policies: Mapping[str, SteerPolicy]) -> tuple[dict[str, np.nda
     Returns
     -------
     arrays : dict of str to ndarray
-        ``policy_<name>_q`` (E, B) and ``policy_<name>_g`` (E, B, 2), float32, and
-        ``policy_<name>_act`` (H + 1, N, B), uint8 or uint16.
+        ``policy_<name>_q`` (E, B), float32, and ``policy_<name>_act`` (H + 1, N, B),
+        uint8 or uint16. (The gradients stay out: a choice is made at r = 0, on a ray
+        from where the character is.)
     meta : dict
         ``{"steer": {name: {"bins", "transition_weight", "label_cost", "horizon_s",
         "heading_weight", "seconds"}}, "bytes": total}``.
@@ -284,7 +285,6 @@ def policy_arrays(policies: Mapping[str, SteerPolicy]) -> tuple[dict[str, np.nda
         if not name.isidentifier() or not name.islower():
             raise BuildError(f"policy names are lower-case words, got {name!r}")
         arrays[f"{ARRAY_PREFIX}{name}_q"] = np.ascontiguousarray(pol.q, dtype="<f4")
-        arrays[f"{ARRAY_PREFIX}{name}_g"] = np.ascontiguousarray(pol.g, dtype="<f4")
         arrays[f"{ARRAY_PREFIX}{name}_act"] = np.ascontiguousarray(pol.act)
         steer[name] = pol.costs.as_dict() | {"seconds": round(pol.seconds, 3)}
     total = int(sum(a.nbytes for a in arrays.values()))

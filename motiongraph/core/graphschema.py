@@ -282,8 +282,8 @@ def check_policies(
     """Check the steering policies a graph holds, if any.
 
     ``meta["policies"]["steer"]`` names each policy; policy ``p`` has ``policy_p_q`` (E, B)
-    and ``policy_p_g`` (E, B, 2) float32, finite, and ``policy_p_act`` (H + 1, N, B)
-    unsigned, each entry below the node's out-degree. A graph without ``policies`` (every
+    float32, finite, and ``policy_p_act`` (H + 1, N, B) unsigned, each entry below the
+    node's out-degree. A graph without ``policies`` (every
     file of format 1) has none.
 
     Raises
@@ -302,7 +302,7 @@ def check_policies(
         if not isinstance(bins, int) or bins < 4:
             raise _fail(path, f"policies.steer[{name!r}] should say its bins (>= 4), "
                               f"found {spec!r:.60}")
-        want = {"q": ((d.E, bins), "<f4"), "g": ((d.E, bins, 2), "<f4")}
+        want = {"q": ((d.E, bins), "<f4")}
         for part, (shape, dtype) in want.items():
             key = f"{POLICY_PREFIX}{name}_{part}"
             x = a.get(key)

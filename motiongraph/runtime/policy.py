@@ -4,9 +4,8 @@
 edge for each wanted heading relative to the character (see
 :mod:`motiongraph.build.policy`, which writes the tables into the graph file; this module
 only reads them). At a node the character takes the out-edge whose value, interpolated
-linearly between heading bins, is least; with an offset r from the ray (a walk chosen
-edge by edge along one ray) the value is corrected to first order, ``q + g·r`` (the
-``H‖r‖²`` term is the same for every edge).
+linearly between heading bins, is least; the rest of a walk along the same ray follows the
+solve's own next-edge table for the time left.
 
 Costs are those of :mod:`motiongraph.runtime.search` (m²·s). A table answers only for the
 weights it was baked with (:meth:`PolicySet.for_weights`); other weights (an action key's,
@@ -43,8 +42,6 @@ class SteerTable:
     q : (E, B) float32
         Value of starting the horizon with edge e for wanted heading ``2π b / B`` relative to
         the character (radians), m²·s.
-    g : (E, B, 2) float32
-        Its gradient in the offset from the ray (edge start frame, x, z), m·s.
     act : (H + 1, N, B) uint8 or uint16
         The best out-edge (index among the node's) with τ frames of the horizon left.
     weights : SearchWeights
@@ -55,7 +52,6 @@ class SteerTable:
 
     name: str
     q: np.ndarray
-    g: np.ndarray
     act: np.ndarray
     weights: SearchWeights
     fps: float
@@ -75,23 +71,16 @@ class SteerTable:
                 and np.allclose(mine.label_cost_array(n), theirs.label_cost_array(n),
                                 rtol=0, atol=1e-12))
 
-    def values(self, first: int, stop: int, theta: float, rx: float = 0.0,
-               rz: float = 0.0) -> np.ndarray:
+    def values(self, first: int, stop: int, theta: float) -> np.ndarray:
         """(stop − first,) values of edges ``first … stop−1`` at relative heading ``theta``
-        (radians) and offset (rx, rz) from the ray (metres, in the character's frame)."""
+        (radians), m²·s."""
         f = (theta % _TWO_PI) * (self.bins / _TWO_PI)
         i0 = int(f)
         frac = f - i0
         i0 %= self.bins
         i1 = (i0 + 1) % self.bins
         q = self.q[first:stop]
-        out = q[:, i0] * (1.0 - frac) + q[:, i1] * frac
-        if rx or rz:
-            g = self.g[first:stop]
-            gx = g[:, i0, 0] * (1.0 - frac) + g[:, i1, 0] * frac
-            gz = g[:, i0, 1] * (1.0 - frac) + g[:, i1, 1] * frac
-            out = out + gx * rx + gz * rz
-        return out
+        return q[:, i0] * (1.0 - frac) + q[:, i1] * frac
 
 
 class PolicySet:
@@ -109,15 +98,14 @@ class PolicySet:
         self.tables: list[SteerTable] = []
         for name, spec in sorted((meta.get("steer") or {}).items()):
             q = graph.arrays.get(f"{ARRAY_PREFIX}{name}_q")
-            g = graph.arrays.get(f"{ARRAY_PREFIX}{name}_g")
             act = graph.arrays.get(f"{ARRAY_PREFIX}{name}_act")
-            if q is None or g is None or act is None:
+            if q is None or act is None:
                 continue
             w = SearchWeights(transition_weight=float(spec["transition_weight"]),
                               label_cost=tuple(spec["label_cost"]),
                               horizon_s=float(spec["horizon_s"]),
                               heading_weight=float(spec["heading_weight"]))
-            self.tables.append(SteerTable(name, q, g, act, w, graph.fps))
+            self.tables.append(SteerTable(name, q, act, w, graph.fps))
         self._rows: dict[int, _Rows] = {id(t): _Rows(t) for t in self.tables}
         # the next-edge tables flat, read an int at a time (a memoryview index is a plain
         # Python int, where an array index makes a numpy scalar)
@@ -128,7 +116,6 @@ class PolicySet:
         self._dst = tab.dst
         self._dur = tab.duration
         self._turn = tab.turn
-        self._ahead = tab.ahead
 
     @classmethod
     def of(cls, graph: MotionGraph) -> PolicySet:
@@ -145,10 +132,9 @@ class PolicySet:
                 return t
         return None
 
-    def choose(self, table: SteerTable, node: int, theta: float, rx: float = 0.0,
-               rz: float = 0.0) -> int:
+    def choose(self, table: SteerTable, node: int, theta: float) -> int:
         """The out-edge of ``node`` with the least value at relative heading ``theta``
-        (radians) and offset (rx, rz) from the ray, metres."""
+        (radians, the wanted heading less the character's)."""
         lo, hi = self._ptr[node], self._ptr[node + 1]
         if hi - lo == 1:
             return lo
@@ -161,11 +147,8 @@ class PolicySet:
         rows = self._rows[id(table)] if id(table) in self._rows else _Rows(table)
         best, best_v = lo, math.inf
         for e in range(lo, hi):
-            q, gx, gz = rows[e]
+            q = rows[e]
             v = q[i0] + (q[i1] - q[i0]) * frac
-            if rx or rz:
-                v += ((gx[i0] + (gx[i1] - gx[i0]) * frac) * rx
-                      + (gz[i0] + (gz[i1] - gz[i0]) * frac) * rz)
             if v < best_v:
                 best, best_v = e, v
         return best
@@ -195,7 +178,7 @@ class PolicySet:
             Consecutive edges from ``node``, at least one.
         """
         h = table.weights.horizon_s if horizon_s is None else horizon_s
-        t, rx, rz, out = 0.0, 0.0, 0.0, []
+        t, out = 0.0, []
         bins, fps = table.bins, table.fps
         h_frames, n_nodes = len(table.act) - 1, table.act.shape[1]
         act = self._act[id(table)] if id(table) in self._act else memoryview(
@@ -205,16 +188,11 @@ class PolicySet:
             theta = wanted - heading
             left = int((h - t) * fps + 0.5)
             if not out or left > h_frames:
-                e = self.choose(table, node, theta, rx, rz)
+                e = self.choose(table, node, theta)
             else:
                 b = int((theta % _TWO_PI) * scale + 0.5) % bins
                 e = self._ptr[node] + act[(left * n_nodes + node) * bins + b]
             out.append(e)
-            # offset at the edge's end from the ray's point there, in the next node's frame
-            lx, lz, arc, kc, ks, _ = self._ahead[e]
-            wx, wz = math.sin(theta), math.cos(theta)
-            ex, ez = rx + lx - arc * wx, rz + lz - arc * wz
-            rx, rz = ex * kc - ez * ks, ex * ks + ez * kc
             heading += self._turn[e]
             t += self._dur[e]
             node = self._dst[e]
@@ -222,18 +200,16 @@ class PolicySet:
 
 
 class _Rows(dict):  # type: ignore[type-arg]
-    """Edge e's (q, g_x, g_z) rows of a table as tuples of Python floats, made on first
-    use: a choice among a node's three or four edges in pure Python costs a few
-    microseconds, where numpy calls on such small slices cost tens."""
+    """Edge e's row of a table's q as a tuple of Python floats, made on first use: a
+    choice among a node's three or four edges in pure Python costs a few microseconds,
+    where numpy calls on such small slices cost tens."""
 
     def __init__(self, table: SteerTable) -> None:
         super().__init__()
         self.table = table
 
-    def __missing__(self, e: int) -> tuple[tuple[float, ...], ...]:
-        t = self.table
-        row = self[e] = (tuple(t.q[e].tolist()), tuple(t.g[e, :, 0].tolist()),
-                         tuple(t.g[e, :, 1].tolist()))
+    def __missing__(self, e: int) -> tuple[float, ...]:
+        row = self[e] = tuple(self.table.q[e].tolist())
         return row
 
 

@@ -122,8 +122,8 @@ def test_the_solve_leaves_the_next_choices_for_the_time_left():
 def test_policy_arrays_name_each_policy_and_count_their_bytes():
     g = fork_graph()
     arrays, meta = bake_policies(g.arrays, g.fps, {"walk": SteerCosts(0.1, (), 1.0, 0.0, 8)})
-    assert sorted(arrays) == ["policy_walk_act", "policy_walk_g", "policy_walk_q"]
-    assert arrays["policy_walk_q"].shape == (3, 8) and arrays["policy_walk_g"].shape == (3, 8, 2)
+    assert sorted(arrays) == ["policy_walk_act", "policy_walk_q"]
+    assert arrays["policy_walk_q"].shape == (3, 8) and arrays["policy_walk_act"].shape == (33, 2, 8)
     assert meta["bytes"] == sum(a.nbytes for a in arrays.values())
     assert meta["steer"]["walk"]["bins"] == 8 and meta["steer"]["walk"]["horizon_s"] == 1.0
     with pytest.raises(BuildError, match="lower-case"):

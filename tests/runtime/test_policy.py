@@ -85,9 +85,9 @@ def test_a_policy_that_names_an_edge_a_node_lacks_is_refused(default_graph, with
     with pytest.raises(GraphFileError, match="policy_walk_act names an out-edge"):
         MotionGraph.from_arrays({**default_graph.arrays, **arrays, "policy_walk_act": act},
                                 {**default_graph.meta, "policies": meta})
-    with pytest.raises(GraphFileError, match="no array 'policy_run_g'"):
+    with pytest.raises(GraphFileError, match="no array 'policy_run_q'"):
         MotionGraph.from_arrays({**default_graph.arrays, **{k: v for k, v in arrays.items()
-                                                            if k != "policy_run_g"}},
+                                                            if k != "policy_run_q"}},
                                 {**default_graph.meta, "policies": meta})
 
 
