@@ -84,7 +84,7 @@ def with_policies(graph: MotionGraph, bins: int) -> tuple[MotionGraph, str]:
         m = graph.meta["policies"]
         return graph, f"baked: {m['bytes'] / 1e6:.1f} MB, solved in {m['seconds']:.1f} s"
     sets = {k: SteerCosts(w.transition_weight, w.label_cost, w.horizon_s, w.heading_weight, bins)
-            for k, w in steering_weight_sets(graph.labels).items()}
+            for k, w in steering_weight_sets(graph).items()}
     arrays, meta = bake_policies(graph.arrays, graph.fps, sets)
     g = MotionGraph.from_arrays({**graph.arrays, **arrays}, {**graph.meta, "policies": meta},
                                 graph.path)
@@ -198,7 +198,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     rng = np.random.default_rng(args.seed)
     graph, origin = with_policies(MotionGraph.load(args.graph), args.bins)
-    sets = steering_weight_sets(graph.labels)
+    sets = steering_weight_sets(graph)
     for w in sets.values():
         prepare(graph, w)
     print("# bench_policy")

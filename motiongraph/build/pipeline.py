@@ -99,8 +99,9 @@ class RunOptions:
     notify: Callable[[str], None] | None = None
 
 
-#: What ``build(policies=...)`` takes: the graph's labels -> the steering weight sets to bake.
-PolicyRequest = Callable[[Sequence[str]], Mapping[str, SteerCosts]]
+#: What ``build(policies=...)`` takes: the baked graph's (arrays, metadata) -> the steering
+#: weight sets to bake.
+PolicyRequest = Callable[[Mapping[str, np.ndarray], Mapping[str, Any]], Mapping[str, SteerCosts]]
 
 
 @dataclass
@@ -140,9 +141,9 @@ def build(
         clip's skeleton, names matched as they are or by the shipped humanoid map.
     run : RunOptions, optional
         Who computes the distance tiles, and whether to resume a killed run.
-    policies : callable(labels) -> {name: SteerCosts}, optional
+    policies : callable(arrays, meta) -> {name: SteerCosts}, optional
         Bake a steering policy per weight set (:mod:`motiongraph.build.policy`) into the
-        graph file; given the graph's labels, it says the weights. None: no policies.
+        graph file; given the baked graph, it says the weights. None: no policies.
 
     The window features and each finished distance tile go to the build's work folder
     (:class:`motiongraph.build.cache.BuildWork`) as the build runs; it is removed when the
@@ -290,7 +291,7 @@ def _build_graph(
     if policies is not None:
         t0 = time.perf_counter()
         pol_arrays, pol_meta = bake_policies(arrays, float(meta["fps"]),
-                                             policies(list(meta["labels"])))
+                                             policies(arrays, meta))
         arrays = {**arrays, **pol_arrays}
         meta = {**meta, "policies": pol_meta}
         timings["policies"] = time.perf_counter() - t0

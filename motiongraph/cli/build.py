@@ -223,15 +223,18 @@ def _executor(args: argparse.Namespace) -> Iterator[TileExecutor | None]:
 
 
 def _policy_request(bins: int):
-    """The build's policy request: the controller's default steering weights (walking and
-    running) for the graph's labels, solved with ``bins`` heading bins."""
+    """The build's policy request: the steering weights (walking and running) of a
+    controller with the default settings on the baked graph, solved with ``bins`` heading
+    bins."""
     from motiongraph.build.policy import SteerCosts
     from motiongraph.runtime.control.steerpolicy import steering_weight_sets
+    from motiongraph.runtime.graph import MotionGraph
 
-    def request(labels):
+    def request(arrays, meta):
+        graph = MotionGraph.from_arrays(arrays, meta)
         return {name: SteerCosts(w.transition_weight, w.label_cost, w.horizon_s,
                                  w.heading_weight, bins)
-                for name, w in steering_weight_sets(labels).items()}
+                for name, w in steering_weight_sets(graph).items()}
 
     return request
 

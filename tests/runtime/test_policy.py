@@ -26,7 +26,7 @@ from motiongraph.runtime.search import steer_search
 def with_policies(default_graph):
     """The bundled graph and the controller's steering policies, solved (32 bins)."""
     sets = {k: SteerCosts(w.transition_weight, w.label_cost, w.horizon_s, w.heading_weight, 32)
-            for k, w in steering_weight_sets(default_graph.labels).items()}
+            for k, w in steering_weight_sets(default_graph).items()}
     arrays, meta = bake_policies(default_graph.arrays, default_graph.fps, sets)
     return arrays, meta
 
@@ -40,7 +40,7 @@ def policy_graph(default_graph, with_policies):
 
 def test_the_policy_picks_the_exhaustive_searchs_first_edge_in_most_states(policy_graph):
     g = policy_graph
-    w = steering_weight_sets(g.labels)["walk"]
+    w = steering_weight_sets(g)["walk"]
     pols = PolicySet.of(g)
     tab = pols.for_weights(w)
     assert tab is not None
@@ -93,7 +93,7 @@ def test_a_policy_that_names_an_edge_a_node_lacks_is_refused(default_graph, with
 
 def test_the_baked_weights_are_the_navigators_own(default_graph):
     ctl = Controller(default_graph)
-    sets = steering_weight_sets(default_graph.labels, ctl.params)
+    sets = steering_weight_sets(default_graph, ctl.params)
     assert ctl.navigator._weights() == sets["walk"]
     ctl.intent.running = True
     assert ctl.navigator._weights() == sets["run"]

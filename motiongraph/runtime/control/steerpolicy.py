@@ -2,19 +2,18 @@
 navigator's policy choice.
 
 ``mgbuild --policies`` bakes one steering policy per weight set the controller steers with
-(:func:`steering_weight_sets`: walking, and running with Shift held), taken from the
-navigator's own :meth:`~motiongraph.runtime.control.navigate.Navigator._weights` so that the
-two cannot drift apart. At run time :class:`PolicySteering` answers a steering call from the
-table baked for the weights the navigator asks with, or says it has none (an action key's
-weights, settings changed since the build, a graph without policies), and the navigator
-searches instead.
+(:func:`steering_weight_sets`: walking, and running with Shift held), taken from a real
+controller's navigator (:meth:`~motiongraph.runtime.control.navigate.Navigator._weights`) on
+the graph just baked, so that the two cannot drift apart. At run time
+:class:`PolicySteering` answers a steering call from the table baked for the weights the
+navigator asks with, or says it has none (an action key's weights, settings changed since
+the build, a graph without policies), and the navigator searches instead.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import replace
 
 from motiongraph.runtime.control.params import CONTROLS, ControllerParams
 from motiongraph.runtime.graph import MotionGraph
@@ -22,47 +21,14 @@ from motiongraph.runtime.policy import PolicySet, SteerTable
 from motiongraph.runtime.search import SearchWeights
 
 
-@dataclass
-class _Labels:
-    """The part of a graph that ``Navigator._weights`` reads."""
-
-    labels: tuple[str, ...]
-
-    def label_index(self, name: str) -> int | None:
-        return self.labels.index(name) if name in self.labels else None
-
-
-@dataclass
-class _Intent:
-    running: bool
-
-
-@dataclass
-class _WeightsOf:
-    """Stands in for a navigator in ``Navigator._weights``: its settings, the graph's
-    labels and whether Shift is held."""
-
-    params: ControllerParams
-    graph: _Labels
-    intent: _Intent
-
-    @property
-    def _walk(self) -> int | None:
-        return self.graph.label_index("walk")
-
-    @property
-    def _run(self) -> int | None:
-        return self.graph.label_index("run")
-
-
-def steering_weight_sets(labels: Sequence[str],
+def steering_weight_sets(graph: MotionGraph,
                          params: ControllerParams | None = None) -> dict[str, SearchWeights]:
-    """The steering weights the controller uses while walking and while running, by name.
+    """The steering weights a controller on ``graph`` uses while walking and while running
+    (Shift held), by name, as its navigator makes them.
 
     Parameters
     ----------
-    labels : sequence of str
-        The graph's labels.
+    graph : MotionGraph
     params : ControllerParams, optional
 
     Returns
@@ -71,13 +37,15 @@ def steering_weight_sets(labels: Sequence[str],
         ``{"walk": SearchWeights, "run": SearchWeights}`` ("run" only if the graph has a
         'run' label).
     """
-    from motiongraph.runtime.control.navigate import Navigator  # navigate imports this module
+    from motiongraph.runtime.controller import Controller  # it imports this module
 
-    p = params if params is not None else ControllerParams()
-    names = _Labels(tuple(labels))
-    out = {"walk": Navigator._weights(_WeightsOf(p, names, _Intent(False)))}  # type: ignore[arg-type]
-    if "run" in names.labels:
-        out["run"] = Navigator._weights(_WeightsOf(p, names, _Intent(True)))  # type: ignore[arg-type]
+    ctl = Controller(graph, replace(params or ControllerParams(), control="search"))
+    nav = ctl.navigator
+    ctl.intent.running = False
+    out = {"walk": nav._weights()}
+    if graph.label_index("run") is not None:
+        ctl.intent.running = True
+        out["run"] = nav._weights()
     return out
 
 
