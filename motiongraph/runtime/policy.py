@@ -71,17 +71,6 @@ class SteerTable:
                 and np.allclose(mine.label_cost_array(n), theirs.label_cost_array(n),
                                 rtol=0, atol=1e-12))
 
-    def values(self, first: int, stop: int, theta: float) -> np.ndarray:
-        """(stop − first,) values of edges ``first … stop−1`` at relative heading ``theta``
-        (radians), m²·s."""
-        f = (theta % _TWO_PI) * (self.bins / _TWO_PI)
-        i0 = int(f)
-        frac = f - i0
-        i0 %= self.bins
-        i1 = (i0 + 1) % self.bins
-        q = self.q[first:stop]
-        return q[:, i0] * (1.0 - frac) + q[:, i1] * frac
-
 
 class PolicySet:
     """The steering policies of a graph, read from its arrays.
