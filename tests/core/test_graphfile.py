@@ -217,7 +217,7 @@ def test_preamble_header_and_trailer_follow_the_documented_layout(tmp_path):
     magic, version, header_len, size = PREAMBLE.unpack_from(data)
     assert magic == MAGIC
     assert len(MAGIC) == 8
-    assert version == FORMAT_VERSION == 1
+    assert version == FORMAT_VERSION == 2
     assert size == len(data)
     doc = json.loads(data[PREAMBLE.size : PREAMBLE.size + header_len].decode("utf-8"))
     assert set(doc) == {"arrays", "file_size", "meta"}
@@ -303,7 +303,7 @@ def test_newer_version_asks_to_upgrade_or_rebuild(tmp_path):
     path.write_bytes(bytes(data))
     expect_error(
         path,
-        r"written by a newer motiongraph \(format 3\); this one reads format 1: "
+        r"written by a newer motiongraph \(format 3\); this one reads format 2: "
         "upgrade motiongraph or rebuild the graph with mgbuild",
     )
 
