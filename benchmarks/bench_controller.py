@@ -50,7 +50,8 @@ DT = 1.0 / 60.0
 def graph_path(arg: str | None) -> Path:
     if arg:
         return Path(arg)
-    from motiongraph.build.cache import default_graph  # built into the cache folder once
+    # the game's graph, policies baked, built into the cache folder once
+    from motiongraph.cli.policies import default_graph_with_policies as default_graph
 
     return default_graph()
 

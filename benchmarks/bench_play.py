@@ -41,7 +41,7 @@ def main() -> int:
     if len(sys.argv) > 1:
         graph = sys.argv[1]
     else:  # the default graph, built into the project's cache folder on first use
-        from motiongraph.build.cache import default_graph
+        from motiongraph.cli.policies import default_graph_with_policies as default_graph
 
         graph = str(default_graph())
     rows = []

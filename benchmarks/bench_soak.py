@@ -26,7 +26,8 @@ import sys
 import time
 from pathlib import Path
 
-from motiongraph.build.cache import cache_dir, default_graph
+from motiongraph.build.cache import cache_dir
+from motiongraph.cli.policies import default_graph_with_policies as default_graph
 from motiongraph.mocap.save import save_motion
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.sim.commands import ScriptPlayer

@@ -30,6 +30,16 @@ def default_graph(default_graph_path):
     return MotionGraph.load(default_graph_path)
 
 
+@_pytest.fixture(scope="session")
+def bare_graph(default_graph):
+    """The bundled graph without the steering policies mgbuild bakes by default."""
+    from motiongraph.runtime.graph import MotionGraph
+
+    meta = {k: v for k, v in default_graph.meta.items() if k != "policies"}
+    arrays = {k: v for k, v in default_graph.arrays.items() if not k.startswith("policy_")}
+    return MotionGraph.from_arrays(arrays, meta)
+
+
 # -- bundled mocap files, read once per session ----------------------------------------------
 #: The repository's bundled mocap (16.asf, 58 AMC at 120 Hz, one BVH of take 16_15).
 MOCAP_DIR = _Path(__file__).parent.parent / "assets" / "mocap"

@@ -149,11 +149,12 @@ def resolve_scene(arg: str | None) -> FloorMap | None:
 
 def resolve_graph(arg: str | None, rebuild: bool = False) -> MotionGraph:
     """Load the graph named on the command line, or the cached default graph."""
-    from motiongraph.build.cache import default_graph
+    from motiongraph.cli.policies import default_graph_with_policies
     from motiongraph.runtime.graph import MotionGraph
 
     if arg is None:
-        path = default_graph(rebuild, announce=lambda s: print(f"mgplay: {s}", file=sys.stderr))
+        path = default_graph_with_policies(
+            rebuild, announce=lambda s: print(f"mgplay: {s}", file=sys.stderr))
     else:
         path = Path(arg)
     return MotionGraph.load(path)

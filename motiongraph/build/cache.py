@@ -29,6 +29,7 @@ import shutil
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy
@@ -39,6 +40,9 @@ from motiongraph.build.assets import default_manifest
 from motiongraph.build.progress import ProgressBars
 from motiongraph.core.errors import BuildError
 from motiongraph.core.graphfile import file_sha256
+
+if TYPE_CHECKING:
+    from motiongraph.build.pipeline import PolicyRequest
 
 #: The subpackages of motiongraph whose code a build runs.
 BUILD_PACKAGES = ("core", "mocap", "build")
@@ -60,13 +64,17 @@ def builds_dir() -> Path:
     return cache_dir() / "builds"
 
 
-def source_digest(package_root: Path | None = None) -> str:
-    """SHA-256 (hex) of the Python sources of :data:`BUILD_PACKAGES`.
+def source_digest(package_root: Path | None = None,
+                  packages: Sequence[str] = BUILD_PACKAGES) -> str:
+    """SHA-256 (hex) of the Python sources of ``packages`` (default
+    :data:`BUILD_PACKAGES`).
 
     Parameters
     ----------
     package_root : Path, optional
         The ``motiongraph`` package folder; default the one imported.
+    packages : sequence of str
+        Subpackages of motiongraph to hash.
 
     Every ``.py`` file under each package is hashed with its path relative to
     ``package_root``, in sorted order, so an edit, a new module or a rename changes the
@@ -74,7 +82,7 @@ def source_digest(package_root: Path | None = None) -> str:
     """
     root = Path(motiongraph.__file__).parent if package_root is None else Path(package_root)
     h = hashlib.sha256()
-    for package in BUILD_PACKAGES:
+    for package in packages:
         for f in sorted((root / package).rglob("*.py")):
             h.update(f.relative_to(root).as_posix().encode())
             h.update(b"\0")
@@ -113,7 +121,8 @@ def default_graph_key(params_dict: dict, package_root: Path | None = None) -> st
 
 
 def default_graph(
-    rebuild: bool = False, announce: Callable[[str], None] | None = None
+    rebuild: bool = False, announce: Callable[[str], None] | None = None,
+    policies: PolicyRequest | None = None, policy_tag: str = "",
 ) -> Path:
     """Path of the cached default graph, building it first when needed.
 
@@ -123,12 +132,21 @@ def default_graph(
         Build even when a cached graph exists.
     announce : callable(str), optional
         Told what is happening (e.g. print), before a build starts.
+    policies : callable, optional
+        The steering policies to bake (``build(policies=...)``); a graph with them is
+        cached apart from one without.
+    policy_tag : str
+        What the policies' weights depend on (a digest of the code that makes them), part
+        of the cache key.
     """
     from motiongraph.build.manifest import read_manifest
     from motiongraph.build.pipeline import BuildParams, build
 
     params = BuildParams()
-    key = default_graph_key(params.as_dict())
+    key_params = params.as_dict()
+    if policies is not None:
+        key_params = key_params | {"policies": policy_tag}
+    key = default_graph_key(key_params)
     folder = cache_dir()
     path = folder / f"default-{key}.bin"
     if path.is_file() and not rebuild:
@@ -138,7 +156,8 @@ def default_graph(
         announce(f"building the default motion graph (first run only) into {path}")
     progress = ProgressBars(True)
     try:
-        build(read_manifest(default_manifest()), params, path, progress=progress)
+        build(read_manifest(default_manifest()), params, path, progress=progress,
+              policies=policies)
     finally:
         progress.close()
     return path

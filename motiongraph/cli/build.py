@@ -115,9 +115,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="distance tile of ROWS x COLS windows (default 512 x 4096, fewer "
                    "columns for windows of over 400 points, as at 120 Hz); only the "
                    "speed and the task size change, never the graph")
-    p.add_argument("--policies", action="store_true",
-                   help="also bake the controller's steering policies into the graph file "
-                        "(value iteration; mgplay --control policy looks its choices up)")
+    p.add_argument("--policies", action=argparse.BooleanOptionalAction, default=True,
+                   help="bake the controller's steering policies into the graph file "
+                        "(value iteration; mgplay's default --control policy looks its "
+                        "choices up; default on, --no-policies for a smaller file and a "
+                        "quicker build)")
     p.add_argument("--policy-bins", type=bounded_int(4, 360), default=32, metavar="B",
                    help="heading bins of the steering policies (default 32)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
@@ -182,6 +184,8 @@ def _main(argv: Sequence[str] | None) -> int:
     target = _target(args)
     if args.workers is not None and args.dask is not None:
         raise BuildError("give --workers N (a local cluster) or --dask ADDRESS, not both")
+    from motiongraph.cli.policies import policy_request
+
     bars = ProgressBars(not args.quiet)
     t0 = time.perf_counter()
     with _executor(args) as executor:
@@ -190,7 +194,7 @@ def _main(argv: Sequence[str] | None) -> int:
                          notify=lambda text: bars.write(f"mgbuild: {text}"))
         try:
             result = build(specs, params, out, progress=bars, target=target, run=run,
-                           policies=_policy_request(args.policy_bins) if args.policies
+                           policies=policy_request(args.policy_bins) if args.policies
                            else None)
         finally:
             bars.close()
@@ -220,23 +224,6 @@ def _executor(args: argparse.Namespace) -> Iterator[TileExecutor | None]:
         yield executor
     finally:
         executor.close()
-
-
-def _policy_request(bins: int):
-    """The build's policy request: the steering weights (walking and running) of a
-    controller with the default settings on the baked graph, solved with ``bins`` heading
-    bins."""
-    from motiongraph.build.policy import SteerCosts
-    from motiongraph.runtime.control.steerpolicy import steering_weight_sets
-    from motiongraph.runtime.graph import MotionGraph
-
-    def request(arrays, meta):
-        graph = MotionGraph.from_arrays(arrays, meta)
-        return {name: SteerCosts(w.transition_weight, w.label_cost, w.horizon_s,
-                                 w.heading_weight, bins)
-                for name, w in steering_weight_sets(graph).items()}
-
-    return request
 
 
 def _target(args: argparse.Namespace):

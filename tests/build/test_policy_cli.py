@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 from motiongraph.cli.info import main as mginfo
+from motiongraph.core.graphfile import write_graph_file
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.policy import PolicySet
 
@@ -33,6 +34,8 @@ def test_mgbuild_policies_bakes_walk_and_run_tables_and_mginfo_reports_them(tmp_
         g.arrays[k].nbytes for k in g.arrays if k.startswith("policy_"))
 
 
-def test_mginfo_says_a_graph_without_policies_has_none(default_graph_path, capsys):
-    assert mginfo([str(default_graph_path)]) == 0
+def test_mginfo_says_a_graph_without_policies_has_none(bare_graph, tmp_path, capsys):
+    path = tmp_path / "bare.bin"
+    write_graph_file(path, dict(bare_graph.arrays), dict(bare_graph.meta))
+    assert mginfo([str(path)]) == 0
     assert "policies: none (format 2); mgbuild --policies bakes them" in capsys.readouterr().out

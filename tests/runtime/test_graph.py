@@ -58,7 +58,10 @@ def test_the_small_graph_loads_with_its_sizes(tmp_path):
 
 
 def test_the_schema_names_every_array_the_bundled_graph_has(default_graph):
-    assert set(ARRAYS) == set(default_graph.arrays)
+    # and the steering policies mgbuild bakes by default, two arrays each
+    policies = {k for k in default_graph.arrays if k.startswith("policy_")}
+    assert policies == {f"policy_{n}_{a}" for n in ("walk", "run") for a in ("q", "act")}
+    assert set(ARRAYS) == set(default_graph.arrays) - policies
     d = default_graph.dims
     assert default_graph.arrays["frame_rot"].shape == (d.F, d.J, 4)
     assert default_graph.arrays["edge_samples"].shape == (d.E, d.S, 2)

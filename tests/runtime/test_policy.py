@@ -23,19 +23,19 @@ from motiongraph.runtime.search import steer_search
 
 
 @pytest.fixture(scope="module")
-def with_policies(default_graph):
-    """The bundled graph and the controller's steering policies, solved (32 bins)."""
+def with_policies(bare_graph):
+    """The bundled graph's steering policies, solved here (32 bins)."""
     sets = {k: SteerCosts(w.transition_weight, w.label_cost, w.horizon_s, w.heading_weight, 32)
-            for k, w in steering_weight_sets(default_graph).items()}
-    arrays, meta = bake_policies(default_graph.arrays, default_graph.fps, sets)
+            for k, w in steering_weight_sets(bare_graph).items()}
+    arrays, meta = bake_policies(bare_graph.arrays, bare_graph.fps, sets)
     return arrays, meta
 
 
 @pytest.fixture(scope="module")
-def policy_graph(default_graph, with_policies):
+def policy_graph(bare_graph, with_policies):
     arrays, meta = with_policies
-    return MotionGraph.from_arrays({**default_graph.arrays, **arrays},
-                                   {**default_graph.meta, "policies": meta})
+    return MotionGraph.from_arrays({**bare_graph.arrays, **arrays},
+                                   {**bare_graph.meta, "policies": meta})
 
 
 def test_the_policy_picks_the_exhaustive_searchs_first_edge_in_most_states(policy_graph):
@@ -57,19 +57,19 @@ def test_the_policy_picks_the_exhaustive_searchs_first_edge_in_most_states(polic
     assert agree >= 0.85 * n
 
 
-def test_policies_survive_the_graph_file_and_old_files_have_none(tmp_path, default_graph,
+def test_policies_survive_the_graph_file_and_old_files_have_none(tmp_path, bare_graph,
                                                                  with_policies):
     arrays, meta = with_policies
     path = tmp_path / "p.bin"
-    write_graph_file(path, {**default_graph.arrays, **arrays},
-                     {**default_graph.meta, "policies": meta})
+    write_graph_file(path, {**bare_graph.arrays, **arrays},
+                     {**bare_graph.meta, "policies": meta})
     g = MotionGraph.load(path)
     assert g.meta["format_version"] == 2 and has_policies(g)
     assert [t.name for t in PolicySet.of(g).tables] == ["run", "walk"]
     np.testing.assert_array_equal(g.arrays["policy_walk_q"], arrays["policy_walk_q"])
     # a format-1 file (the same graph without policies, its version field set back to 1)
     old = tmp_path / "old.bin"
-    write_graph_file(old, dict(default_graph.arrays), dict(default_graph.meta))
+    write_graph_file(old, dict(bare_graph.arrays), dict(bare_graph.meta))
     data = bytearray(old.read_bytes())
     data[8:12] = struct.pack("<I", 1)
     data[-4:] = struct.pack("<I", zlib.crc32(bytes(data[:-4])))
@@ -78,17 +78,17 @@ def test_policies_survive_the_graph_file_and_old_files_have_none(tmp_path, defau
     assert g1.meta["format_version"] == 1 and not has_policies(g1)
 
 
-def test_a_policy_that_names_an_edge_a_node_lacks_is_refused(default_graph, with_policies):
+def test_a_policy_that_names_an_edge_a_node_lacks_is_refused(bare_graph, with_policies):
     arrays, meta = with_policies
     act = arrays["policy_walk_act"].copy()
     act[5, 0, 0] = 200
     with pytest.raises(GraphFileError, match="policy_walk_act names an out-edge"):
-        MotionGraph.from_arrays({**default_graph.arrays, **arrays, "policy_walk_act": act},
-                                {**default_graph.meta, "policies": meta})
+        MotionGraph.from_arrays({**bare_graph.arrays, **arrays, "policy_walk_act": act},
+                                {**bare_graph.meta, "policies": meta})
     with pytest.raises(GraphFileError, match="no array 'policy_run_q'"):
-        MotionGraph.from_arrays({**default_graph.arrays, **{k: v for k, v in arrays.items()
+        MotionGraph.from_arrays({**bare_graph.arrays, **{k: v for k, v in arrays.items()
                                                             if k != "policy_run_q"}},
-                                {**default_graph.meta, "policies": meta})
+                                {**bare_graph.meta, "policies": meta})
 
 
 def test_the_baked_weights_are_the_navigators_own(default_graph):
@@ -128,11 +128,11 @@ def test_search_control_never_reads_the_policy_and_hybrid_refines_it(policy_grap
 
 
 def test_weights_without_a_baked_policy_and_graphs_without_policies_search(policy_graph,
-                                                                             default_graph):
+                                                                             bare_graph):
     ctl = Controller(policy_graph, ControllerParams(control="policy"))
     action = policy_graph.label_index("sneak")
     assert ctl.navigator.policy.table(ctl.navigator._weights(action)) is None
     # no policies: steering searches, and still turns
-    ctl = _steer_left(default_graph, "policy")
+    ctl = _steer_left(bare_graph, "policy")
     assert ctl.navigator.policy.last_decision_ms == 0.0
     assert abs((math.degrees(ctl.pose.heading) - 90 + 180) % 360 - 180) <= 15
