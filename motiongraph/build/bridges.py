@@ -93,14 +93,22 @@ def _segments(clips: ClipSet) -> np.ndarray:
     return np.cumsum(change) - 1
 
 
+#: Candidates per block of the speed checks: their (block, k + 1, 2) temporaries stay a few
+#: MB however many candidates a large library finds.
+SPEED_BLOCK = 16384
+
+
 def window_speed(clips: ClipSet, frames: np.ndarray, steps: int) -> np.ndarray:
     """(T,) the largest root floor speed over the ``steps`` frame steps from each of
     ``frames`` ((T,) int, table frames with that many frames after them in their clip),
     m/s."""
     xz = clips.root_positions[:, [0, 2]]
-    at = np.minimum(np.asarray(frames, dtype=np.int64)[:, None] + np.arange(steps + 1),
-                    len(xz) - 1)
-    return np.linalg.norm(np.diff(xz[at], axis=1), axis=2).max(axis=1) * clips.fps
+    frames = np.asarray(frames, dtype=np.int64)
+    out = np.empty(len(frames))
+    for i in range(0, len(frames), SPEED_BLOCK):
+        at = np.minimum(frames[i:i + SPEED_BLOCK, None] + np.arange(steps + 1), len(xz) - 1)
+        out[i:i + SPEED_BLOCK] = np.linalg.norm(np.diff(xz[at], axis=1), axis=2).max(axis=1)
+    return out * clips.fps
 
 
 def blend_speed(clips: ClipSet, candidates: Transitions, window: int) -> np.ndarray:
@@ -111,12 +119,18 @@ def blend_speed(clips: ClipSet, candidates: Transitions, window: int) -> np.ndar
     xz = clips.root_positions[:, [0, 2]]
     p = np.arange(window + 1)
     last = len(xz) - 1
-    a = xz[np.minimum(candidates.src[:, None] + p, last)]
-    b = planar.apply_xz(np.asarray(candidates.align, dtype=np.float64)[:, None, :],
-                        xz[np.minimum(candidates.dst[:, None] + p, last)])
     w = np.where(p < window, blend_weight(p, window), 0.0)[None, :, None]
-    path = w * a + (1 - w) * b
-    return np.linalg.norm(np.diff(path, axis=1), axis=2).max(axis=1) * clips.fps
+    src = np.asarray(candidates.src, dtype=np.int64)
+    dst = np.asarray(candidates.dst, dtype=np.int64)
+    align = np.asarray(candidates.align, dtype=np.float64)
+    out = np.empty(len(src))
+    for i in range(0, len(src), SPEED_BLOCK):
+        rows = slice(i, i + SPEED_BLOCK)
+        a = xz[np.minimum(src[rows, None] + p, last)]
+        b = planar.apply_xz(align[rows, None, :], xz[np.minimum(dst[rows, None] + p, last)])
+        path = w * a + (1 - w) * b
+        out[rows] = np.linalg.norm(np.diff(path, axis=1), axis=2).max(axis=1)
+    return out * clips.fps
 
 
 def slides(clips: ClipSet, candidates: Transitions, window: int) -> np.ndarray:
