@@ -21,6 +21,7 @@ from collections.abc import Callable, Generator, Sequence
 import numpy as np
 
 from motiongraph.runtime.edgetables import EdgeTables
+from motiongraph.runtime.obstacles import ObstacleGrid, WalkingBound
 from motiongraph.runtime.reachbound import ReachBounds
 
 #: Weight of a finishing route's time after the root is within the goal radius (the stop
@@ -65,6 +66,8 @@ def astar_iter(
     clock: Callable[[], float] = time.perf_counter,
     finish: tuple | None = None,
     bounds: ReachBounds | None = None,
+    obstacles: ObstacleGrid | None = None,
+    walking: WalkingBound | None = None,
 ) -> Generator[None, None, tuple[list[int], bool, float, int, int, float, float, bool]]:
     """One A* pass from ``start_node`` to within ``radius`` of ``target`` (the kernel), as a
     generator: it yields every :data:`YIELD_EVERY` expansions and returns its result.
@@ -112,6 +115,14 @@ def astar_iter(
         Per-node speed tiers (:func:`motiongraph.runtime.reachbound.reach_bounds`) for the
         heuristic; without them it is the distance over ``tab.top_speed``. Either is a lower
         bound on the time left.
+    obstacles : ObstacleGrid, optional
+        A room: an edge some of whose samples, placed at the state, may collide is not
+        taken (nor arrived on), and a finishing route that may collide does not arrive.
+    walking : WalkingBound, optional
+        The room's walking-distance bound to the target (:class:`WalkingBound`): the
+        heuristic's distance is the larger of it and the straight line, so it goes round
+        walls and stays admissible (the speed tiers bound the *arc length* a walk covers,
+        and any root path to the target is at least that long).
 
     Returns
     -------
@@ -175,11 +186,21 @@ def astar_iter(
     r_parent, r_edge = array("q", [-1]), array("q", [-1])
     r_th, r_x, r_z, r_g = array("d", [th0]), array("d", [x0]), array("d", [z0]), array("d", [0.0])
     arrivals: dict[int, int] = {}
+    if walking is not None:
+        w_x0, w_z0, w_inv, w_nx, w_nz, w_len, w_fx, w_fz = walking.lookup()
+    else:
+        w_x0 = w_z0 = w_inv = 0.0
+        w_nx = w_nz = 0
+        w_len = w_fx = w_fz = ()
+    if obstacles is not None:
+        spare_at = obstacles.spare_at
+        edge_hits = obstacles.edge_hits
     h0 = 0.0
-    if d0 > radius:
+    dh0 = max(d0, walking.at(x0, z0)) if walking is not None else d0
+    if dh0 > radius:
         cn = rb_cum[start_node]
-        j = bisect_right(cn, d0 - radius) - 1
-        h0 = rb_tau[start_node][j] + (d0 - radius - cn[j]) * rb_inv[j]
+        j = bisect_right(cn, dh0 - radius) - 1
+        h0 = rb_tau[start_node][j] + (dh0 - radius - cn[j]) * rb_inv[j] if dh0 < inf else inf
     heap: list[tuple[float, int]] = [(h0 * heuristic_weight, 0)]
     # quantised state (node, cell x, cell z, heading bin) packed into one int, for the same
     # reason; cells are offset to be non-negative for |x|, |z| < 2^21 cells
@@ -187,7 +208,8 @@ def astar_iter(
     off = 1 << 21
     closed: set[int] = set()
     best_g: dict[int, float] = {}
-    near_rec, near_d = 0, d0  # the record whose end is closest to the target
+    # the record whose end is closest to the target (by the walking bound, in a room)
+    near_rec, near_d, near_key = 0, d0, dh0
     expanded = 0
     goal = -1
     finished = True
@@ -221,7 +243,10 @@ def astar_iter(
         g = r_g[ri]
         c, s = cos(th), sin(th)
         d = hypot(gx - x, gz - z)
+        spare = spare_at(x, z) if obstacles is not None else inf
         for e in range(ptr[node], ptr[node + 1]):
+            if spare <= reach[e] and edge_hits(samp[e][0], samp[e][1], c, s, x, z, reach[e]):
+                continue  # some sample of the edge may be inside an obstacle
             g1 = g + timed[e] + fixed[e]
             if finish is None and d <= radius + reach[e]:
                 # the edge may pass within the radius: find the first sample that does
@@ -254,7 +279,9 @@ def astar_iter(
                 fx, fz = f_x[n1], f_z[n1]
                 wx = ch * fx + sh * fz + x1 - gx
                 wz = ch * fz - sh * fx + z1 - gz
-                if wx * wx + wz * wz <= r2:
+                if wx * wx + wz * wz <= r2 and (
+                        obstacles is None
+                        or not obstacles.track_hits(f_track[n1], ch, sh, x1, z1)):
                     t_in = first_inside(n1, th1, x1, z1)
                     gk = g1 + t_in + FINISH_REST_WEIGHT * (f_time[n1] - t_in)
                     if gk < cost_bound:
@@ -274,12 +301,27 @@ def astar_iter(
             if ckey in closed or best_g.get(ckey, inf) <= g1:
                 continue
             d1 = hypot(gx - x1, gz - z1)
+            dh = d1
+            bx, bz = gx - x1, gz - z1  # where the turning term turns toward
+            if walking is not None:
+                # WalkingBound.at, inlined
+                fx = (x1 - w_x0) * w_inv + 0.5
+                fz = (z1 - w_z0) * w_inv + 0.5
+                if 0.0 <= fx < w_nx and 0.0 <= fz < w_nz:
+                    wi = int(fz) * w_nx + int(fx)
+                    dw = w_len[wi]
+                    if dw > dh:
+                        dh = dw
+                    if w_fx[wi] == w_fx[wi]:  # (not nan) along the way round the walls
+                        bx, bz = w_fx[wi] - x1, w_fz[wi] - z1
             h1 = 0.0
-            if d1 > radius:
+            if dh > radius:
+                if dh == inf:
+                    continue  # the target cannot be walked to from here
                 # ReachBounds.time_s, inlined
                 cn = rb_cum[n1]
-                j = bisect_right(cn, d1 - radius) - 1
-                h1 = rb_tau[n1][j] + (d1 - radius - cn[j]) * rb_inv[j]
+                j = bisect_right(cn, dh - radius) - 1
+                h1 = rb_tau[n1][j] + (dh - radius - cn[j]) * rb_inv[j]
             if g1 + h1 >= cost_bound:
                 continue  # g + h is a lower bound of any plan through here
             f1 = g1 + h1 * heuristic_weight
@@ -290,13 +332,13 @@ def astar_iter(
                 # (not admissible, like the turn term)
                 f1 += f_cost[n1]
             if turn and d1 > radius:
-                # bearing of the target in the new local frame (R^T of the world offset)
-                bx, bz = gx - x1, gz - z1
+                # bearing of the target (or of the way round the walls) in the new local
+                # frame (R^T of the world offset)
                 ch, sh = cos(th1), sin(th1)
                 f1 += turn * abs(math.atan2(bx * ch - bz * sh, bx * sh + bz * ch))
             best_g[ckey] = g1
-            if d1 < near_d:
-                near_rec, near_d = len(r_g), d1
+            if dh < near_key:
+                near_rec, near_d, near_key = len(r_g), d1, dh
             push(heap, (f1, len(r_g)))
             r_parent.append(ri)
             r_edge.append(e)

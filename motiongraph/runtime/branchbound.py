@@ -21,6 +21,11 @@ from typing import Any
 import numpy as np
 
 from motiongraph.runtime.edgetables import EdgeTables
+from motiongraph.runtime.obstacles import ObstacleGrid, StopTracks
+
+#: A complete walk whose last edge moves slower than this (arc length over duration, m/s)
+#: has stopped, and needs no free floor ahead of it (see :func:`branch_and_bound`).
+STILL_M_S = 0.3
 
 #: (seg_s, ox, oz, dx, dz), see :func:`path_segments`.
 PathSegments = tuple[
@@ -144,6 +149,9 @@ def branch_and_bound(
     incumbent: Sequence[int] = (),
     terminal: tuple[float, float, float] | None = None,
     to_go: BaseToGo | None = None,
+    obstacles: ObstacleGrid | None = None,
+    stop_ahead_m: float = 0.0,
+    stops: StopTracks | None = None,
 ) -> tuple[list[int], float, bool, bool, int]:
     """Branch and bound over walks from ``start_node`` (the kernel).
 
@@ -204,6 +212,22 @@ def branch_and_bound(
         A heading cost added to complete walks: ``weight · (1 − cos(end heading − h))``.
     to_go : BaseToGo, optional
         :func:`base_to_go` of ``base`` for at least this horizon; None: that bound is 0.
+    obstacles : ObstacleGrid, optional
+        A room: collisions are a hard constraint. A child edge some of whose samples may
+        be inside the obstacles grown by the body radius is no candidate, and neither is a
+        complete walk whose end faces an obstacle nearer than ``stop_ahead_m`` (its points
+        every 0.25 m up to that distance ahead of the end, along the end heading, must be
+        free), so that what follows the horizon has room to stop or turn; a walk whose last
+        edge is (nearly) still, slower than :data:`STILL_M_S`, has stopped and needs none.
+        If every walk collides, the longest free partial walk is returned (``complete``
+        False; possibly empty).
+    stop_ahead_m : float
+        Metres (see ``obstacles``).
+    stops : StopTracks, optional
+        With ``obstacles``: instead of the room ahead, a complete walk must be able to stop
+        where it ends: its end node's route into standing, placed at the end frame, must be
+        clear too. A walk then always leaves a clear way to stand still, so a later search
+        that finds no clear walk can fall back on the rest of this one and that route.
 
     Returns
     -------
@@ -229,6 +253,13 @@ def branch_and_bound(
     else:
         tg, tg_stride, tg_inv_q, tg_last = (0.0,), 0, 0.0, 0
     push, pop = heapq.heappush, heapq.heappop
+    reach = tab.reach
+    if obstacles is not None:
+        spare_at, edge_hits = obstacles.spare_at, obstacles.edge_hits
+    # points ahead of a complete walk's end that must be free, metres: every 0.25 m
+    n_ahead = math.ceil(stop_ahead_m / 0.25 - 1e-9)
+    ahead_at = [stop_ahead_m * (i + 1) / n_ahead for i in range(n_ahead)]
+    still_v2 = 2.0 / 3.0 * STILL_M_S**2  # (ahead[e][5] is 2 v² / 3)
 
     best_cost = inf
     best_edges: list[int] = []
@@ -294,10 +325,33 @@ def branch_and_bound(
         rr = rx * rx + rz * rz
         rd = rx * ddx + rz * ddz
         kids = []
+        spare = spare_at(tx, tz) if obstacles is not None else inf
         for e in range(ptr[node], ptr[node + 1]):
+            if spare <= reach[e] and edge_hits(samp[e][0], samp[e][1], c, s, tx, tz,
+                                               reach[e]):
+                continue  # a collision: not a candidate
             dt = dts[e]
             t1 = t0 + dur[e]
             done = t1 >= h_eps
+            if done and obstacles is not None:
+                # the walk must still be able to stop (or, with no stopping routes, have
+                # room ahead), from its end frame
+                kc, ks, kx, kz = steps[e]
+                ce, se = c * kc - s * ks, s * kc + c * ks
+                ex_ = c * kx + s * kz + tx
+                ez_ = c * kz - s * kx + tz
+                if stops is not None:
+                    sxs, szs, sreach = stops[dst[e]]
+                    if edge_hits(sxs, szs, ce, se, ex_, ez_, sreach):
+                        continue
+                elif ahead[e][5] > still_v2:
+                    blocked = False
+                    for f in ahead_at:
+                        if spare_at(ex_ + f * se, ez_ + f * ce) < 0.0:
+                            blocked = True
+                            break
+                    if blocked:
+                        continue
             if not done and arc0 + arc_end[e] <= s_next:
                 spp, saa, bx, bz, cx, cz, da = moms[e]
                 err = spp + unit * saa + n_samp * rr + 2.0 * (

@@ -33,6 +33,7 @@ from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import idle_routes
 from motiongraph.runtime.playback import PlacedEdge, default_start_edge, start_transform
+from motiongraph.scene.floormap import FloorMap
 
 __all__ = ["ACTION_KEYS", "KEYS", "Command", "Controller", "ControllerParams", "Mode", "Pose"]
 
@@ -53,6 +54,10 @@ class Controller:
     clock : callable() -> float
         Wall clock for search budgets, seconds (inject a fake one for deterministic tests;
         the budgets use max expansions too, so results do not depend on machine speed).
+    scene : FloorMap, optional
+        The room the character walks in (None: the endless floor). Steering, click-to-go
+        and the routes keep the body radius (``scene.radius``) from its obstacles, and a
+        click on an obstacle or out of reach says so in :attr:`messages`.
 
     Attributes
     ----------
@@ -70,8 +75,11 @@ class Controller:
         heading_deg: float = 0.0,
         start_edge: int | None = None,
         clock: Callable[[], float] = time.perf_counter,
+        scene: FloorMap | None = None,
     ) -> None:
         self.graph = graph
+        #: The room (None: the endless floor).
+        self.scene = scene
         self.params = p = params or ControllerParams()
         self.clock = clock
         self._jump = graph.label_index("jump")
@@ -91,12 +99,14 @@ class Controller:
         #: the standing loop and the routes into it (None: the graph cannot stand still)
         idle = idle_routes(graph, graph.labels)
         routes = action_routes(graph)
-        self.scheduler = PlanScheduler(graph, p, self.playhead, idle, self.telemetry, clock)
+        self.scheduler = PlanScheduler(graph, p, self.playhead, idle, self.telemetry, clock,
+                                       scene=scene)
         self.mode = ModeStage(self.playhead, self.scheduler, idle, routes, self.telemetry,
                               p.stop_on_release, p.arrive_radius_m,
-                              tuple(graph.label_index(n) for n in self.key_actions))
+                              tuple(graph.label_index(n) for n in self.key_actions),
+                              scene=scene)
         self.navigator = Navigator(graph, p, self.playhead, self.scheduler, self.mode,
-                                   self.intent, self.telemetry, routes, clock)
+                                   self.intent, self.telemetry, routes, clock, scene=scene)
         self.posing = Posing(graph, p)
         self.pose: Pose = self.posing.pose(self.playhead, self.tick.dt)
 
@@ -132,14 +142,15 @@ class Controller:
         """The heading the assist turns toward: the held one itself while steering (the
         assist has its own half-life, and chasing the spring-smoothed heading would hold
         back a quick graph turn); while going to a point with no plan that reaches it yet
-        (seeking), the bearing of the point; else None (a complete plan is played as the
-        graph made it)."""
+        (seeking), the bearing of the point (in a room: see
+        :meth:`~motiongraph.runtime.control.planning.PlanScheduler.seek_assist`); else None
+        (a complete plan is played as the graph made it)."""
         if self.wanted_heading() is not None:
             return self.intent.hold_heading
         goal = self.mode.goal
         if goal is not None and not self.scheduler.complete:
             root = self.pose.root
-            return math.atan2(goal.point[0] - root[0], goal.point[1] - root[2])
+            return self.scheduler.seek_assist(root, goal.point, self.telemetry.speed)
         return None
 
     # -- public API ------------------------------------------------------------------------

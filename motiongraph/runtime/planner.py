@@ -41,6 +41,7 @@ from motiongraph.runtime.edgetables import edge_tables
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import TRACK_DT_S
 from motiongraph.runtime.macroedges import MacroTables, macro_tables
+from motiongraph.runtime.obstacles import ObstacleGrid, WalkingBound
 from motiongraph.runtime.reachbound import reach_bounds
 from motiongraph.runtime.search import gc_paused
 
@@ -251,6 +252,8 @@ def plan_iter(
     turn_s_per_rad: float = TURN_S_PER_RAD,
     finish: Any = None,
     macro_first: bool = True,
+    obstacles: ObstacleGrid | None = None,
+    walking: WalkingBound | None = None,
 ) -> Generator[None, None, PlanResult]:
     """The cheapest walk from ``start_node`` that brings the root within ``radius`` of a target,
     as a generator that yields every :data:`motiongraph.runtime.astar.YIELD_EVERY` expansions
@@ -301,6 +304,15 @@ def plan_iter(
         :data:`~motiongraph.runtime.macroedges.MIN_DECISION_S` along a clip), which finds a
         first plan in several times fewer expansions on graphs with dense transitions; the
         later passes search the full graph for cheaper plans.
+    obstacles : ObstacleGrid, optional
+        A room (:mod:`motiongraph.runtime.obstacles`): every pass takes only edges (and
+        finishing routes) whose samples keep the body radius from the obstacles, and the
+        first pass runs on the graph's edges, not macro edges (``macro_first`` is then
+        ignored: committing to 0.3 s of a clip at each choice, its quick pass seldom
+        threaded a doorway within the budget).
+    walking : WalkingBound, optional
+        The room's walking-distance bound to ``target_xz`` for the heuristic (every pass;
+        admissible, see :func:`motiongraph.runtime.astar.astar_iter`).
 
     Returns
     -------
@@ -322,6 +334,10 @@ def plan_iter(
     timed, fixed = plan_costs(graph, w)
     reach = reach_bounds(graph)
     fin = None if finish is None else finish_lists(graph, finish)
+    # in a room the first pass runs on the graph's own edges: a macro edge commits to 0.3 s
+    # of its clip, and round walls and through doorways its quick pass found no plan in
+    # budgets where the graph's edges found one
+    macro_first = macro_first and obstacles is None
     if macro_first:
         macros = macro_tables(graph, tab.top_speed)
         timed_m, fixed_m = macro_plan_costs(graph, w)
@@ -371,6 +387,8 @@ def plan_iter(
             clock,
             fin,
             reach,
+            obstacles,
+            walking,
         )
         used += n_exp
         if coarse:

@@ -49,9 +49,16 @@ from motiongraph.core import planar
 from motiongraph.runtime.branchbound import BaseToGo, base_to_go, branch_and_bound, path_segments
 from motiongraph.runtime.edgetables import edge_tables, segment_lengths
 from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.obstacles import planning_grid, stop_tracks
+from motiongraph.scene.floormap import FloorMap
 
 #: Seconds a call keeps back from its budget for the work after the search loop.
 WRAP_UP_S = 2.5e-4
+#: In a room, a complete steering walk must end with this much free floor ahead of it,
+#: metres, so that the walk after the horizon can still stop or turn (the bundled graph's
+#: routes into standing from walking cover 0.7–1.6 m, median 1.0 m, 10th–90th percentile;
+#: at 1 m the character walking at a wall could often neither stop nor turn in time).
+STOP_AHEAD_M = 1.5
 
 
 @dataclass(frozen=True)
@@ -282,6 +289,8 @@ def path_search(
     prune: bool = True,
     incumbent: Sequence[int] = (),
     end_heading: float | None = None,
+    scene: FloorMap | None = None,
+    stop_ahead_m: float = STOP_AHEAD_M,
 ) -> SearchResult:
     """The walk from ``start_node`` that best follows ``path`` for ``weights.horizon_s``.
 
@@ -309,6 +318,16 @@ def path_search(
     end_heading : float, optional
         With ``weights.heading_weight > 0``, the heading (radians) a complete walk should
         end facing (steering).
+    scene : FloorMap, optional
+        A room: a walk some of whose samples come within the body radius (and
+        :data:`~motiongraph.runtime.obstacles.PLAN_MARGIN_M`) of an obstacle is no
+        candidate, nor one whose end node's route into standing would touch one
+        (on a graph that cannot stand: one that ends with an obstacle less than
+        ``stop_ahead_m`` ahead; see
+        :func:`motiongraph.runtime.branchbound.branch_and_bound`). When every walk collides
+        the result is the longest free partial walk (``complete`` False).
+    stop_ahead_m : float
+        Metres (see ``scene``).
 
     Returns
     -------
@@ -352,6 +371,9 @@ def path_search(
             [int(e) for e in incumbent],
             terminal,
             to_go,
+            None if scene is None else planning_grid(scene, float(pose[1]), float(pose[2])),
+            float(stop_ahead_m),
+            None if scene is None else stop_tracks(graph),
         )
     duration = math.fsum(tab.duration[e] for e in edges)
     return SearchResult(edges, cost, complete, optimal, expanded, clock() - t_begin, duration)
@@ -380,6 +402,7 @@ def steer_search(
     clock: Callable[[], float] = time.perf_counter,
     prune: bool = True,
     incumbent: Sequence[int] = (),
+    scene: FloorMap | None = None,
 ) -> SearchResult:
     """Interactive steering: :func:`path_search` along a ray from the character.
 
@@ -388,6 +411,11 @@ def steer_search(
     wanted_heading_rad : float
         World heading to go in, radians (0 is +Z, +π/2 is +X; see
         :mod:`motiongraph.core.conventions`).
+    scene : FloorMap, optional
+        A room: collisions are a hard constraint (see :func:`path_search`). When no walk
+        of the horizon is clear, the search is run again with 'stop' and 'stand' edges not
+        priced, for a walk that stops short of the obstacles; if that fails too the result
+        is the first search's longest clear partial walk (``complete`` False).
 
     Other parameters and the result are as in :func:`path_search`.
 
@@ -413,8 +441,20 @@ def steer_search(
     spent = clock() - t_begin
     w_left = replace(w, budget_s=max(0.0, w.budget_s - spent))
     r = path_search(graph, start_node, start_pose, ray, 0.0, w_left, clock, prune, incumbent,
-                    end_heading=wanted_heading_rad)
-    return replace(r, elapsed_s=r.elapsed_s + spent)
+                    end_heading=wanted_heading_rad, scene=scene)
+    if scene is not None and not r.complete:
+        # every walk of the horizon collides (or has no room ahead): one that stops short
+        # of the obstacles will do, so stopping and standing are not priced this time (a
+        # walk that has stopped needs no room ahead)
+        calm = tuple(0.0 if name in ("stop", "stand") else c
+                     for name, c in zip(graph.labels, w.label_cost_array(len(graph.labels)),
+                                        strict=True))
+        left = max(0.0, w.budget_s - (clock() - t_begin))
+        r2 = path_search(graph, start_node, start_pose, ray, 0.0,
+                         replace(w, label_cost=calm, budget_s=left), clock, prune, (),
+                         end_heading=wanted_heading_rad, scene=scene)
+        r = replace(r2, expanded=r.expanded + r2.expanded) if r2.complete else r
+    return replace(r, elapsed_s=clock() - t_begin)
 
 
 def walk_cost(

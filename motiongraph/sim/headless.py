@@ -67,6 +67,8 @@ def run_script(
     record: bool = True,
     keep_records: bool = False,
     scene: FloorMap | None = None,
+    position: tuple[float, float] = (0.0, 0.0),
+    heading_deg: float = 0.0,
 ) -> RunResult:
     """Run ``script`` on ``graph`` at :data:`~motiongraph.sim.loop.TICK_HZ` with no window.
 
@@ -90,8 +92,12 @@ def run_script(
     keep_records : bool
         Keep every tick's log record in ``RunResult.records`` (memory grows with the run).
     scene : FloorMap, optional
-        The room: every log record gains ``clearance`` (see
-        :class:`~motiongraph.sim.loop.Simulation`).
+        The room: the controller walks round its obstacles and every log record gains
+        ``clearance`` (see :class:`~motiongraph.sim.loop.Simulation`).
+    position : (x, z)
+        Start of the character, metres.
+    heading_deg : float
+        Its start heading, degrees.
 
     Returns
     -------
@@ -101,7 +107,7 @@ def run_script(
     """
     sim = Simulation(graph, ScriptPlayer(script), params, deterministic=deterministic,
                      log_path=log_path, record=record, keep_records=keep_records,
-                     scene=scene)
+                     scene=scene, position=position, heading_deg=heading_deg)
     with sim:
         ctl = sim.controller
         cam = (

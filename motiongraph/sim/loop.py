@@ -148,8 +148,12 @@ class Simulation:
     scene : FloorMap, optional
         The room the character walks in: each log record then gains ``clearance``, the
         distance from the root to the nearest obstacle surface (see
-        :func:`~motiongraph.sim.ticklog.clearance`). The controller does not see it yet: the
-        character still walks through walls.
+        :func:`~motiongraph.sim.ticklog.clearance`), and the controller walks round its
+        obstacles (``Controller(scene=...)``).
+    position : (x, z)
+        Start of the character, metres.
+    heading_deg : float
+        Its start heading, degrees.
     """
 
     def __init__(
@@ -164,8 +168,13 @@ class Simulation:
         record: bool = False,
         keep_records: bool = False,
         scene: FloorMap | None = None,
+        position: tuple[float, float] = (0.0, 0.0),
+        heading_deg: float = 0.0,
     ) -> None:
         self.graph = graph
+        #: Where the character starts (x, z metres) and its heading, degrees.
+        self.position = (float(position[0]), float(position[1]))
+        self.heading_deg = float(heading_deg)
         #: The room (None: the endless floor).
         self.scene = scene
         self.source = source
@@ -188,7 +197,8 @@ class Simulation:
         if self.deterministic:
             params, self.clock = deterministic_setup(params)
         self.controller = Controller(
-            self.graph, params, **({"clock": self.clock} if self.clock else {}))
+            self.graph, params, self.position, self.heading_deg,
+            **({"clock": self.clock} if self.clock else {}), scene=self.scene)
         self.ticks = 0
         self.previous_positions = self.controller.pose.positions.copy()
 

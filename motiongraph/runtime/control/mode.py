@@ -37,6 +37,7 @@ from motiongraph.runtime.control.posing import Pose
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.idle import IdleRoutes
 from motiongraph.runtime.playback import PlacedEdge
+from motiongraph.scene.floormap import FloorMap
 
 #: After walking through a click's target on a plan that does not end standing, plans that
 #: come back to stand there are tried for this long before the character stops where it
@@ -122,11 +123,16 @@ class ModeStage:
     arrive_radius_m : float
     action_labels : sequence of int
         Label index of each action key's action (key "1" first).
+    scene : FloorMap, optional
+        The room: a click on or inside an obstacle (grown by the body radius) goes to the
+        nearest free point the character can walk to, and a click it cannot walk to is
+        refused; both say so in the messages.
     """
 
     def __init__(self, playhead: Playhead, scheduler: PlanScheduler, idle: IdleRoutes | None,
                  routes: ActionRoutes, telemetry: Telemetry, stop_on_release: bool,
-                 arrive_radius_m: float, action_labels: tuple[int, ...] = ()) -> None:
+                 arrive_radius_m: float, action_labels: tuple[int, ...] = (),
+                 scene: FloorMap | None = None) -> None:
         self.playhead = playhead
         self.scheduler = scheduler
         self.idle_routes = idle
@@ -135,6 +141,7 @@ class ModeStage:
         self.stop_on_release = stop_on_release
         self.arrive_radius_m = arrive_radius_m
         self.action_labels = tuple(action_labels)
+        self.scene = scene
         graph = playhead.graph
         self._locomotion = {graph.label_index(n) for n in ("walk", "run")} - {None}
         self.goal: Goal | None = None
@@ -189,12 +196,49 @@ class ModeStage:
         elif (reading.released and self.stop_on_release and self.idle_routes is not None
               and self.action is None):
             self.stand()
-        if reading.click is not None:
-            self.goal = Goal(reading.click)
+        click = reading.click
+        if click is not None and self.scene is not None:
+            click = self._free_target(click)
+        if click is not None:
+            self.goal = Goal(click)
             self.scheduler.new_goal()
             self.idle = Idle.OFF
             self.playhead.queue.clear()
             self.telemetry.event(now, "target")
+
+    def _free_target(self, click: tuple[float, float]) -> tuple[float, float] | None:
+        """Where a click in a room sends the character: the click itself when the body can
+        stand there and walk to it; the nearest free point it can walk to when the click is
+        on or inside an obstacle; None (with a message) when it cannot walk there."""
+        scene = self.scene
+        assert scene is not None
+        _, pose = self.playhead.end_state()
+        here = np.array([pose[1], pose[2]])
+        if scene.component(here)[()] == 0:  # brushing an obstacle: its nearest free floor
+            near = scene.nearest_free(here)
+            if near is None:
+                self.telemetry.messages.append("no floor here is free of the obstacles: "
+                                               "the click is ignored")
+                return None
+            here = near
+        point = np.asarray(click, dtype=np.float64)
+        where = f"({point[0]:.2f}, {point[1]:.2f})"
+        if scene.clearance(point) < scene.radius:
+            free = scene.nearest_free(point, reachable_from=here)
+            if free is None:
+                self.telemetry.messages.append(
+                    f"the click at {where} is inside an obstacle and no free floor near it "
+                    "can be reached: staying")
+                return None
+            self.telemetry.messages.append(
+                f"the click at {where} is on an obstacle: going to the nearest free point "
+                f"({free[0]:.2f}, {free[1]:.2f})")
+            return (float(free[0]), float(free[1]))
+        if not scene.connected(here, point):
+            self.telemetry.messages.append(
+                f"the click at {where} cannot be reached from here: staying")
+            return None
+        return (float(point[0]), float(point[1]))
 
     def _on_action_keys(self, reading: Reading) -> None:
         """An action key pressed starts its action (and drops a goal or a stop); letting

@@ -28,6 +28,8 @@ from motiongraph.runtime.control.planning import PlanScheduler
 from motiongraph.runtime.control.playhead import Playhead
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.obstacles import least_bad_edge, obstacle_grid, walk_hits
+from motiongraph.scene.floormap import FloorMap
 
 
 class Navigator:
@@ -42,13 +44,18 @@ class Navigator:
     routes : ActionRoutes
     clock : callable() -> float
         Wall clock for the steering search's budget, seconds.
+    scene : FloorMap, optional
+        The room: steering and seeking take only walks clear of its obstacles (stopping
+        when none is), and a route (Shift's run, the walk back, a jump's) that would cross
+        one is steered instead.
     """
 
     def __init__(self, graph: MotionGraph, params: ControllerParams, playhead: Playhead,
                  scheduler: PlanScheduler, mode: ModeStage, intent: Intent,
                  telemetry: Telemetry, routes: ActionRoutes,
-                 clock: Callable[[], float]) -> None:
+                 clock: Callable[[], float], scene: FloorMap | None = None) -> None:
         self.graph = graph
+        self.scene = scene
         self._a = graph.arrays
         self.params = params
         self.playhead = playhead
@@ -103,11 +110,13 @@ class Navigator:
             self.playhead.queue = follow(self.graph, self.routes.run_hops, node, self._run,
                                          p.max_route_edges)
             self.last_search_t = now
+            self._steer_if_blocked()
         elif self._wants_walk_route():
             node, _ = self.playhead.end_state()
             self.playhead.queue = follow(self.graph, self.routes.walk_hops, node, self._walk,
                                          p.max_route_edges)
             self.last_search_t = now
+            self._steer_if_blocked()
         elif self.mode.returning:
             self._return_to_walking()
         elif self._walking_back():
@@ -191,10 +200,13 @@ class Navigator:
         result = search.steer_search(
             self.graph, node, pose, wanted if wanted is not None else pose[0],
             weights=self._weights(action), clock=self.clock, incumbent=incumbent,
+            scene=self.scene,
         )
         self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
         self.last_search_t = self.playhead.tick.now
-        if result.edges:
+        if self.scene is not None and not result.complete:
+            self.playhead.queue = self._stop_or(node, pose, list(result.edges))
+        elif result.edges:
             self.playhead.queue = list(result.edges)
 
     def plan(self, urgent: bool = False) -> None:
@@ -231,11 +243,14 @@ class Navigator:
         sched.complete = reached
         if not reached:
             # seek: steer along the ray toward the target, searched again every tick period
-            toward = math.atan2(target[0] - pose[1], target[1] - pose[2])
+            toward = sched.seek_heading(pose, target)  # round a room's walls
             found = search.steer_search(
-                self.graph, node, pose, toward, weights=self._weights(), clock=self.clock
+                self.graph, node, pose, toward, weights=self._weights(), clock=self.clock,
+                scene=self.scene,
             )
             edges = list(found.edges)
+            if self.scene is not None and not found.complete:
+                edges = self._stop_or(node, pose, edges)
         self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
         self.last_search_t = now
         ph.queue = edges
@@ -246,6 +261,7 @@ class Navigator:
         node, _ = self.playhead.end_state()
         self.playhead.queue = follow(self.graph, self.routes.jump_hops, node,
                                      self.routes.jump_edges, self.params.max_route_edges)
+        self._steer_if_blocked()
 
     def _act(self, search_due: bool) -> None:
         """ACTING: follow the quickest route into the action's edges; once there, steer
@@ -290,6 +306,34 @@ class Navigator:
         node, _ = ph.end_state()
         ph.queue = follow(self.graph, hops, node, label, self.params.max_route_edges)
         self.last_search_t = ph.tick.now
+        self._steer_if_blocked()
+
+    # -- the room --------------------------------------------------------------------------
+    def _steer_if_blocked(self) -> None:
+        """In a room, a route just queued that would cross an obstacle is steered instead."""
+        if self.scene is None or not self.playhead.queue:
+            return
+        _, pose = self.playhead.end_state()
+        if walk_hits(obstacle_grid(self.scene), self.graph, pose, self.playhead.queue):
+            self.steer()
+
+    def _stop_or(self, node: int, pose: np.ndarray, partial: list[int]) -> list[int]:
+        """Every walk within the horizon collides: the rest of the queued walk and its way
+        into the standing loop (steering made that walk so that this way is clear), else
+        the way into the loop from here if it is clear, else the longest clear partial
+        walk, else the edge that goes least far in."""
+        idle = self.mode.idle_routes
+        dst = np.asarray(self._a["edge_dst"])
+        grid = obstacle_grid(self.scene)
+        queue = list(self.playhead.queue)
+        if idle is not None and queue and int(self._a["edge_src"][queue[0]]) == node:
+            rest = queue + idle.route(dst, int(dst[queue[-1]]))
+            if not walk_hits(grid, self.graph, pose, rest):
+                return rest
+        stop = [] if idle is None else idle.route(dst, node)
+        if stop and not walk_hits(grid, self.graph, pose, stop):
+            return stop
+        return partial or [least_bad_edge(grid, self.graph, node, pose)]
 
     def _idle_edge(self, node: int) -> int | None:
         """The edge to stand on from a node of the standing loop: the clip goes on where

@@ -25,7 +25,22 @@ from motiongraph.runtime.control.playhead import Playhead
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import IdleRoutes
+from motiongraph.runtime.obstacles import (
+    CARROT_M,
+    WalkingBound,
+    planning_grid,
+    walking_bound,
+)
 from motiongraph.runtime.playback import PlacedEdge
+from motiongraph.scene.floormap import FloorMap
+
+#: In a room, a click whose plans do not reach the target within the budget is planned
+#: to a waypoint this far along the way round the walls instead, metres (a multiple of
+#: :data:`~motiongraph.runtime.obstacles.CARROT_M`).
+WAYPOINT_M = 3.0
+#: In a room, the heading assist turns a seeking character only below this ground speed,
+#: m/s (see :meth:`PlanScheduler.seek_assist`).
+SEEK_ASSIST_MAX_M_S = 0.3
 
 
 class SliceClock:
@@ -84,12 +99,26 @@ class PlanScheduler:
         Receives the planning time.
     clock : callable() -> float
         Wall clock for the budgets, seconds.
+    scene : FloorMap, optional
+        The room: plans take only edges that keep the body radius (and
+        :data:`~motiongraph.runtime.obstacles.PLAN_MARGIN_M`) from its obstacles, and
+        their heuristic is the room's walking distance (one Dijkstra over its grid per
+        target, made when the target's first plan starts and kept for its refinements).
     """
 
     def __init__(self, graph: MotionGraph, params: ControllerParams, playhead: Playhead,
                  idle: IdleRoutes | None, telemetry: Telemetry,
-                 clock: Callable[[], float]) -> None:
+                 clock: Callable[[], float], scene: FloorMap | None = None) -> None:
         self.graph = graph
+        self.scene = scene
+        #: the walking-distance bound to the latest target (in a room)
+        self.walking: WalkingBound | None = None
+        #: the waypoint (x, z) of the plan followed, when it is a plan to a waypoint on
+        #: the way round a room's walls rather than to the target (see
+        #: :meth:`_waypoint_plan`); None otherwise
+        self.via: tuple[float, float] | None = None
+        #: the waypoint of the click job in progress, if it fell back on one
+        self.waypoint: tuple[float, float] | None = None
         self.params = params
         self.playhead = playhead
         self.idle = idle
@@ -123,11 +152,57 @@ class PlanScheduler:
                 params.plan_action_cost_s for n in graph.labels),
         )
 
+    def seek_heading(self, pose: np.ndarray, target: np.ndarray) -> float:
+        """The heading to seek along while A* has only partial plans, radians: toward the
+        target, or in a room toward the point a little way along the shortest way round
+        its walls (:meth:`motiongraph.runtime.obstacles.WalkingBound.carrot`), so that
+        seeking does not steer into the wall between the character and the target.
+
+        Parameters
+        ----------
+        pose : (3,) float
+            Floor pose (heading, x, z) where the seek starts.
+        target : (2,) float
+            The goal, metres.
+        """
+        aim = (float(target[0]), float(target[1]))
+        w = self.walking
+        if w is not None and np.array_equal(w.target, np.asarray(target, dtype=np.float64)):
+            aim = w.carrot(float(pose[1]), float(pose[2]))
+        return math.atan2(aim[0] - pose[1], aim[1] - pose[2])
+
+    def seek_assist(self, root: np.ndarray, target: tuple[float, float],
+                    speed: float) -> float | None:
+        """The heading the heading assist turns toward while seeking, radians, or None.
+
+        On the endless floor, the bearing of the target. In a room, only while the
+        character is (nearly) still, slower than :data:`SEEK_ASSIST_MAX_M_S`: then toward
+        the way round the walls (:meth:`seek_heading`), turning it on the spot. While it
+        walks, None: the assist turns the world placement of the queued walk, which was
+        checked clear of the obstacles where the graph put it, and a walk of a few seconds
+        swung by a few degrees goes into the wall it was passing.
+
+        Parameters
+        ----------
+        root : (3,) float
+            The root, metres.
+        target : (x, z)
+            The goal, metres.
+        speed : float
+            Ground speed, m/s.
+        """
+        if self.scene is None:
+            return math.atan2(target[0] - root[0], target[1] - root[2])
+        if speed >= SEEK_ASSIST_MAX_M_S:
+            return None
+        return self.seek_heading(np.array([0.0, root[0], root[2]]), np.asarray(target))
+
     # -- jobs ------------------------------------------------------------------------------
     def new_goal(self, stand_only: bool = False) -> None:
         """A click: drop the plan in progress; the next plan is for the new target
         (``stand_only``: it must end standing there; see :attr:`stand_only`)."""
         self.drop()
+        self.via = None
         self.fresh = True
         self.ends_standing = False
         self.complete = False
@@ -138,6 +213,7 @@ class PlanScheduler:
         if self.job is not None:
             self.job.steps.close()
             self.job = None
+        self.waypoint = None
 
     def start(self, kind: str, prefix: list[int], target: tuple[float, float]) -> None:
         """Start planning (``kind`` "click" or "refine") to ``target`` (x, z metres) from the
@@ -152,6 +228,11 @@ class PlanScheduler:
         clock = SliceClock(self.clock)
         p = self.params
         goal = np.array(target)
+        if self.scene is not None and (self.walking is None
+                                       or not np.array_equal(self.walking.target, goal)):
+            t0 = time.perf_counter()
+            self.walking = walking_bound(self.scene, goal)
+            self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
         if kind == "click":
             steps = self._click_steps(node, pose, goal, clock)
         else:
@@ -166,7 +247,13 @@ class PlanScheduler:
         the target, if it stands there and is not much later). The target is nearer than
         at the click, so a small budget often finds a quicker way."""
         self.last_astar_t = self.playhead.tick.now
-        if self.playhead.queue:
+        if self.playhead.queue and self.scene is not None and not self.complete:
+            # in a room, seeking (or a plan to a waypoint) is a way round walls, not a plan
+            # to refine: plan the click again, with its budget, from a little way on
+            self.start("click", self.lead(self.playhead.queue, self.params.plan_budget_s),
+                       target)
+            self.run(self.click_slice())
+        elif self.playhead.queue:
             self.start("refine", self.lead(self.playhead.queue, self.params.refine_budget_s),
                        target)
             self.run(self.params.plan_slice_s)
@@ -263,8 +350,52 @@ class PlanScheduler:
                                            True, clock)
             left_n = expansions - stand.expanded
         left = max(budget - clock(), p.quick_min_share * budget)
+        if self.scene is not None and not (stand is not None and stand.reached):
+            # in a room, half of what is left, so that a plan to a waypoint can follow
+            quick = yield from self._astar(node, pose, goal, left / 2, max(1, left_n // 2),
+                                           False, clock)
+            if not quick.reached:
+                via = yield from self._waypoint_plan(node, pose, goal, clock, left_n)
+                if via is not None:
+                    return via, via
+            return stand, quick
         quick = yield from self._astar(node, pose, goal, left, left_n, False, clock)
         return stand, quick
+
+    def _waypoint_plan(self, node: int, pose: np.ndarray, goal: np.ndarray,
+                       clock: SliceClock, expansions: int) -> Generator[None, None, Any]:
+        """In a room, when no plan reaches the target in its budget: a plan to the
+        waypoint :data:`WAYPOINT_M` along the way round the walls, taken as if complete (it
+        is followed, and refined or planned again from its end) with an unknown arrival.
+        Returns that plan, or None if it does not reach the waypoint either."""
+        w = self.walking
+        if w is None or not np.array_equal(w.target, goal):
+            return None
+        x, z = float(pose[1]), float(pose[2])
+        for _ in range(round(WAYPOINT_M / CARROT_M)):
+            x, z = w.carrot(x, z)
+        if math.hypot(x - goal[0], z - goal[1]) < 1e-9:
+            return None  # the waypoint is the target itself: nothing more to try
+        p = self.params
+        left = max(p.plan_budget_s - clock(), p.quick_min_share * p.plan_budget_s)
+        via = yield from planner.plan_iter(
+            self.graph, node, pose, np.array([x, z]),
+            radius=p.arrive_radius_m * p.plan_radius_share, weights=self._weights,
+            budget_s=left, max_expansions=max(1, expansions // 2), clock=clock,
+            obstacles=self._grid(pose),
+            walking=None,
+        )
+        if not via.reached:
+            return None
+        self.waypoint = (x, z)
+        return via
+
+    def _grid(self, pose: np.ndarray) -> Any:
+        """The obstacle grid of a plan from ``pose`` (None without a room; see
+        :func:`motiongraph.runtime.obstacles.planning_grid`)."""
+        if self.scene is None:
+            return None
+        return planning_grid(self.scene, float(pose[1]), float(pose[2]))
 
     def _astar(self, node: int, pose: np.ndarray, goal: np.ndarray, budget_s: float,
                expansions: int, stand: bool, clock: SliceClock
@@ -276,12 +407,15 @@ class PlanScheduler:
             radius=self.params.arrive_radius_m * self.params.plan_radius_share,
             weights=self._weights, budget_s=budget_s, max_expansions=max(1, expansions),
             clock=clock, finish=self.idle if stand else None,
+            obstacles=self._grid(pose), walking=self.walking,
         )
 
     # -- adoption --------------------------------------------------------------------------
     def _adopt_click(self, stand: Any, quick: Any, job: PlanJob, remaining: list[int]) -> None:
         """Take the plan that ends standing, unless the quickest walk through the target
         arrives more than ``stand_delay_s`` sooner (or only one of them arrives)."""
+        via = self.waypoint
+        self.waypoint = None
         result = quick
         if stand is not None and stand.reached and not (
             quick.reached
@@ -292,6 +426,15 @@ class PlanScheduler:
         if not result.reached:
             return  # seek meanwhile; A* again after plan_interval_s
         self.playhead.queue = remaining + list(result.edges)
+        if via is not None:
+            # a plan to a waypoint on the way round the walls: followed like a complete
+            # plan, then planned on from its end; any refinement that arrives is better
+            self.eta = math.inf
+            self.ends_standing = False
+            self.optimal = False
+            self.via = via
+            return
+        self.via = None
         self.eta = job.eta_base + float(result.arrive_time_s)
         self.ends_standing = result is stand
         # a quick plan is refined until a standing one is found (or it arrives)
@@ -313,4 +456,5 @@ class PlanScheduler:
         if eta < self.eta - self.params.refine_gain_s:
             self.playhead.queue = remaining + list(result.edges)
             self.eta = eta
+            self.via = None
         self.optimal = self.optimal or bool(result.optimal)

@@ -1,0 +1,449 @@
+"""A room's obstacles as the search kernels read them: collision tests of placed edges, and
+the walking-distance bound of A*'s heuristic.
+
+Steering (:mod:`motiongraph.runtime.branchbound`) and click-to-go
+(:mod:`motiongraph.runtime.astar`) test each child edge's stored root samples, placed in the
+world by the edge's start frame, against the obstacles grown by the body radius
+(:class:`motiongraph.scene.floormap.FloorMap`). The kernels run on plain Python floats, so
+:class:`ObstacleGrid` holds the room's 5 cm distance field as flat Python sequences and tests
+a point with one look-up of its nearest node.
+
+The test is conservative: a point is *free* only when the exact distance at its nearest node,
+less half a cell diagonal (the most a 1-Lipschitz distance can fall from a node to any point
+nearer it than any other node), keeps ``radius + margin``. So a free sample is truly free; a
+sample up to half a cell diagonal outside the grown obstacles may be judged blocked.
+
+An edge is first tested as a whole: if its start keeps ``reach`` (its farthest sample's
+distance from the start) more than that, none of its samples can collide, and the samples are
+not looked at. In open floor that settles almost every edge with one look-up.
+"""
+
+from __future__ import annotations
+
+import math
+from array import array
+from collections.abc import Sequence
+
+import numpy as np
+
+from motiongraph.core import planar
+from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.idle import IdleRoutes, idle_routes
+from motiongraph.scene.floormap import FloorMap
+from motiongraph.scene.pathdistance import KAPPA, MOVES, GridGraph, PathDistance
+
+#: The way round the walls that seeking and A*'s quick passes head along keeps this much
+#: more than the body radius from them where it can, metres (:func:`guide_grid`).
+GUIDE_EXTRA_M = 0.25
+#: Clearance beyond the body radius that steering and A* keep in their plans, metres: the
+#: played walk drifts from the planned one (the heading assist turns it, blends shift it),
+#: and the fallbacks that check a queued walk again (at the radius itself) then still find
+#: it clear.
+PLAN_MARGIN_M = 0.05
+#: A search that starts closer to an obstacle than the radius and the margin may go this
+#: much closer than where it starts, metres (its grid's margin is lowered in these steps).
+START_SLACK_M = 0.05
+#: How far along the shortest path round the walls A*'s turning term looks, metres: about
+#: the radius of the bundled graph's walking turns (90 degrees in some 1.5 s at 1.3 m/s).
+CARROT_M = 1.5
+
+
+class ObstacleGrid:
+    """Free and blocked floor for a body of the map's radius, for the scalar kernels.
+
+    Parameters
+    ----------
+    floor : FloorMap
+        The room and the body radius.
+    margin : float
+        Extra clearance beyond the radius a sample must keep, metres (>= -radius: a
+        negative margin lets a search that starts closer than the radius move away).
+
+    Attributes
+    ----------
+    floor : FloorMap
+    radius, margin : float
+        Metres.
+    x0, z0, inv_cell : float
+        Node [0, 0] (metres) and 1 / cell edge (per metre) of the field.
+    nx, nz : int
+        Nodes along x and z.
+    spare : array of float, length NZ · NX
+        ``spare[iz · NX + ix]``: a lower bound on how much more than ``radius + margin``
+        every point whose nearest node this is keeps from the obstacles, metres (negative:
+        the point may collide).
+    """
+
+    def __init__(self, floor: FloorMap, margin: float = 0.0) -> None:
+        if not (margin >= -floor.radius and math.isfinite(margin)):
+            raise ValueError(f"margin must be a finite number of metres >= -radius, got "
+                             f"{margin}")
+        f = floor.field
+        self.floor = floor
+        self.radius = floor.radius
+        self.margin = float(margin)
+        self.x0, self.z0 = float(f.x0), float(f.z0)
+        self.inv_cell = 1.0 / f.cell
+        self.nz, self.nx = f.shape
+        half_diag = math.sqrt(0.5) * f.cell
+        spare = f.values - (self.radius + self.margin + half_diag)
+        self._spare_grid = spare
+        self.spare = array("d", spare.ravel().tolist())
+
+    # -- scalar tests (the kernels) -----------------------------------------------------------
+    def spare_at(self, x: float, z: float) -> float:
+        """Lower bound on the clearance beyond ``radius + margin`` at (x, z), metres
+        (-inf off the grid: beyond the bounds' margin, which is never free)."""
+        ix = int((x - self.x0) * self.inv_cell + 0.5)
+        iz = int((z - self.z0) * self.inv_cell + 0.5)
+        if 0 <= ix < self.nx and 0 <= iz < self.nz and x >= self.x0 and z >= self.z0:
+            return self.spare[iz * self.nx + ix]
+        return -math.inf
+
+    def edge_hits(self, xs: Sequence[float], zs: Sequence[float], c: float, s: float,
+                  x: float, z: float, reach: float) -> bool:
+        """Whether an edge placed at a start frame may collide.
+
+        Parameters
+        ----------
+        xs, zs : sequences of float, length S
+            The edge's root samples in its start frame, metres.
+        c, s : float
+            Cosine and sine of the start heading.
+        x, z : float
+            Start position, metres. A sample (px, pz) lands at
+            ``(c px + s pz + x, c pz − s px + z)`` (the kernels' placement).
+        reach : float
+            The samples' largest distance from the start, metres.
+
+        Returns
+        -------
+        bool
+            True if some sample is not certainly free (see the module docstring).
+        """
+        x0, z0, inv, nx, nz, spare = (self.x0, self.z0, self.inv_cell, self.nx, self.nz,
+                                      self.spare)
+        fx = (x - x0) * inv + 0.5
+        fz = (z - z0) * inv + 0.5
+        if 0.0 <= fx < nx and 0.0 <= fz < nz and spare[int(fz) * nx + int(fx)] > reach:
+            return False  # no sample is farther than reach from the start
+        for k in range(len(xs)):
+            px, pz = xs[k], zs[k]
+            fx = (c * px + s * pz + x - x0) * inv + 0.5
+            fz = (c * pz - s * px + z - z0) * inv + 0.5
+            if not (0.0 <= fx < nx and 0.0 <= fz < nz) or spare[int(fz) * nx + int(fx)] < 0.0:
+                return True
+        return False
+
+    # -- vectorised tests ---------------------------------------------------------------------
+    def blocked(self, points: np.ndarray) -> np.ndarray:
+        """Whether each floor point may collide (the kernels' test, vectorised).
+
+        Parameters
+        ----------
+        points : (..., 2) float
+            Floor points (x, z), metres.
+
+        Returns
+        -------
+        (...) bool
+        """
+        pts = np.asarray(points, dtype=np.float64)
+        fx = np.floor((pts[..., 0] - self.x0) * self.inv_cell + 0.5)
+        fz = np.floor((pts[..., 1] - self.z0) * self.inv_cell + 0.5)
+        inside = (fx >= 0) & (fx < self.nx) & (fz >= 0) & (fz < self.nz)
+        ix = np.clip(fx, 0, self.nx - 1).astype(np.int64)
+        iz = np.clip(fz, 0, self.nz - 1).astype(np.int64)
+        return ~inside | (self._spare_grid[iz, ix] < 0.0)
+
+    def track_hits(self, track: np.ndarray, c: float, s: float, x: float, z: float) -> bool:
+        """Whether a root track given in a start frame may collide once placed.
+
+        Parameters
+        ----------
+        track : (K, 2) float
+            Points (x, z) in the frame, metres.
+        c, s, x, z : float
+            The frame as in :meth:`edge_hits`.
+        """
+        t = np.asarray(track, dtype=np.float64)
+        wx = c * t[:, 0] + s * t[:, 1] + x
+        wz = c * t[:, 1] - s * t[:, 0] + z
+        return bool(self.blocked(np.stack([wx, wz], axis=1)).any())
+
+
+def walk_points(graph: MotionGraph, pose: Sequence[float] | np.ndarray,
+                edges: Sequence[int]) -> np.ndarray:
+    """World root samples of a walk of consecutive edges.
+
+    Parameters
+    ----------
+    graph : MotionGraph
+    pose : (3,) float
+        World floor pose (heading, x, z) of the first edge's start frame.
+    edges : sequence of int
+
+    Returns
+    -------
+    (len(edges) · S, 2) float64, metres
+    """
+    a = graph.arrays
+    p = np.asarray(pose, dtype=np.float64).reshape(3)
+    out = []
+    for e in edges:
+        out.append(planar.apply_xz(p, np.asarray(a["edge_samples"][e], dtype=np.float64)))
+        p = planar.compose(p, a["edge_delta"][e])
+    return np.concatenate(out) if out else np.zeros((0, 2))
+
+
+def walk_hits(grid: ObstacleGrid, graph: MotionGraph, pose: Sequence[float] | np.ndarray,
+              edges: Sequence[int]) -> bool:
+    """Whether a walk (a route, a queued plan) placed at ``pose`` may collide.
+
+    Parameters
+    ----------
+    grid : ObstacleGrid
+    graph : MotionGraph
+    pose : (3,) float
+        World floor pose (heading, x, z) of the first edge's start frame.
+    edges : sequence of int
+
+    Returns
+    -------
+    bool
+    """
+    pts = walk_points(graph, pose, edges)
+    return bool(len(pts)) and bool(grid.blocked(pts).any())
+
+
+class StopTracks(dict):  # type: ignore[type-arg]
+    """Per node, the root track of its quickest route into standing
+    (:attr:`motiongraph.runtime.idle.IdleRoutes.track`) as ``(xs, zs, reach)`` of Python
+    floats in the node's frame, made on first access: steering asks that every complete
+    walk can still stop there without touching an obstacle.
+
+    Parameters
+    ----------
+    idle : IdleRoutes
+    """
+
+    def __init__(self, idle: IdleRoutes) -> None:
+        super().__init__()
+        self.track = idle.track
+
+    def __missing__(self, node: int) -> tuple[tuple[float, ...], tuple[float, ...], float]:
+        t = self.track[node]
+        row = (tuple(t[:, 0].tolist()), tuple(t[:, 1].tolist()),
+               float(np.hypot(t[:, 0], t[:, 1]).max()))
+        self[node] = row
+        return row
+
+
+def stop_tracks(graph: MotionGraph) -> StopTracks | None:
+    """The :class:`StopTracks` of a graph's standing routes (those of
+    :func:`motiongraph.runtime.idle.idle_routes` with the graph's labels, as the controller
+    makes them), kept with the graph; None if it cannot stand."""
+    idle = idle_routes(graph, graph.labels)
+    if idle is None:
+        return None
+    return graph.derived(("stop_tracks", id(idle)), lambda g: StopTracks(idle))
+
+
+def guide_grid(floor: FloorMap, extra: float = GUIDE_EXTRA_M) -> GridGraph:
+    """The heuristic grid of ``floor`` for a body ``extra`` metres wider (the way round the
+    walls that :class:`WalkingBound` heads along), made once per map and kept on it."""
+    cache = floor.__dict__.setdefault("_guide_grids", {})
+    key = float(extra)
+    if key not in cache:
+        cache[key] = GridGraph(floor.grid.field, floor.radius + key)
+    return cache[key]
+
+
+def walking_bound(floor: FloorMap, target: np.ndarray | tuple[float, float]) -> WalkingBound:
+    """A* 's room tables for one target: the walking-distance bound of ``floor`` and the
+    way round its walls with a wider berth (:func:`guide_grid`); two Dijkstras over the
+    10 cm grid."""
+    t = np.asarray(target, dtype=np.float64)
+    return WalkingBound(floor.path_distance(t), guide=PathDistance(guide_grid(floor), t))
+
+
+def least_bad_edge(grid: ObstacleGrid, graph: MotionGraph, node: int,
+                   pose: Sequence[float] | np.ndarray) -> int:
+    """The out-edge of ``node`` that goes least far into the obstacles when every one may
+    collide: the largest least clearance over its samples placed at ``pose`` (ties: the
+    first).
+
+    Parameters
+    ----------
+    grid : ObstacleGrid
+    graph : MotionGraph
+    node : int
+    pose : (3,) float
+        World floor pose (heading, x, z) of the node's frame.
+    """
+    out = [int(e) for e in graph.out_edges(node)]
+    pts = planar.apply_xz(np.asarray(pose, dtype=np.float64),
+                          np.asarray(graph.arrays["edge_samples"][out], dtype=np.float64))
+    worst = grid.floor.distance(pts).min(axis=1)
+    return out[int(np.argmax(worst))]
+
+
+def planning_grid(floor: FloorMap, x: float, z: float) -> ObstacleGrid:
+    """The grid a search from floor point (x, z) tests its walks on: the body radius and
+    :data:`PLAN_MARGIN_M`, or, from a point closer to an obstacle than that (the played
+    walk drifted, or the character was put there), a margin lowered in steps of
+    :data:`START_SLACK_M` to that much below the start's own clearance, so that a walk that
+    does not go deeper than the start is a candidate (never below the radius itself by
+    more than the radius: obstacle interiors stay blocked)."""
+    spare = float(floor.distance(np.array([x, z]))) - floor.radius
+    margin = PLAN_MARGIN_M
+    if spare - START_SLACK_M < margin:
+        margin = max(-floor.radius,
+                     math.floor((spare - START_SLACK_M) / START_SLACK_M) * START_SLACK_M)
+    return obstacle_grid(floor, margin)
+
+
+def obstacle_grid(floor: FloorMap, margin: float = 0.0) -> ObstacleGrid:
+    """The :class:`ObstacleGrid` of a floor map, made once per map and margin and kept on
+    the map (the kernels' tables of a room, as graphs keep theirs)."""
+    cache = floor.__dict__.setdefault("_obstacle_grids", {})
+    key = float(margin)
+    if key not in cache:
+        cache[key] = ObstacleGrid(floor, margin)
+    return cache[key]
+
+
+
+
+class WalkingBound:
+    """A room's lower bound on the walking distance to one target
+    (:class:`motiongraph.scene.pathdistance.PathDistance`), as a flat table for A*.
+
+    Parameters
+    ----------
+    distance : PathDistance
+        ``FloorMap.path_distance(target)``.
+
+    Attributes
+    ----------
+    target : (2,) float64
+        Metres.
+    x0, z0, inv_cell : float
+        Cell centre [0, 0] (metres) and 1 / cell edge of the heuristic grid.
+    nx, nz : int
+    length : array of float, length NZ · NX
+        Per cell, the bound at any point whose nearest cell centre it is, metres: inf where
+        the target cannot be walked to, 0 on cells that are not free (the straight line
+        applies there; the kernel takes the larger of the two).
+    flow_x, flow_z : array of float, length NZ · NX
+        Per cell, the point ``ahead_m`` metres along its shortest grid path to the target
+        (the target when that is nearer; nan where there is no path): where to head to go
+        round the walls. A*'s turning term (its quick passes) turns toward it; a point well
+        ahead makes the quick passes take the wide arcs that a motion graph's slow turns
+        need, rather than diving into the corner a wall's shortest path grazes.
+
+    Parameters
+    ----------
+    distance : PathDistance
+    ahead_m : float
+        Metres (default :data:`CARROT_M`).
+    guide : PathDistance, optional
+        The same target on a grid of a larger radius (:func:`guide_grid`): the way round
+        that keeps a wider berth from the walls, through the middle of doorways; where it
+        has none (a gap only the body's own radius fits through), ``distance``'s way.
+    """
+
+    def __init__(self, distance: PathDistance, ahead_m: float = CARROT_M,
+                 guide: PathDistance | None = None) -> None:
+        g = distance.grid
+        f = g.field
+        self.distance = distance
+        self.target = distance.target
+        self.x0, self.z0 = float(f.x0), float(f.z0)
+        self.inv_cell = 1.0 / f.cell
+        self.nz, self.nx = f.shape
+        bound = (distance.grid_length / KAPPA - distance._slack - math.sqrt(0.5) * g.cell)
+        table = np.where(g.free, np.maximum(bound, 0.0), 0.0)
+        self.length = array("d", table.ravel().tolist())
+        cx, cz = _carrots(distance.grid_length, g.cell, f.xs, f.zs, distance.target, ahead_m)
+        if guide is not None:  # the wider berth where it has a way, this one elsewhere
+            gx, gz = _carrots(guide.grid_length, g.cell, f.xs, f.zs, distance.target,
+                              ahead_m)
+            take = np.isfinite(gx)
+            cx, cz = np.where(take, gx, cx), np.where(take, gz, cz)
+        self.flow_x = array("d", cx.ravel().tolist())
+        self.flow_z = array("d", cz.ravel().tolist())
+
+    def lookup(self) -> tuple[float, float, float, int, int, array, array, array]:
+        """``(x0, z0, inv_cell, nx, nz, length, flow_x, flow_z)`` for the kernel's inlined
+        :meth:`at`."""
+        return (self.x0, self.z0, self.inv_cell, self.nx, self.nz, self.length, self.flow_x,
+                self.flow_z)
+
+    def at(self, x: float, z: float) -> float:
+        """The bound at (x, z) from the table, metres (0 off the grid); the kernel takes the
+        larger of this and the straight-line distance."""
+        fx = (x - self.x0) * self.inv_cell + 0.5
+        fz = (z - self.z0) * self.inv_cell + 0.5
+        if 0.0 <= fx < self.nx and 0.0 <= fz < self.nz:
+            return self.length[int(fz) * self.nx + int(fx)]
+        return 0.0
+
+    def carrot(self, x: float, z: float) -> tuple[float, float]:
+        """Where to head from (x, z) to walk round the walls to the target: the point
+        :data:`CARROT_M` along the shortest grid path (the target itself when nearer, or
+        off the grid's free cells), metres."""
+        fx = (x - self.x0) * self.inv_cell + 0.5
+        fz = (z - self.z0) * self.inv_cell + 0.5
+        if 0.0 <= fx < self.nx and 0.0 <= fz < self.nz:
+            i = int(fz) * self.nx + int(fx)
+            if self.flow_x[i] == self.flow_x[i]:
+                return self.flow_x[i], self.flow_z[i]
+        return float(self.target[0]), float(self.target[1])
+
+    def reachable(self, x: float, z: float) -> bool:
+        """Whether the target may be walked to from (x, z) (False: certainly not)."""
+        return self.at(x, z) < math.inf
+
+
+
+def _carrots(length: np.ndarray, cell: float, xs: np.ndarray, zs: np.ndarray,
+             target: np.ndarray, ahead_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(NZ, NX) x and z of the point ``ahead_m`` along each cell's shortest grid path to the
+    source of ``length`` (grid path lengths, metres; inf where unreachable): each cell's
+    parent is its neighbour (of the 16 moves) on a shortest path, and parents are followed
+    by pointer doubling. Cells on no path get nan; the source's cell and cells whose path
+    is shorter than ``ahead_m`` get ``target``."""
+    nz, nx = length.shape
+    n = nz * nx
+    flat = length.ravel()
+    parent = np.arange(n)
+    best = np.where(np.isfinite(flat), flat, np.inf)
+    moves = [m for di, dj in MOVES for m in ((di, dj), (-di, -dj))]
+    iz, ix = np.divmod(np.arange(n), nx)
+    for di, dj in moves:
+        jz, jx = iz + di, ix + dj
+        ok = (jz >= 0) & (jz < nz) & (jx >= 0) & (jx < nx)
+        nb = np.where(ok, jz * nx + jx, 0)
+        cand = np.where(ok, flat[nb], np.inf) + math.hypot(di, dj) * cell
+        take = ok & (cand <= best + 1e-9) & (flat[nb] < flat)
+        best = np.where(take, cand, best)
+        parent = np.where(take, nb, parent)
+    # hop ahead: after 2^k doublings a cell points 2^k parents on (the source is its own)
+    hops = max(1, math.ceil(ahead_m / cell))
+    ahead = np.arange(n)
+    step = parent
+    while hops:
+        if hops & 1:
+            ahead = step[ahead]
+        step = step[step]
+        hops >>= 1
+    gx, gz = np.meshgrid(xs, zs)
+    cx = gx.ravel()[ahead].copy()
+    cz = gz.ravel()[ahead].copy()
+    at_source = flat[ahead] <= cell * 1.5  # the path ends within the hop: head at the target
+    cx[at_source], cz[at_source] = target[0], target[1]
+    none = ~np.isfinite(flat)
+    cx[none] = np.nan
+    cz[none] = np.nan
+    return cx.reshape(nz, nx), cz.reshape(nz, nx)
