@@ -68,6 +68,7 @@ def astar_iter(
     bounds: ReachBounds | None = None,
     obstacles: ObstacleGrid | None = None,
     walking: WalkingBound | None = None,
+    first_obstacles: ObstacleGrid | None = None,
 ) -> Generator[None, None, tuple[list[int], bool, float, int, int, float, float, bool]]:
     """One A* pass from ``start_node`` to within ``radius`` of ``target`` (the kernel), as a
     generator: it yields every :data:`YIELD_EVERY` expansions and returns its result.
@@ -118,6 +119,9 @@ def astar_iter(
     obstacles : ObstacleGrid, optional
         A room: an edge some of whose samples, placed at the state, may collide is not
         taken (nor arrived on), and a finishing route that may collide does not arrive.
+    first_obstacles : ObstacleGrid, optional
+        The grid for the edges out of the start (default ``obstacles``; see
+        :func:`motiongraph.runtime.obstacles.planning_grids`).
     walking : WalkingBound, optional
         The room's walking-distance bound to the target (:class:`WalkingBound`): the
         heuristic's distance is the larger of it and the straight line, so it goes round
@@ -193,8 +197,7 @@ def astar_iter(
         w_nx = w_nz = 0
         w_len = w_fx = w_fz = ()
     if obstacles is not None:
-        spare_at = obstacles.spare_at
-        edge_hits = obstacles.edge_hits
+        first = first_obstacles if first_obstacles is not None else obstacles
     h0 = 0.0
     dh0 = max(d0, walking.at(x0, z0)) if walking is not None else d0
     if dh0 > radius:
@@ -243,7 +246,11 @@ def astar_iter(
         g = r_g[ri]
         c, s = cos(th), sin(th)
         d = hypot(gx - x, gz - z)
-        spare = spare_at(x, z) if obstacles is not None else inf
+        if obstacles is not None:
+            grid = obstacles if ri else first
+            spare, edge_hits = grid.spare_at(x, z), grid.edge_hits
+        else:
+            spare = inf
         for e in range(ptr[node], ptr[node + 1]):
             if spare <= reach[e] and edge_hits(samp[e][0], samp[e][1], c, s, x, z, reach[e]):
                 continue  # some sample of the edge may be inside an obstacle

@@ -152,6 +152,7 @@ def branch_and_bound(
     obstacles: ObstacleGrid | None = None,
     stop_ahead_m: float = 0.0,
     stops: StopTracks | None = None,
+    first_obstacles: ObstacleGrid | None = None,
 ) -> tuple[list[int], float, bool, bool, int]:
     """Branch and bound over walks from ``start_node`` (the kernel).
 
@@ -223,6 +224,9 @@ def branch_and_bound(
         False; possibly empty).
     stop_ahead_m : float
         Metres (see ``obstacles``).
+    first_obstacles : ObstacleGrid, optional
+        The grid for the edges out of the start (default ``obstacles``; see
+        :func:`motiongraph.runtime.obstacles.planning_grids`).
     stops : StopTracks, optional
         With ``obstacles``: instead of the room ahead, a complete walk must be able to stop
         where it ends: its end node's route into standing, placed at the end frame, must be
@@ -255,7 +259,8 @@ def branch_and_bound(
     push, pop = heapq.heappush, heapq.heappop
     reach = tab.reach
     if obstacles is not None:
-        spare_at, edge_hits = obstacles.spare_at, obstacles.edge_hits
+        spare_at = obstacles.spare_at
+        first = first_obstacles if first_obstacles is not None else obstacles
     # points ahead of a complete walk's end that must be free, metres: every 0.25 m
     n_ahead = math.ceil(stop_ahead_m / 0.25 - 1e-9)
     ahead_at = [stop_ahead_m * (i + 1) / n_ahead for i in range(n_ahead)]
@@ -325,7 +330,11 @@ def branch_and_bound(
         rr = rx * rx + rz * rz
         rd = rx * ddx + rz * ddz
         kids = []
-        spare = spare_at(tx, tz) if obstacles is not None else inf
+        if obstacles is not None:
+            grid = obstacles if depth else first
+            spare, edge_hits = grid.spare_at(tx, tz), grid.edge_hits
+        else:
+            spare = inf
         for e in range(ptr[node], ptr[node + 1]):
             if spare <= reach[e] and edge_hits(samp[e][0], samp[e][1], c, s, tx, tz,
                                                reach[e]):

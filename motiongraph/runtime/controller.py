@@ -32,6 +32,7 @@ from motiongraph.runtime.control.posing import Pose, Posing
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import idle_routes
+from motiongraph.runtime.obstacles import assist_allowed
 from motiongraph.runtime.playback import PlacedEdge, default_start_edge, start_transform
 from motiongraph.scene.floormap import FloorMap
 
@@ -146,6 +147,8 @@ class Controller:
         :meth:`~motiongraph.runtime.control.planning.PlanScheduler.seek_assist`); else None
         (a complete plan is played as the graph made it)."""
         if self.wanted_heading() is not None:
+            if not assist_allowed(self.scene, self.telemetry.speed):
+                return None  # (running in a room: see obstacles.assist_allowed)
             return self.intent.hold_heading
         goal = self.mode.goal
         if goal is not None and not self.scheduler.complete:

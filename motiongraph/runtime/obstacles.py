@@ -40,6 +40,13 @@ GUIDE_EXTRA_M = 0.25
 #: and the fallbacks that check a queued walk again (at the radius itself) then still find
 #: it clear.
 PLAN_MARGIN_M = 0.05
+#: A walk already queued (the rest of a plan, a route) is checked again against the radius
+#: less this much, metres: it was planned with :data:`PLAN_MARGIN_M` to spare, and has since
+#: drifted a little with the heading assist (see :func:`fallback_grid`).
+FALLBACK_SLACK_M = 0.1
+#: In a room, the heading assist turns a steered character only below this ground speed,
+#: m/s (:func:`assist_allowed`).
+ROOM_ASSIST_MAX_M_S = 2.0
 #: A search that starts closer to an obstacle than the radius and the margin may go this
 #: much closer than where it starts, metres (its grid's margin is lowered in these steps).
 START_SLACK_M = 0.05
@@ -269,9 +276,9 @@ def walking_bound(floor: FloorMap, target: np.ndarray | tuple[float, float]) -> 
 
 def least_bad_edge(grid: ObstacleGrid, graph: MotionGraph, node: int,
                    pose: Sequence[float] | np.ndarray) -> int:
-    """The out-edge of ``node`` that goes least far into the obstacles when every one may
-    collide: the largest least clearance over its samples placed at ``pose`` (ties: the
-    first).
+    """The out-edge of ``node`` that stays farthest from the obstacles when every one may
+    collide: the largest mean clearance over its samples placed at ``pose`` (ties: the
+    first), so that a character already inside one heads out of it.
 
     Parameters
     ----------
@@ -284,23 +291,46 @@ def least_bad_edge(grid: ObstacleGrid, graph: MotionGraph, node: int,
     out = [int(e) for e in graph.out_edges(node)]
     pts = planar.apply_xz(np.asarray(pose, dtype=np.float64),
                           np.asarray(graph.arrays["edge_samples"][out], dtype=np.float64))
-    worst = grid.floor.distance(pts).min(axis=1)
-    return out[int(np.argmax(worst))]
+    mean = grid.floor.distance(pts).mean(axis=1)
+    return out[int(np.argmax(mean))]
 
 
-def planning_grid(floor: FloorMap, x: float, z: float) -> ObstacleGrid:
-    """The grid a search from floor point (x, z) tests its walks on: the body radius and
-    :data:`PLAN_MARGIN_M`, or, from a point closer to an obstacle than that (the played
-    walk drifted, or the character was put there), a margin lowered in steps of
-    :data:`START_SLACK_M` to that much below the start's own clearance, so that a walk that
-    does not go deeper than the start is a candidate (never below the radius itself by
-    more than the radius: obstacle interiors stay blocked)."""
+def planning_grids(floor: FloorMap, x: float, z: float) -> tuple[ObstacleGrid, ObstacleGrid]:
+    """The grids a search from floor point (x, z) tests its walks on: ``(grid, first)``.
+
+    ``grid`` keeps the body radius and :data:`PLAN_MARGIN_M`. ``first``, for the edges out
+    of the start only, is the same, or from a start closer to an obstacle than that (the
+    played walk drifted from the plan, or the character was put there) a margin lowered in
+    steps of :data:`START_SLACK_M` to about that much below the start's own clearance: a
+    walk may then take one edge that goes no deeper than where it starts to get out, and
+    must keep ``grid`` after it (so searches made one after the other cannot creep in).
+    Obstacle interiors always stay blocked (the margin never goes below -radius).
+    """
+    grid = obstacle_grid(floor, PLAN_MARGIN_M)
     spare = float(floor.distance(np.array([x, z]))) - floor.radius
-    margin = PLAN_MARGIN_M
-    if spare - START_SLACK_M < margin:
-        margin = max(-floor.radius,
-                     math.floor((spare - START_SLACK_M) / START_SLACK_M) * START_SLACK_M)
-    return obstacle_grid(floor, margin)
+    if spare - START_SLACK_M >= PLAN_MARGIN_M:
+        return grid, grid
+    margin = max(-floor.radius,
+                 math.floor((spare - START_SLACK_M) / START_SLACK_M) * START_SLACK_M)
+    return grid, obstacle_grid(floor, margin)
+
+
+def assist_allowed(floor: FloorMap | None, speed: float) -> bool:
+    """Whether the heading assist may turn a steered character moving at ``speed`` (m/s).
+
+    The assist turns the world placement of the walk queued after the edge playing, which
+    steering checked clear of the obstacles where the graph put it; at a run's speed a few
+    degrees swing that walk's end by a metre, into the wall it was running past. So in a
+    room (``floor`` not None) it turns the character only below
+    :data:`ROOM_ASSIST_MAX_M_S`; on the endless floor, always.
+    """
+    return floor is None or speed < ROOM_ASSIST_MAX_M_S
+
+
+def fallback_grid(floor: FloorMap) -> ObstacleGrid:
+    """The grid that queued walks and routes are checked on again: the radius less
+    :data:`FALLBACK_SLACK_M` (at least 0)."""
+    return obstacle_grid(floor, -min(FALLBACK_SLACK_M, floor.radius))
 
 
 def obstacle_grid(floor: FloorMap, margin: float = 0.0) -> ObstacleGrid:

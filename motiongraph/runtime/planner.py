@@ -254,6 +254,7 @@ def plan_iter(
     macro_first: bool = True,
     obstacles: ObstacleGrid | None = None,
     walking: WalkingBound | None = None,
+    first_obstacles: ObstacleGrid | None = None,
 ) -> Generator[None, None, PlanResult]:
     """The cheapest walk from ``start_node`` that brings the root within ``radius`` of a target,
     as a generator that yields every :data:`motiongraph.runtime.astar.YIELD_EVERY` expansions
@@ -310,6 +311,9 @@ def plan_iter(
         first pass runs on the graph's edges, not macro edges (``macro_first`` is then
         ignored: committing to 0.3 s of a clip at each choice, its quick pass seldom
         threaded a doorway within the budget).
+    first_obstacles : ObstacleGrid, optional
+        The grid for the edges out of the start (default ``obstacles``; see
+        :func:`motiongraph.runtime.obstacles.planning_grids`).
     walking : WalkingBound, optional
         The room's walking-distance bound to ``target_xz`` for the heuristic (every pass;
         admissible, see :func:`motiongraph.runtime.astar.astar_iter`).
@@ -389,6 +393,7 @@ def plan_iter(
             reach,
             obstacles,
             walking,
+            first_obstacles,
         )
         used += n_exp
         if coarse:

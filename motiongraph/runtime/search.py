@@ -49,7 +49,7 @@ from motiongraph.core import planar
 from motiongraph.runtime.branchbound import BaseToGo, base_to_go, branch_and_bound, path_segments
 from motiongraph.runtime.edgetables import edge_tables, segment_lengths
 from motiongraph.runtime.graph import MotionGraph
-from motiongraph.runtime.obstacles import planning_grid, stop_tracks
+from motiongraph.runtime.obstacles import planning_grids, stop_tracks
 from motiongraph.scene.floormap import FloorMap
 
 #: Seconds a call keeps back from its budget for the work after the search loop.
@@ -351,6 +351,8 @@ def path_search(
     if pose.shape != (3,):
         raise ValueError(f"start_pose must be (heading, x, z), got shape {pose.shape}")
     segments = path_segments(path)
+    grids = ((None, None) if scene is None
+             else planning_grids(scene, float(pose[1]), float(pose[2])))
     budget = w.budget_s - (clock() - t_begin) - WRAP_UP_S
     terminal = None
     if end_heading is not None and w.heading_weight > 0:
@@ -371,9 +373,10 @@ def path_search(
             [int(e) for e in incumbent],
             terminal,
             to_go,
-            None if scene is None else planning_grid(scene, float(pose[1]), float(pose[2])),
+            grids[0],
             float(stop_ahead_m),
             None if scene is None else stop_tracks(graph),
+            grids[1],
         )
     duration = math.fsum(tab.duration[e] for e in edges)
     return SearchResult(edges, cost, complete, optimal, expanded, clock() - t_begin, duration)

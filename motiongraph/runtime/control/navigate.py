@@ -28,7 +28,7 @@ from motiongraph.runtime.control.planning import PlanScheduler
 from motiongraph.runtime.control.playhead import Playhead
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.graph import MotionGraph
-from motiongraph.runtime.obstacles import least_bad_edge, obstacle_grid, walk_hits
+from motiongraph.runtime.obstacles import fallback_grid, least_bad_edge, walk_hits
 from motiongraph.scene.floormap import FloorMap
 
 
@@ -119,9 +119,9 @@ class Navigator:
             self._steer_if_blocked()
         elif self.mode.returning:
             self._return_to_walking()
-        elif self._walking_back():
+        elif self._walking_back() and not self._queue_blocked():
             pass  # steering would trade the route back to walking for more running
-        elif due or settled or not queue:
+        elif due or settled or not queue or self._queue_blocked():
             self.steer()
         if settled and not planning:
             self.intent.pending = False  # (a change during a plan is taken up after it)
@@ -311,11 +311,16 @@ class Navigator:
     # -- the room --------------------------------------------------------------------------
     def _steer_if_blocked(self) -> None:
         """In a room, a route just queued that would cross an obstacle is steered instead."""
-        if self.scene is None or not self.playhead.queue:
-            return
-        _, pose = self.playhead.end_state()
-        if walk_hits(obstacle_grid(self.scene), self.graph, pose, self.playhead.queue):
+        if self._queue_blocked():
             self.steer()
+
+    def _queue_blocked(self) -> bool:
+        """In a room, whether the queued walk, placed where the edge playing now ends (the
+        heading assist may have turned it), would cross an obstacle: steer again at once."""
+        if self.scene is None or not self.playhead.queue:
+            return False
+        _, pose = self.playhead.end_state()
+        return walk_hits(fallback_grid(self.scene), self.graph, pose, self.playhead.queue)
 
     def _stop_or(self, node: int, pose: np.ndarray, partial: list[int]) -> list[int]:
         """Every walk within the horizon collides: the rest of the queued walk and its way
@@ -324,7 +329,7 @@ class Navigator:
         walk, else the edge that goes least far in."""
         idle = self.mode.idle_routes
         dst = np.asarray(self._a["edge_dst"])
-        grid = obstacle_grid(self.scene)
+        grid = fallback_grid(self.scene)
         queue = list(self.playhead.queue)
         if idle is not None and queue and int(self._a["edge_src"][queue[0]]) == node:
             rest = queue + idle.route(dst, int(dst[queue[-1]]))

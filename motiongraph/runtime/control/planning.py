@@ -28,7 +28,7 @@ from motiongraph.runtime.idle import IdleRoutes
 from motiongraph.runtime.obstacles import (
     CARROT_M,
     WalkingBound,
-    planning_grid,
+    planning_grids,
     walking_bound,
 )
 from motiongraph.runtime.playback import PlacedEdge
@@ -382,20 +382,21 @@ class PlanScheduler:
             self.graph, node, pose, np.array([x, z]),
             radius=p.arrive_radius_m * p.plan_radius_share, weights=self._weights,
             budget_s=left, max_expansions=max(1, expansions // 2), clock=clock,
-            obstacles=self._grid(pose),
-            walking=None,
+            walking=None, **self._grids(pose),
         )
         if not via.reached:
             return None
         self.waypoint = (x, z)
         return via
 
-    def _grid(self, pose: np.ndarray) -> Any:
-        """The obstacle grid of a plan from ``pose`` (None without a room; see
-        :func:`motiongraph.runtime.obstacles.planning_grid`)."""
+    def _grids(self, pose: np.ndarray) -> dict:
+        """The obstacle grids of a plan from ``pose``, as keyword arguments of
+        :func:`motiongraph.runtime.planner.plan_iter` (none without a room; see
+        :func:`motiongraph.runtime.obstacles.planning_grids`)."""
         if self.scene is None:
-            return None
-        return planning_grid(self.scene, float(pose[1]), float(pose[2]))
+            return {}
+        grid, first = planning_grids(self.scene, float(pose[1]), float(pose[2]))
+        return {"obstacles": grid, "first_obstacles": first}
 
     def _astar(self, node: int, pose: np.ndarray, goal: np.ndarray, budget_s: float,
                expansions: int, stand: bool, clock: SliceClock
@@ -407,7 +408,7 @@ class PlanScheduler:
             radius=self.params.arrive_radius_m * self.params.plan_radius_share,
             weights=self._weights, budget_s=budget_s, max_expansions=max(1, expansions),
             clock=clock, finish=self.idle if stand else None,
-            obstacles=self._grid(pose), walking=self.walking,
+            walking=self.walking, **self._grids(pose),
         )
 
     # -- adoption --------------------------------------------------------------------------
