@@ -37,12 +37,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--turn-assist", type=turn_rate, default=90.0, metavar="DEG_PER_S",
                    help="with --path: extra turn toward the path, at most this rate on top of "
                         "the graph's motion (default 90; 0 plays Kovar's pure graph walk)")
+    p.add_argument("--scene", metavar="FILE|default",
+                   help="with --path: a room (JSON scene file, or 'default' for the bundled "
+                        "one); a path that crosses an obstacle grown by the body radius is "
+                        "refused, naming the segment")
+    p.add_argument("--avoid", action="store_true",
+                   help="with --path --scene: plan round the obstacles instead of refusing")
     p.add_argument("-o", "--output", required=True, help="output .bvh or .amc")
     return p
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.scene is not None and args.path is None:
+        parser.error("--scene needs --path")
+    if args.avoid and args.scene is None:
+        parser.error("--avoid needs --scene")
     from motiongraph.mocap.save import save_motion
     from motiongraph.runtime.graph import MotionGraph
 
@@ -60,8 +71,20 @@ def _main(argv: Sequence[str] | None) -> int:
         from motiongraph.sim.pathfollow import follow_path, load_path
 
         points = load_path(args.path)
+        around = ""
+        if args.scene is not None:
+            from motiongraph.scene import FloorMap, load_scene
+            from motiongraph.sim.pathroom import avoid_obstacles, check_path
+
+            floor = FloorMap(load_scene(args.scene))
+            if args.avoid:
+                given = len(points)
+                points = avoid_obstacles(floor, points, args.path)
+                around = f" ({len(points) - given} corners added round the obstacles)"
+            else:
+                check_path(floor, points, args.path)
         motion, info = follow_path(graph, points, assist=AssistParams(args.turn_assist))
-        summary = (f"followed {len(points)} points: RMS error {info['rms_m']:.2f} m, "
+        summary = (f"followed {len(points)} points{around}: RMS error {info['rms_m']:.2f} m, "
                    f"max {info['max_m']:.2f} m")
     files = save_motion(args.output, motion)
     print(f"mgsynth: {summary}, {motion.num_frames} frames at {motion.fps:g} Hz "

@@ -447,18 +447,7 @@ def _carrots(length: np.ndarray, cell: float, xs: np.ndarray, zs: np.ndarray,
     nz, nx = length.shape
     n = nz * nx
     flat = length.ravel()
-    parent = np.arange(n)
-    best = np.where(np.isfinite(flat), flat, np.inf)
-    moves = [m for di, dj in MOVES for m in ((di, dj), (-di, -dj))]
-    iz, ix = np.divmod(np.arange(n), nx)
-    for di, dj in moves:
-        jz, jx = iz + di, ix + dj
-        ok = (jz >= 0) & (jz < nz) & (jx >= 0) & (jx < nx)
-        nb = np.where(ok, jz * nx + jx, 0)
-        cand = np.where(ok, flat[nb], np.inf) + math.hypot(di, dj) * cell
-        take = ok & (cand <= best + 1e-9) & (flat[nb] < flat)
-        best = np.where(take, cand, best)
-        parent = np.where(take, nb, parent)
+    parent = _parents(length, cell)
     # hop ahead: after 2^k doublings a cell points 2^k parents on (the source is its own)
     hops = max(1, math.ceil(ahead_m / cell))
     ahead = np.arange(n)
@@ -477,3 +466,60 @@ def _carrots(length: np.ndarray, cell: float, xs: np.ndarray, zs: np.ndarray,
     cx[none] = np.nan
     cz[none] = np.nan
     return cx.reshape(nz, nx), cz.reshape(nz, nx)
+
+
+def _parents(length: np.ndarray, cell: float) -> np.ndarray:
+    """(NZ · NX,) flat index of each cell's neighbour (of the 16 moves) on a shortest grid
+    path to the source of ``length`` (grid path lengths, inf where unreachable); a cell with
+    no nearer neighbour (the source, unreachable cells) is its own."""
+    nz, nx = length.shape
+    n = nz * nx
+    flat = length.ravel()
+    parent = np.arange(n)
+    best = np.where(np.isfinite(flat), flat, np.inf)
+    moves = [m for di, dj in MOVES for m in ((di, dj), (-di, -dj))]
+    iz, ix = np.divmod(np.arange(n), nx)
+    for di, dj in moves:
+        jz, jx = iz + di, ix + dj
+        ok = (jz >= 0) & (jz < nz) & (jx >= 0) & (jx < nx)
+        nb = np.where(ok, jz * nx + jx, 0)
+        cand = np.where(ok, flat[nb], np.inf) + math.hypot(di, dj) * cell
+        take = ok & (cand <= best + 1e-9) & (flat[nb] < flat)
+        best = np.where(take, cand, best)
+        parent = np.where(take, nb, parent)
+    return parent
+
+
+def grid_path(distance: PathDistance, start: np.ndarray) -> np.ndarray | None:
+    """The cell centres of a shortest grid path from ``start``'s nearest free cell to the
+    target of ``distance`` (its source cell), in order; None when there is none.
+
+    Parameters
+    ----------
+    distance : PathDistance
+    start : (2,) float
+        Floor point, metres.
+
+    Returns
+    -------
+    (K, 2) float64 or None
+    """
+    grid = distance.grid
+    f = grid.field
+    iz, ix, inside = f.cell_of(np.asarray(start, dtype=np.float64).reshape(1, 2))
+    if not (inside[0] and grid.free[iz[0], ix[0]]):
+        iz0, ix0 = grid.nearest_free_cell(np.asarray(start, dtype=np.float64))
+    else:
+        iz0, ix0 = int(iz[0]), int(ix[0])
+    length = distance.grid_length
+    if not math.isfinite(length[iz0, ix0]):
+        return None
+    parent = _parents(length, grid.cell)
+    nx = f.shape[1]
+    i = iz0 * nx + ix0
+    cells = [i]
+    while parent[i] != i and len(cells) <= parent.size:
+        i = int(parent[i])
+        cells.append(i)
+    c = np.array(cells)
+    return np.stack([f.xs[c % nx], f.zs[c // nx]], axis=1)
