@@ -153,6 +153,7 @@ def branch_and_bound(
     stop_ahead_m: float = 0.0,
     stops: StopTracks | None = None,
     first_obstacles: ObstacleGrid | None = None,
+    stop_obstacles: ObstacleGrid | None = None,
 ) -> tuple[list[int], float, bool, bool, int]:
     """Branch and bound over walks from ``start_node`` (the kernel).
 
@@ -227,6 +228,9 @@ def branch_and_bound(
     first_obstacles : ObstacleGrid, optional
         The grid for the edges out of the start (default ``obstacles``; see
         :func:`motiongraph.runtime.obstacles.planning_grids`).
+    stop_obstacles : ObstacleGrid, optional
+        The grid the stopping routes are tested on (default ``obstacles``): a wider one
+        leaves room for the played walk to drift from the plan before it stops.
     stops : StopTracks, optional
         With ``obstacles``: instead of the room ahead, a complete walk must be able to stop
         where it ends: its end node's route into standing, placed at the end frame, must be
@@ -261,6 +265,7 @@ def branch_and_bound(
     if obstacles is not None:
         spare_at = obstacles.spare_at
         first = first_obstacles if first_obstacles is not None else obstacles
+        stop_hits = (stop_obstacles if stop_obstacles is not None else obstacles).edge_hits
     # points ahead of a complete walk's end that must be free, metres: every 0.25 m
     n_ahead = math.ceil(stop_ahead_m / 0.25 - 1e-9)
     ahead_at = [stop_ahead_m * (i + 1) / n_ahead for i in range(n_ahead)]
@@ -351,7 +356,7 @@ def branch_and_bound(
                 ez_ = c * kz - s * kx + tz
                 if stops is not None:
                     sxs, szs, sreach = stops[dst[e]]
-                    if edge_hits(sxs, szs, ce, se, ex_, ez_, sreach):
+                    if stop_hits(sxs, szs, ce, se, ex_, ez_, sreach):
                         continue
                 elif ahead[e][5] > still_v2:
                     blocked = False

@@ -44,6 +44,11 @@ PLAN_MARGIN_M = 0.05
 #: less this much, metres: it was planned with :data:`PLAN_MARGIN_M` to spare, and has since
 #: drifted a little with the heading assist (see :func:`fallback_grid`).
 FALLBACK_SLACK_M = 0.1
+#: Steering's walks must end where the route into standing keeps this much beyond the
+#: radius from the obstacles, metres: the walk played drifts from the one planned, and the
+#: rest of it and that route are what a later search falls back on
+#: (:data:`FALLBACK_SLACK_M` below the radius), so the two leave 25 cm for the drift.
+STOP_MARGIN_M = 0.15
 #: In a room, the heading assist turns a steered character only below this ground speed,
 #: m/s (:func:`assist_allowed`).
 ROOM_ASSIST_MAX_M_S = 2.0

@@ -49,7 +49,12 @@ from motiongraph.core import planar
 from motiongraph.runtime.branchbound import BaseToGo, base_to_go, branch_and_bound, path_segments
 from motiongraph.runtime.edgetables import edge_tables, segment_lengths
 from motiongraph.runtime.graph import MotionGraph
-from motiongraph.runtime.obstacles import planning_grids, stop_tracks
+from motiongraph.runtime.obstacles import (
+    STOP_MARGIN_M,
+    obstacle_grid,
+    planning_grids,
+    stop_tracks,
+)
 from motiongraph.scene.floormap import FloorMap
 
 #: Seconds a call keeps back from its budget for the work after the search loop.
@@ -377,6 +382,7 @@ def path_search(
             float(stop_ahead_m),
             None if scene is None else stop_tracks(graph),
             grids[1],
+            None if scene is None else obstacle_grid(scene, STOP_MARGIN_M),
         )
     duration = math.fsum(tab.duration[e] for e in edges)
     return SearchResult(edges, cost, complete, optimal, expanded, clock() - t_begin, duration)
