@@ -22,10 +22,10 @@ def test_records_kept_and_the_last_one_carry_the_clearance(default_graph):
     got = np.array([r["clearance"] for r in kept.records])
     # 0.1 mm rounding, of the clearance and of the logged root
     assert got == pytest.approx(floor.clearance(roots), abs=6e-5)
-    # nothing steers round obstacles yet: it starts inside the wall, walks out into the open
-    # and on through the bounds at z = 3
-    assert got[0] < 0.0 and got.max() > 1.0 and got[-1] < 0.0
-    assert roots[-1, 1] > 3.0
+    # it starts inside the wall and walks out into the open; steering keeps it off the
+    # bounds at z = 3 (it used to walk on through them)
+    assert got[0] < 0.0 and got.max() > 1.0 and got[-1] > floor.radius
+    assert roots[-1, 1] < 3.0 - floor.radius
     bare = run_script(default_graph, script, scene=floor, record=False)
     assert bare.last_record["clearance"] == kept.records[-1]["clearance"]
     plain = run_script(default_graph, script, record=False)
