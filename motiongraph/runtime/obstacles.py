@@ -52,6 +52,8 @@ STOP_MARGIN_M = 0.15
 #: In a room, the heading assist turns a steered character only below this ground speed,
 #: m/s (:func:`assist_allowed`).
 ROOM_ASSIST_MAX_M_S = 2.0
+#: How far ahead :func:`clearest_walk` looks, seconds.
+CLEAREST_AHEAD_S = 0.6
 #: A search that starts closer to an obstacle than the radius and the margin may go this
 #: much closer than where it starts, metres (its grid's margin is lowered in these steps).
 START_SLACK_M = 0.05
@@ -277,6 +279,39 @@ def walking_bound(floor: FloorMap, target: np.ndarray | tuple[float, float]) -> 
     10 cm grid."""
     t = np.asarray(target, dtype=np.float64)
     return WalkingBound(floor.path_distance(t), guide=PathDistance(guide_grid(floor), t))
+
+
+def clearest_walk(floor: FloorMap, graph: MotionGraph, pose: Sequence[float] | np.ndarray,
+                  walks: Sequence[Sequence[int]], ahead_s: float = CLEAREST_AHEAD_S) -> list[int]:
+    """Of several walks from one frame, the one whose root keeps farthest from the
+    obstacles over its first ``ahead_s`` seconds (ties: the first); for when no walk is
+    clear. A search is made again before that time is up, so this chooses only where the
+    character goes next: away from the wall, or along it, rather than deeper in.
+
+    Parameters
+    ----------
+    floor : FloorMap
+    graph : MotionGraph
+    pose : (3,) float
+        World floor pose (heading, x, z) of the walks' start frame.
+    walks : sequence of sequences of int
+        Non-empty walks of consecutive edges from that frame.
+    ahead_s : float
+        Seconds.
+    """
+    a = graph.arrays
+    best, best_score = list(walks[0]), -math.inf
+    for walk in walks:
+        t, edges = 0.0, []
+        for e in walk:
+            edges.append(int(e))
+            t += float(a["edge_duration"][e])
+            if t >= ahead_s:
+                break
+        score = float(floor.distance(walk_points(graph, pose, edges)).min())
+        if score > best_score:
+            best, best_score = list(walk), score
+    return best
 
 
 def least_bad_edge(grid: ObstacleGrid, graph: MotionGraph, node: int,

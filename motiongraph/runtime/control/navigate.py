@@ -28,7 +28,7 @@ from motiongraph.runtime.control.planning import PlanScheduler
 from motiongraph.runtime.control.playhead import Playhead
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.graph import MotionGraph
-from motiongraph.runtime.obstacles import fallback_grid, least_bad_edge, walk_hits
+from motiongraph.runtime.obstacles import clearest_walk, fallback_grid, walk_hits
 from motiongraph.scene.floormap import FloorMap
 
 
@@ -325,8 +325,9 @@ class Navigator:
     def _stop_or(self, node: int, pose: np.ndarray, partial: list[int]) -> list[int]:
         """Every walk within the horizon collides: the rest of the queued walk and its way
         into the standing loop (steering made that walk so that this way is clear), else
-        the way into the loop from here if it is clear, else the longest clear partial
-        walk, else the edge that goes least far in."""
+        the way into the loop from here if it is clear, else whichever of that way, the
+        longest partial walk and the single edges from here keeps clearest of the
+        obstacles over the next moments (a search is made again before they are up)."""
         idle = self.mode.idle_routes
         dst = np.asarray(self._a["edge_dst"])
         grid = fallback_grid(self.scene)
@@ -338,7 +339,9 @@ class Navigator:
         stop = [] if idle is None else idle.route(dst, node)
         if stop and not walk_hits(grid, self.graph, pose, stop):
             return stop
-        return partial or [least_bad_edge(grid, self.graph, node, pose)]
+        walks = [w for w in (stop, partial) if w] + [[int(e)] for e in
+                                                     self.graph.out_edges(node)]
+        return clearest_walk(self.scene, self.graph, pose, walks)
 
     def _idle_edge(self, node: int) -> int | None:
         """The edge to stand on from a node of the standing loop: the clip goes on where
