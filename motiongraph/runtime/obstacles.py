@@ -50,8 +50,9 @@ FALLBACK_SLACK_M = 0.1
 #: (:data:`FALLBACK_SLACK_M` below the radius), so the two leave 25 cm for the drift.
 STOP_MARGIN_M = 0.15
 #: In a room, the heading assist turns a steered character only below this ground speed,
-#: m/s (:func:`assist_allowed`).
-ROOM_ASSIST_MAX_M_S = 2.0
+#: m/s (:func:`assist_allowed`): 0, never. At 2 m/s (walking turned, running not) 6 of 40
+#: ten-second runs at the default room's walls went inside an obstacle; at 0, none of 20.
+ROOM_ASSIST_MAX_M_S = 0.0
 #: How far ahead :func:`clearest_walk` looks, seconds.
 CLEAREST_AHEAD_S = 0.6
 #: A search that starts closer to an obstacle than the radius and the margin may go this
@@ -359,10 +360,11 @@ def assist_allowed(floor: FloorMap | None, speed: float) -> bool:
     """Whether the heading assist may turn a steered character moving at ``speed`` (m/s).
 
     The assist turns the world placement of the walk queued after the edge playing, which
-    steering checked clear of the obstacles where the graph put it; at a run's speed a few
-    degrees swing that walk's end by a metre, into the wall it was running past. So in a
-    room (``floor`` not None) it turns the character only below
-    :data:`ROOM_ASSIST_MAX_M_S`; on the endless floor, always.
+    steering checked clear of the obstacles where the graph put it; a few degrees swing the
+    end of a walk of a second or two by tens of centimetres, into the wall it was passing,
+    faster than steering's margins absorb. So in a room (``floor`` not None) it turns the
+    character only below :data:`ROOM_ASSIST_MAX_M_S` (that is, never: steering in a room
+    turns as fast as the graph's own turns); on the endless floor, always.
     """
     return floor is None or speed < ROOM_ASSIST_MAX_M_S
 
