@@ -315,6 +315,45 @@ def clearest_walk(floor: FloorMap, graph: MotionGraph, pose: Sequence[float] | n
     return best
 
 
+def planning_grids(floor: FloorMap, x: float, z: float) -> tuple[ObstacleGrid, ObstacleGrid]:
+    """The grids a search from floor point (x, z) tests its walks on: ``(grid, first)``.
+
+    ``grid`` keeps the body radius and :data:`PLAN_MARGIN_M`. ``first``, for the edges out
+    of the start only, is the same, or from a start closer to an obstacle than that (the
+    played walk drifted from the plan, or the character was put there) a margin lowered in
+    steps of :data:`START_SLACK_M` to about that much below the start's own clearance: a
+    walk may then take one edge that goes no deeper than where it starts to get out, and
+    must keep ``grid`` after it (so searches made one after the other cannot creep in).
+    Obstacle interiors always stay blocked (the margin never goes below -radius).
+    """
+    grid = obstacle_grid(floor, PLAN_MARGIN_M)
+    spare = float(floor.distance(np.array([x, z]))) - floor.radius
+    if spare - START_SLACK_M >= PLAN_MARGIN_M:
+        return grid, grid
+    margin = max(-floor.radius,
+                 math.floor((spare - START_SLACK_M) / START_SLACK_M) * START_SLACK_M)
+    return grid, obstacle_grid(floor, margin)
+
+
+def assist_allowed(floor: FloorMap | None, speed: float) -> bool:
+    """Whether the heading assist may turn a steered character moving at ``speed`` (m/s).
+
+    The assist turns the world placement of the walk queued after the edge playing, which
+    steering checked clear of the obstacles where the graph put it; a few degrees swing the
+    end of a walk of a second or two by tens of centimetres, into the wall it was passing,
+    faster than steering's margins absorb. So in a room (``floor`` not None) it turns the
+    character only below :data:`ROOM_ASSIST_MAX_M_S` (that is, never: steering in a room
+    turns as fast as the graph's own turns); on the endless floor, always.
+    """
+    return floor is None or speed < ROOM_ASSIST_MAX_M_S
+
+
+def fallback_grid(floor: FloorMap) -> ObstacleGrid:
+    """The grid that queued walks and routes are checked on again: the radius less
+    :data:`FALLBACK_SLACK_M` (at least 0)."""
+    return obstacle_grid(floor, -min(FALLBACK_SLACK_M, floor.radius))
+
+
 def obstacle_grid(floor: FloorMap, margin: float = 0.0) -> ObstacleGrid:
     """The :class:`ObstacleGrid` of a floor map, made once per map and margin and kept on
     the map (the kernels' tables of a room, as graphs keep theirs)."""
