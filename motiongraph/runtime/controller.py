@@ -21,6 +21,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from motiongraph.runtime import planner, search
 from motiongraph.runtime.control.actions import action_routes, offered_actions
 from motiongraph.runtime.control.intent import ACTION_KEYS, KEYS, Command, Intent
 from motiongraph.runtime.control.mode import Mode, ModeStage
@@ -110,6 +111,22 @@ class Controller:
                                    self.intent, self.telemetry, routes, clock, scene=scene)
         self.posing = Posing(graph, p)
         self.pose: Pose = self.posing.pose(self.playhead, self.tick.dt)
+        self.prepare()
+
+    def prepare(self) -> None:
+        """Build now the tables the steering search (walking and running) and the planner
+        derive from the graph, rather than inside the tick of the first steer or click: a
+        few seconds on a graph of 90,000 edges, nothing after the first controller on a
+        graph (they are kept with it)."""
+        nav, intent = self.navigator, self.intent
+        running = intent.running
+        try:
+            for run in (False, True) if self._run is not None else (False,):
+                intent.running = run
+                search.prepare(self.graph, nav._weights())
+        finally:
+            intent.running = running
+        planner.prepare(self.graph, self.scheduler._weights)
 
     # -- the pipeline ----------------------------------------------------------------------
     def step(self, dt: float, command: Command) -> Pose:
