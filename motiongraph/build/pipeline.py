@@ -297,9 +297,21 @@ def _build_graph(
         timings["policies"] = time.perf_counter() - t0
     if output is not None:
         t0 = time.perf_counter()
-        write_graph_file(output, arrays, meta)
+        write_graph_file(output, arrays, _without_times(meta))
         timings["bake"] += time.perf_counter() - t0
     return BuildResult(clips, search, full, graph, stats, timings, meta)
+
+
+def _without_times(meta: dict[str, Any]) -> dict[str, Any]:
+    """The graph file's metadata: the policies' solve times (``seconds``, for the build's
+    summary) left out, so that the same inputs give the same bytes."""
+    pol = meta.get("policies")
+    if not pol:
+        return meta
+    stored = {k: v for k, v in pol.items() if k != "seconds"}
+    stored["steer"] = {name: {k: v for k, v in w.items() if k != "seconds"}
+                       for name, w in pol["steer"].items()}
+    return {**meta, "policies": stored}
 
 
 def summarise(

@@ -40,8 +40,8 @@ def graph_summary(path: str, graphml: str | None = None) -> dict:
     dict
         The counts and build metadata of the file, ``label_reachability`` (see
         :func:`motiongraph.cli.nx_graph.label_reachability`), ``label_seconds`` (see
-        :func:`label_seconds`) and ``policies`` (the baked steering policies' weights, bins,
-        solve seconds and bytes, see :mod:`motiongraph.build.policy`; None: none).
+        :func:`label_seconds`) and ``policies`` (the baked steering policies' weights, bins
+        and bytes, see :mod:`motiongraph.build.policy`; None: none).
     """
     from motiongraph.cli.nx_graph import label_reachability, to_networkx, write_graphml
     from motiongraph.runtime.graph import MotionGraph
@@ -152,10 +152,9 @@ def _main(argv: Sequence[str] | None) -> int:
         print(f"  policies: none (format {info['format_version']}); mgbuild --policies bakes "
               "them")
     else:
-        names = ", ".join(f"{k} ({v['bins']} heading bins, horizon {v['horizon_s']:g} s, "
-                          f"{v['seconds']:.1f} s)" for k, v in pol["steer"].items())
-        print(f"  policies: steering {names}; {pol['bytes'] / 1e6:.1f} MB, solved in "
-              f"{pol['seconds']:.1f} s")
+        names = ", ".join(f"{k} ({v['bins']} heading bins, horizon {v['horizon_s']:g} s)"
+                          for k, v in pol["steer"].items())
+        print(f"  policies: steering {names}; {pol['bytes'] / 1e6:.1f} MB")
     return 0
 
 
