@@ -29,7 +29,12 @@ from motiongraph.runtime.control.playhead import Playhead
 from motiongraph.runtime.control.steerpolicy import PolicySteering
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.graph import MotionGraph
-from motiongraph.runtime.obstacles import clearest_walk, fallback_grid, walk_hits
+from motiongraph.runtime.obstacles import (
+    CLEAREST_AHEAD_S,
+    clearest_walk,
+    fallback_grid,
+    walk_hits,
+)
 from motiongraph.scene.floormap import FloorMap
 
 
@@ -222,6 +227,18 @@ class Navigator:
             weights=self._weights(action), clock=self.clock, incumbent=incumbent,
             scene=self.scene,
         )
+        if (self.scene is not None and not result.complete and action is None
+                and self.intent.running):
+            # no clear run within the horizon: slowing to a walk may turn away in time
+            self.intent.running = False
+            try:
+                slower = search.steer_search(
+                    self.graph, node, pose, wanted if wanted is not None else pose[0],
+                    weights=self._weights(), clock=self.clock, scene=self.scene)
+            finally:
+                self.intent.running = True
+            if slower.complete:
+                result = slower
         self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
         self.last_search_t = self.playhead.tick.now
         if self.scene is not None and not result.complete:
@@ -387,9 +404,32 @@ class Navigator:
         stop = [] if idle is None else idle.route(dst, node)
         if stop and not walk_hits(grid, self.graph, pose, stop):
             return stop
-        walks = [w for w in (stop, partial) if w] + [[int(e)] for e in
-                                                     self.graph.out_edges(node)]
+        # single edges: of locomotion and standing, not into a jump or an action (a hop in
+        # place keeps clear of the wall but is no answer to an arrow key), unless none is
+        label = self._a["edge_label"]
+        out = [int(e) for e in self.graph.out_edges(node)]
+        plain = [e for e in out if int(label[e]) not in self._actions | {self._jump}]
+        # each way out is judged with its clip played on after it for as long as the
+        # comparison looks ahead: an edge of a frame or two is clear by itself however
+        # close the wall ahead is
+        walks = [w for w in (stop, partial) if w] + [self._clip_on(e, CLEAREST_AHEAD_S)
+                                                     for e in (plain or out)]
         return clearest_walk(self.scene, self.graph, pose, walks)
+
+    def _clip_on(self, edge: int, seconds: float) -> list[int]:
+        """``edge`` and, after it, the clip edges that play its destination's clip on, until
+        the walk lasts ``seconds`` (or the clip ends)."""
+        a = self._a
+        walk, t = [edge], float(a["edge_duration"][edge])
+        while t < seconds and len(walk) < 240:
+            node = int(a["edge_dst"][walk[-1]])
+            nxt = next((int(e) for e in self.graph.out_edges(node)
+                        if a["edge_kind"][e] == CLIP), None)
+            if nxt is None:
+                break
+            walk.append(nxt)
+            t += float(a["edge_duration"][nxt])
+        return walk
 
     def _landing_edge(self, node: int) -> int | None:
         """While a jump taken while steering plays on (:attr:`ModeStage.landing_until`), the
