@@ -173,6 +173,19 @@ def test_steering_at_a_wall_does_not_walk_through_it(default_graph, key):
     assert end[1] < 0.0  # still on its side of the wall
 
 
+@pytest.mark.parametrize("start", [(1.13, -3.03, -115.1), (1.24, 1.07, 169.4)])
+def test_running_at_the_default_rooms_walls_never_enters_an_obstacle(default_graph, start):
+    """Up with Shift held for 10 s from two starts that once ran into a wall: Shift's route
+    into running, and every queued walk, must leave a clear way to stop after it."""
+    x, z, heading = start
+    floor = FloorMap(load_scene("default"))
+    events = [{"t": 0.0, "key": k, "down": True} for k in ("up", "shift")]
+    run = run_script(default_graph, script(events, 10.0), scene=floor, keep_records=True,
+                     record=False, position=(x, z), heading_deg=heading)
+    assert "run" in {r["gait"] for r in run.records}
+    assert min(r["clearance"] for r in run.records) > 0.0
+
+
 def write_path(tmp_path, points) -> str:
     p = tmp_path / "path.json"
     p.write_text(json.dumps({"points": points}))

@@ -385,7 +385,14 @@ class Navigator:
         if self.scene is None or not self.playhead.queue:
             return False
         _, pose = self.playhead.end_state()
-        return walk_hits(fallback_grid(self.scene), self.graph, pose, self.playhead.queue)
+        queue = list(self.playhead.queue)
+        idle = self.mode.idle_routes
+        if idle is not None:
+            # and the way into standing after it, as steering's own walks keep clear: a
+            # route that runs up to a wall leaves no way to stop or turn before it
+            dst = np.asarray(self._a["edge_dst"])
+            queue += idle.route(dst, int(dst[queue[-1]]))
+        return walk_hits(fallback_grid(self.scene), self.graph, pose, queue)
 
     def _stop_or(self, node: int, pose: np.ndarray, partial: list[int]) -> list[int]:
         """Every walk within the horizon collides: the rest of the queued walk and its way
