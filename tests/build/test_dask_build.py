@@ -24,6 +24,7 @@ from motiongraph.build import executor as executor_mod
 from motiongraph.build.executor import DaskExecutor
 from motiongraph.build.pipeline import RunOptions, build, specs_from_paths
 from motiongraph.cli import build as cli_build
+from motiongraph.cli.policies import policy_request
 from motiongraph.core.errors import BuildError
 from tests.paths import MOCAP
 
@@ -47,7 +48,8 @@ def single_process_graph(tmp_path_factory) -> bytes:
     out = folder / "g.bin"
     params = cli_build._params(cli_build.build_parser().parse_args(ARGS))
     build(specs_from_paths(CLIPS, None, None), params, out,
-          run=RunOptions(work_root=folder / "builds", tile=(32, 64)))
+          run=RunOptions(work_root=folder / "builds", tile=(32, 64)),
+          policies=policy_request())  # as mgbuild bakes them by default
     return out.read_bytes()
 
 
@@ -131,7 +133,8 @@ def test_mgbuild_dask_on_a_real_scheduler_and_worker_writes_the_same_bytes(
             params = cli_build._params(cli_build.build_parser().parse_args(ARGS))
             other = tmp_path / "scattered.bin"
             build(specs_from_paths(CLIPS, None, None), params, other,
-                  run=RunOptions(executor=ex, work_root=tmp_path / "b", tile=(32, 64)))
+                  run=RunOptions(executor=ex, work_root=tmp_path / "b", tile=(32, 64)),
+                  policies=policy_request())
             assert ex.shared_by == "scatter"
         assert other.read_bytes() == single_process_graph
 
@@ -154,7 +157,8 @@ def test_a_worker_killed_mid_build_is_replaced_and_the_bytes_are_the_same(
 
         out = tmp_path / "g.bin"
         result = build(specs_from_paths(CLIPS, None, None), params, out, progress=progress,
-                       run=RunOptions(executor=ex, work_root=tmp_path / "b", tile=(32, 64)))
+                       run=RunOptions(executor=ex, work_root=tmp_path / "b", tile=(32, 64)),
+                  policies=policy_request())
         assert killed and ex.shared_by == "path"
         assert result.search.tiles > 3
     assert out.read_bytes() == single_process_graph
