@@ -242,9 +242,12 @@ def _interp_time(table: np.ndarray, layer: np.ndarray, node: np.ndarray,
     frac = f - i0
     i0 %= bins
     i1 = (i0 + 1) % bins
-    lay = layer[:, None]
-    a = table[lay, node, i0].astype(np.float64)
-    b = table[lay, node, i1].astype(np.float64)
+    # one flat take per end rather than three index arrays over the table
+    n_nodes = table.shape[1]
+    row = (layer[:, None] * n_nodes + node) * bins
+    flat = table.reshape(-1, *table.shape[3:])
+    a = flat.take(row + i0, axis=0).astype(np.float64)
+    b = flat.take(row + i1, axis=0).astype(np.float64)
     if table.ndim == 4:
         frac = frac[..., None]
     return a + (b - a) * frac
