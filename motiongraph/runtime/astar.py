@@ -21,8 +21,9 @@ from collections.abc import Callable, Generator, Sequence
 import numpy as np
 
 from motiongraph.runtime.edgetables import EdgeTables
-from motiongraph.runtime.obstacles import ObstacleGrid, WalkingBound
+from motiongraph.runtime.obstacles import ObstacleGrid
 from motiongraph.runtime.reachbound import ReachBounds
+from motiongraph.runtime.walkingbound import WalkingBound
 
 #: Weight of a finishing route's time after the root is within the goal radius (the stop
 #: itself), against 1 for the time before it (see :func:`astar_iter`).

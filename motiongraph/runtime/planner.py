@@ -41,9 +41,10 @@ from motiongraph.runtime.edgetables import edge_tables
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import TRACK_DT_S
 from motiongraph.runtime.macroedges import MacroTables, macro_tables
-from motiongraph.runtime.obstacles import ObstacleGrid, WalkingBound
+from motiongraph.runtime.obstacles import ObstacleGrid
 from motiongraph.runtime.reachbound import reach_bounds
 from motiongraph.runtime.search import gc_paused
+from motiongraph.runtime.walkingbound import WalkingBound
 
 #: Heuristic weights ε of the anytime passes (see :func:`plan_to_target`): a first pass at
 #: ε = 3 finds a plan quickly, and the last, plain A* (ε = 1), proves it optimal.

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from motiongraph.core.errors import ScriptError
-from motiongraph.runtime.obstacles import grid_path, guide_grid
+from motiongraph.runtime.walkingbound import grid_path, guide_grid
 from motiongraph.scene.floormap import FloorMap
 from motiongraph.scene.pathdistance import PathDistance
 

@@ -16,14 +16,9 @@ import numpy as np
 import pytest
 
 from motiongraph.runtime import planner
-from motiongraph.runtime.obstacles import (
-    WalkingBound,
-    obstacle_grid,
-    planning_grids,
-    walk_points,
-    walking_bound,
-)
+from motiongraph.runtime.obstacles import obstacle_grid, planning_grids, walk_points
 from motiongraph.runtime.playback import default_start_edge
+from motiongraph.runtime.walkingbound import WalkingBound, walking_bound
 from motiongraph.scene import FloorMap, load_room, load_scene
 from motiongraph.sim.headless import run_script
 from motiongraph.sim.pathfollow import follow_path

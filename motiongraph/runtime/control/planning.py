@@ -25,18 +25,14 @@ from motiongraph.runtime.control.playhead import Playhead
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import IdleRoutes
-from motiongraph.runtime.obstacles import (
-    CARROT_M,
-    WalkingBound,
-    planning_grids,
-    walking_bound,
-)
+from motiongraph.runtime.obstacles import planning_grids
 from motiongraph.runtime.playback import PlacedEdge
+from motiongraph.runtime.walkingbound import CARROT_M, WalkingBound, walking_bound
 from motiongraph.scene.floormap import FloorMap
 
 #: In a room, a click whose plans do not reach the target within the budget is planned
 #: to a waypoint this far along the way round the walls instead, metres (a multiple of
-#: :data:`~motiongraph.runtime.obstacles.CARROT_M`).
+#: :data:`~motiongraph.runtime.walkingbound.CARROT_M`).
 WAYPOINT_M = 3.0
 #: In a room, the heading assist turns a seeking character only below this ground speed,
 #: m/s (see :meth:`PlanScheduler.seek_assist`).
@@ -155,7 +151,7 @@ class PlanScheduler:
     def seek_heading(self, pose: np.ndarray, target: np.ndarray) -> float:
         """The heading to seek along while A* has only partial plans, radians: toward the
         target, or in a room toward the point a little way along the shortest way round
-        its walls (:meth:`motiongraph.runtime.obstacles.WalkingBound.carrot`), so that
+        its walls (:meth:`motiongraph.runtime.walkingbound.WalkingBound.carrot`), so that
         seeking does not steer into the wall between the character and the target.
 
         Parameters
