@@ -60,6 +60,9 @@ class Controller:
         The room the character walks in (None: the endless floor). Steering, click-to-go
         and the routes keep the body radius (``scene.radius``) from its obstacles, and a
         click on an obstacle or out of reach says so in :attr:`messages`.
+    prepare : bool
+        Build the search and planner tables now (:meth:`prepare`); False for a controller
+        made only to read its settings.
 
     Attributes
     ----------
@@ -78,6 +81,7 @@ class Controller:
         start_edge: int | None = None,
         clock: Callable[[], float] = time.perf_counter,
         scene: FloorMap | None = None,
+        prepare: bool = True,
     ) -> None:
         self.graph = graph
         #: The room (None: the endless floor).
@@ -111,7 +115,8 @@ class Controller:
                                    self.intent, self.telemetry, routes, clock, scene=scene)
         self.posing = Posing(graph, p)
         self.pose: Pose = self.posing.pose(self.playhead, self.tick.dt)
-        self.prepare()
+        if prepare:
+            self.prepare()
 
     def prepare(self) -> None:
         """Build now the tables the steering search (walking and running) and the planner

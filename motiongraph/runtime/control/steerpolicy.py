@@ -39,7 +39,8 @@ def steering_weight_sets(graph: MotionGraph,
     """
     from motiongraph.runtime.controller import Controller  # it imports this module
 
-    ctl = Controller(graph, replace(params or ControllerParams(), control="search"))
+    ctl = Controller(graph, replace(params or ControllerParams(), control="search"),
+                     prepare=False)  # only its navigator's weights are read
     nav = ctl.navigator
     ctl.intent.running = False
     out = {"walk": nav._weights()}
