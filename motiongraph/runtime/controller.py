@@ -123,14 +123,8 @@ class Controller:
         derive from the graph, rather than inside the tick of the first steer or click: a
         few seconds on a graph of 90,000 edges, nothing after the first controller on a
         graph (they are kept with it)."""
-        nav, intent = self.navigator, self.intent
-        running = intent.running
-        try:
-            for run in (False, True) if self._run is not None else (False,):
-                intent.running = run
-                search.prepare(self.graph, nav._weights())
-        finally:
-            intent.running = running
+        for running in (False, True) if self._run is not None else (False,):
+            search.prepare(self.graph, self.navigator._weights(running=running))
         planner.prepare(self.graph, self.scheduler._weights)
 
     # -- the pipeline ----------------------------------------------------------------------

@@ -185,16 +185,21 @@ class Navigator:
         return int(clip[0] if clip else out[0])
 
     # -- searches --------------------------------------------------------------------------
-    def _weights(self, action: int | None = None) -> search.SearchWeights:
+    def _weights(self, action: int | None = None,
+                 running: bool | None = None) -> search.SearchWeights:
+        """The steering search's weights: for walking or running as Shift says (or as
+        ``running`` says), or for steering an action (label index ``action``)."""
         p = self.params
+        if running is None:
+            running = self.intent.running
         if action is None:
-            label_cost = search.steering_label_costs(self.graph.labels, run=self.intent.running,
+            label_cost = search.steering_label_costs(self.graph.labels, run=running,
                                                      cost=p.steer_label_cost)
             # with Shift held a way out into walking is no way to turn (nor, without it, a
             # way into running), and a bridge into a jump's takeoff or an action is never
             # a way to follow the wanted direction: Space and the action keys take those
             changes_gait = self._actions | {self._jump,
-                                            self._walk if self.intent.running else self._run}
+                                            self._walk if running else self._run}
             label_cost = tuple(p.steer_gait_cost if i in changes_gait else c
                                for i, c in enumerate(label_cost))
         else:  # every label but the action's is priced
@@ -230,13 +235,9 @@ class Navigator:
         if (self.scene is not None and not result.complete and action is None
                 and self.intent.running):
             # no clear run within the horizon: slowing to a walk may turn away in time
-            self.intent.running = False
-            try:
-                slower = search.steer_search(
-                    self.graph, node, pose, wanted if wanted is not None else pose[0],
-                    weights=self._weights(), clock=self.clock, scene=self.scene)
-            finally:
-                self.intent.running = True
+            slower = search.steer_search(
+                self.graph, node, pose, wanted if wanted is not None else pose[0],
+                weights=self._weights(running=False), clock=self.clock, scene=self.scene)
             if slower.complete:
                 result = slower
         self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
@@ -415,7 +416,8 @@ class Navigator:
         # place keeps clear of the wall but is no answer to an arrow key), unless none is
         label = self._a["edge_label"]
         out = [int(e) for e in self.graph.out_edges(node)]
-        plain = [e for e in out if int(label[e]) not in self._actions | {self._jump}]
+        not_locomotion = self._actions | {self._jump}
+        plain = [e for e in out if int(label[e]) not in not_locomotion]
         # each way out is judged with its clip played on after it for as long as the
         # comparison looks ahead: an edge of a frame or two is clear by itself however
         # close the wall ahead is

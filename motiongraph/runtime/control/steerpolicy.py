@@ -42,11 +42,9 @@ def steering_weight_sets(graph: MotionGraph,
     ctl = Controller(graph, replace(params or ControllerParams(), control="search"),
                      prepare=False)  # only its navigator's weights are read
     nav = ctl.navigator
-    ctl.intent.running = False
-    out = {"walk": nav._weights()}
+    out = {"walk": nav._weights(running=False)}
     if graph.label_index("run") is not None:
-        ctl.intent.running = True
-        out["run"] = nav._weights()
+        out["run"] = nav._weights(running=True)
     return out
 
 
