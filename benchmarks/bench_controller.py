@@ -11,8 +11,9 @@ Measures, with fixed seeds, and prints each figure against its target:
   without foot locking;
 - the largest per-frame joint jump at transitions against inside source clips;
 - controller ms per tick (excluding search), search ms per decision, A* ms per plan;
-- Space-to-takeoff (s from the press to the start of a jump's flight edge, the "jump"
-  event) from walking, running and standing, against the graph's own limit;
+- Space-to-takeoff (s from the press to the first flying frame of a jump played) from
+  walking, running and standing, with the controller's takeoff hurry and with the crouch at
+  the data's timing, against the graph's own limit (to the flight edge's start);
 - action-key latency: for each action key the graph offers (labels beyond walk, run and
   jump), seconds from pressing it while walking to the action's first edge (the "action"
   event), target p50 ≤ 2 s, and seconds from letting it go to walking again;
@@ -122,13 +123,19 @@ def turn_lower_bound(graph, turn_deg: float, trials: int, rng) -> list[float]:
     return out
 
 
-def takeoff(graph, approach: str, trials: int, rng) -> list[float]:
-    """Seconds from a Space press to the "jump" event (the flight edge starts), after 3 s of
-    walking (Up) or running (Up and Shift), or once standing (Up tapped and let go with
-    ``stop_on_release``); inf when no jump within 8 s."""
+def takeoff(graph, approach: str, trials: int, rng, hurry: float | None = None) -> list[float]:
+    """Seconds from a Space press to the takeoff (the first frame of a jump's flight played,
+    both feet off the ground), after 3 s of walking (Up) or running (Up and Shift), or once
+    standing (Up tapped and let go with ``stop_on_release``); inf when no takeoff within
+    8 s. ``hurry``: ``ControllerParams.takeoff_hurry`` (None: the default; 1: the data's
+    own timing of the crouch)."""
+    from motiongraph.runtime.control.takeoff import anticipation_frames
+
+    _, flying = anticipation_frames(graph)
     out = []
     walk_edges = np.flatnonzero(graph.arrays["edge_label"] == graph.label_index("walk"))
-    params = ControllerParams(stop_on_release=approach == "stand")
+    extra = {} if hurry is None else {"takeoff_hurry": hurry}
+    params = ControllerParams(stop_on_release=approach == "stand", **extra)
     keys = {"walk": {"up"}, "run": {"up", "shift"}, "stand": set()}[approach]
     for _ in range(trials):
         ctl = Controller(graph, params, start_edge=int(rng.choice(walk_edges)))
@@ -141,12 +148,11 @@ def takeoff(graph, approach: str, trials: int, rng) -> list[float]:
         while approach == "stand" and not ctl.standing and t < 20.0:
             ctl.step(DT, Command(frozenset(), None, 0.0))
             t += DT
-        seen = len(ctl.events)
         took, s = math.inf, 0.0
         while s < 8.0:
             ctl.step(DT, Command(frozenset(keys | ({"space"} if s < 0.1 else set())), None, 0.0))
             s += DT
-            if any(name == "jump" for _, name in ctl.events[seen:]):
+            if flying[ctl.playhead.frame_index()]:
                 took = s
                 break
         out.append(took)
@@ -415,9 +421,11 @@ def main(argv=None) -> int:
                             ("run", labels == graph.label_index("run")),
                             ("stand", idle_routes(graph, graph.labels).edge)):
         v = takeoff(graph, approach, args.trials, np.random.default_rng(7))
+        plain = takeoff(graph, approach, args.trials, np.random.default_rng(7), hurry=1.0)
         bound = takeoff_lower_bound(graph, edges)
         res[f"takeoff from {approach}"] = {
             "p50_s": pct(v, 50), "p95_s": pct(v, 95),
+            "data_timing_p50_s": pct(plain, 50), "data_timing_p95_s": pct(plain, 95),
             "never": int(sum(not np.isfinite(x) for x in v)),
             "graph_limit_from_edge_end_p50_s": pct(bound, 50),
             "graph_limit_from_edge_end_p95_s": pct(bound, 95)}
@@ -519,7 +527,9 @@ def report(res: dict) -> None:
     for approach in ("walk", "run", "stand"):
         r = res[f"takeoff from {approach}"]
         line(f"Space to takeoff from {approach}{'n' if approach == 'run' else ''}ing",
-             f"p50 {r['p50_s']:.2f} s, p95 {r['p95_s']:.2f} s, never {r['never']}; graph limit "
+             f"p50 {r['p50_s']:.2f} s, p95 {r['p95_s']:.2f} s, never {r['never']} (crouch at the "
+             f"data's timing: p50 {r['data_timing_p50_s']:.2f} s, p95 "
+             f"{r['data_timing_p95_s']:.2f} s); graph limit "
              f"from an edge's end p50 {r['graph_limit_from_edge_end_p50_s']:.2f} s, "
              f"p95 {r['graph_limit_from_edge_end_p95_s']:.2f} s", "(reported)", True)
     r = res["shift"]

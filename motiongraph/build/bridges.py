@@ -22,7 +22,7 @@ kind seamlessly, but they leave two holes that a player feels at once:
    clip segment, a *way out into walking* every :data:`EXIT_SPACING_S` seconds of it, a
    *way into each other label* from walking every :data:`ENTRY_SPACING_S` of each walk
    segment, and a *way into a jump's takeoff* (arriving at most :data:`TAKEOFF_S` before
-   the flight) from walking and running every :data:`ENTRY_SPACING_S`: in each such
+   the flight) from walking, running and stopping every :data:`TAKEOFF_SPACING_S`: in each such
    stretch the cheapest candidate under the bridge limit, if there is one, between frames
    the graph plays already.
 
@@ -54,14 +54,18 @@ MAX_ROUNDS = 8
 HUB = "walk"
 #: The label whose flights :func:`quick_ways` gives takeoffs into.
 JUMP = "jump"
-#: Labels whose segments get a way into a jump's takeoff.
-TAKEOFF_FROM = ("walk", "run")
+#: Labels whose segments get a way into a jump's takeoff (a stop's slowing frames are the
+#: nearest that running comes to a standing jump's stance).
+TAKEOFF_FROM = ("walk", "run", "stop")
 #: A segment of any label but walking and jumping has a way out into walking in every
 #: stretch of this many seconds (where a candidate exists), seconds.
 EXIT_SPACING_S = 0.5
 #: A walking segment has a way into each other label, and into a takeoff, in every stretch
 #: of this many seconds, seconds.
 ENTRY_SPACING_S = 1.0
+#: A segment of :data:`TAKEOFF_FROM` has a way into a takeoff in every stretch of this many
+#: seconds, where a candidate exists, seconds (a Space press waits half of it on average).
+TAKEOFF_SPACING_S = 1.0 / 3.0
 #: A takeoff bridge arrives at most this long before the flight starts, seconds (the
 #: blend itself lasts a window, 1/3 s).
 TAKEOFF_S = 1.0
@@ -330,7 +334,7 @@ def quick_ways(
         takeoff_from = [names.index(n) for n in TAKEOFF_FROM if n in names]
         ways["into a takeoff"] = (ok & np.isin(src_label, takeoff_from)
                                   & (before[arrive] <= TAKEOFF_S - window / clips.fps),
-                                  ENTRY_SPACING_S, None)
+                                  TAKEOFF_SPACING_S, None)
     for what, (mask, spacing_s, kind) in ways.items():
         chosen = _cheapest_per_stretch(candidates.cost, leave, mask, seg, seg_start,
                                        max(1, round(spacing_s * clips.fps)), kind)

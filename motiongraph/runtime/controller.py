@@ -30,6 +30,7 @@ from motiongraph.runtime.control.params import ControllerParams
 from motiongraph.runtime.control.planning import PlanScheduler
 from motiongraph.runtime.control.playhead import Playhead, SegmentCache, Tick
 from motiongraph.runtime.control.posing import Pose, Posing
+from motiongraph.runtime.control.takeoff import TakeoffHurry
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import idle_routes
@@ -114,6 +115,7 @@ class Controller:
         self.navigator = Navigator(graph, p, self.playhead, self.scheduler, self.mode,
                                    self.intent, self.telemetry, routes, clock, scene=scene)
         self.posing = Posing(graph, p)
+        self.takeoff = TakeoffHurry(graph, p.takeoff_hurry)
         self.pose: Pose = self.posing.pose(self.playhead, self.tick.dt)
         if prepare:
             self.prepare()
@@ -137,9 +139,13 @@ class Controller:
         reading, notes = self.intent.read(command, tick.now)
         self.telemetry.messages.extend(notes)
         self.mode.on_input(reading, tick.now)
+        if self.mode.click_refused:
+            self.intent.undo_click()
         self.intent.smooth(dt)
         self.navigator.decide()
-        self.playhead.advance(dt, self.navigator.next_edge, self._edge_started)
+        rate = self.takeoff.step(segment.edge, self.playhead.edge_time,
+                                 self.mode.jump is not None, dt)
+        self.playhead.advance(dt * rate, self.navigator.next_edge, self._edge_started)
         self.mode.check_arrival(self.pose, self.intent, tick.now)
         self.mode.announce_standing(tick.now)
         self.posing.assist(self.playhead, self._assist_goal(), self.pose, dt)

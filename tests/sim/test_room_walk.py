@@ -146,13 +146,11 @@ def test_an_unreachable_click_says_so_and_the_character_stays(default_graph):
     assert any("(2.25, 2.25) cannot be reached" in m for m in run.messages)
     assert "target" not in [name for _, name in run.events]
     assert all(r["target"] is None for r in run.records)
-    # the click sends it nowhere: the walk is the one without it, to within 10 cm (the
-    # click still reaches the intent stage, which re-times the next steering search; the
-    # two walks differ by 6 cm at most)
+    # the click sends it nowhere: the walk is the one without it, exactly
     bare = run_script(default_graph, script([], 5.0), scene=floor, keep_records=True,
                       record=False, position=(0.0, -2.0))
     roots = np.array([r["root"] for r in run.records])
-    assert roots == pytest.approx(np.array([r["root"] for r in bare.records]), abs=0.1)
+    assert np.array_equal(roots, np.array([r["root"] for r in bare.records]))
 
 
 @pytest.mark.parametrize("key", ["up", "left", "right", "down"])

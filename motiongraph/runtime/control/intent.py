@@ -114,6 +114,7 @@ class Intent:
         #: an input change not yet searched for (taken up once it has settled)
         self.pending = False
         self._changed_t = 0.0
+        self._before_click = (False, 0.0)
         self._last_keys: frozenset[str] = frozenset()
         self._warned: set[str] = set()
 
@@ -153,6 +154,7 @@ class Intent:
             self._warned.add("no-run")
             messages.append("this graph has no run motion: Shift is ignored")
         click = None
+        self._before_click = (self.pending, self._changed_t)
         if command.click is not None:
             click = (float(command.click[0]), float(command.click[1]))
             self.pending = True
@@ -181,6 +183,11 @@ class Intent:
         self._action_order = [i for i in self._action_order if i in down]
         usable = [i for i in self._action_order if i < self.num_actions]
         return pressed, (usable[-1] if usable else None)
+
+    def undo_click(self) -> None:
+        """Forget this tick's click (the room refused it): the steering search is timed
+        as if there had been none."""
+        self.pending, self._changed_t = self._before_click
 
     def smooth(self, dt: float) -> None:
         """Move the wanted velocity toward :attr:`hold_heading` by ``dt`` seconds."""

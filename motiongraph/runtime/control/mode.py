@@ -150,6 +150,8 @@ class ModeStage:
         self._locomotion = {graph.label_index(n) for n in ("walk", "run")} - {None}
         self.goal: Goal | None = None
         self.jump: JumpRequest | None = None
+        #: the tick's click was refused (it cannot be walked to)
+        self.click_refused = False
         self.action: ActionRequest | None = None
         #: an action was let go and walking has not started again yet
         self.returning = False
@@ -206,6 +208,7 @@ class ModeStage:
         click = reading.click
         if click is not None and self.scene is not None:
             click = self._free_target(click)
+        self.click_refused = reading.click is not None and click is None
         if click is not None:
             self.goal = Goal(click)
             self.scheduler.new_goal()

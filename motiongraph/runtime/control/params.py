@@ -126,6 +126,10 @@ class ControllerParams:
         when it is needed is finished then). A click's own A* starts where the edge
         playing ends and spreads ``plan_budget_s`` over the ticks left on it (at least a
         slice a tick).
+    takeoff_hurry : float
+        Playback rate of a jump's anticipation (the crouch before its flight) while Space
+        is pending, 1 to 3 (1: the data's own timing); see
+        :mod:`motiongraph.runtime.control.takeoff`.
     speed_smoothing_s : float
         Time constant of the logged ground-speed estimate (first-order filter), seconds.
     max_route_edges : int
@@ -186,6 +190,7 @@ class ControllerParams:
     stand_delay_s: float = 1.0
     plan_slice_s: float = 0.008
     speed_smoothing_s: float = 0.25
+    takeoff_hurry: float = 1.5
     max_route_edges: int = 10_000
     planned_path_edges: int = 40
     prefetch_edges: int = 3
@@ -217,6 +222,8 @@ class ControllerParams:
         for name in ("plan_radius_share", "quick_min_share"):
             if not 0.0 < getattr(self, name) <= 1.0:
                 raise ValueError(f"{name} must be in (0, 1], not {getattr(self, name)!r}")
+        if not 1.0 <= self.takeoff_hurry <= 3.0:
+            raise ValueError(f"takeoff_hurry must be in [1, 3], not {self.takeoff_hurry!r}")
         if not 0 < self.stand_plan_share < 1:
             raise ValueError(f"stand_plan_share must be in (0, 1), not {self.stand_plan_share}")
 
