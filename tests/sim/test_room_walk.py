@@ -179,6 +179,21 @@ def test_running_at_the_default_rooms_walls_never_enters_an_obstacle(default_gra
     assert min(r["clearance"] for r in run.records) > 0.0
 
 
+@pytest.mark.parametrize("target", [(4.0, 3.3), (2.0, 5.3)])
+def test_a_click_near_a_wall_is_not_walked_through_into_the_wall(default_graph, target):
+    """From the room's centre to a point beside the far room's wall: the quickest walk
+    through the target once carried the character on through the wall (its way to stop
+    after it was never checked). A plan that does not end standing is taken only if the
+    character can still stop clear after it."""
+    floor = FloorMap(load_scene("default"))
+    run = run_script(default_graph, script([{"t": 0.5, "click": list(target)}], 14.0),
+                     scene=floor, keep_records=True, record=False)
+    assert "arrived" in [name for _, name in run.events]
+    assert min(r["clearance"] for r in run.records) >= 0.15
+    end = np.array(run.records[-1]["root"])[[0, 2]]
+    assert np.hypot(*(end - np.array(target))) < 0.75
+
+
 def write_path(tmp_path, points) -> str:
     p = tmp_path / "path.json"
     p.write_text(json.dumps({"points": points}))

@@ -25,7 +25,7 @@ from motiongraph.runtime.control.playhead import Playhead
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import IdleRoutes
-from motiongraph.runtime.obstacles import planning_grids
+from motiongraph.runtime.obstacles import fallback_grid, planning_grids, walk_hits
 from motiongraph.runtime.playback import PlacedEdge
 from motiongraph.runtime.walkingbound import CARROT_M, WalkingBound, walking_bound
 from motiongraph.scene.floormap import FloorMap
@@ -410,15 +410,26 @@ class PlanScheduler:
     # -- adoption --------------------------------------------------------------------------
     def _adopt_click(self, stand: Any, quick: Any, job: PlanJob, remaining: list[int]) -> None:
         """Take the plan that ends standing, unless the quickest walk through the target
-        arrives more than ``stand_delay_s`` sooner (or only one of them arrives)."""
+        arrives more than ``stand_delay_s`` sooner (or only one of them arrives). In a room
+        a plan that does not end standing (a walk through the target, or to a waypoint) is
+        taken only if the character can still stop clear of the obstacles after it: a walk
+        through a target near a wall would otherwise carry it into the wall."""
         via = self.waypoint
         self.waypoint = None
+        stands = stand is not None and stand.reached
         result = quick
-        if stand is not None and stand.reached and not (
+        if stands and not (
             quick.reached
             and stand.arrive_time_s > quick.arrive_time_s + self.params.stand_delay_s
         ):
             result = stand
+        if result is quick and quick.reached and not self._stops_clear(
+                remaining + list(quick.edges)):
+            result = stand if stands else None
+            via = None
+        if result is None:
+            self.complete = False
+            return  # seek meanwhile; A* again after plan_interval_s
         self.complete = bool(result.reached)
         if not result.reached:
             return  # seek meanwhile; A* again after plan_interval_s
@@ -436,6 +447,17 @@ class PlanScheduler:
         self.ends_standing = result is stand
         # a quick plan is refined until a standing one is found (or it arrives)
         self.optimal = bool(result.optimal) and (self.ends_standing or self.idle is None)
+
+    def _stops_clear(self, walk: list[int]) -> bool:
+        """Whether, after ``walk`` (queued from where the edge playing ends), the way into
+        the standing loop is clear of the room's obstacles (True without a room or a loop).
+        """
+        if self.scene is None or self.idle is None or not walk:
+            return True
+        _, pose = self.playhead.end_state()
+        dst = self.graph.arrays["edge_dst"]
+        rest = walk + self.idle.route(dst, int(dst[walk[-1]]))
+        return not walk_hits(fallback_grid(self.scene), self.graph, pose, rest)
 
     def _adopt_refinement(self, result: Any, job: PlanJob, remaining: list[int]) -> None:
         if not result.reached:
