@@ -182,85 +182,175 @@ def solve_steering(
     off_z = end_x * sd + end_z * cd
     off_rr = end_x**2 + end_z**2
     terminal = costs.heading_weight * (1.0 - np.cos(theta_next))
-    dst_col = dst[:, None]
-    starts = ptr[:-1]
 
-    def local(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Error (E, B) and its gradient in r (E, B) x 2 over each edge's first m samples."""
-        rows = np.arange(n_edges)
-        ap, p = s_ap[rows, m], s_p[rows, m]
-        err = dt[:, None] * (s_pp[rows, m][:, None] + s_aa[rows, m][:, None]
-                             - 2.0 * (ap[:, 0:1] * wx + ap[:, 1:2] * wz))
-        gx = 2.0 * dt[:, None] * (p[:, 0:1] - s_a[rows, m][:, None] * wx)
-        gz = 2.0 * dt[:, None] * (p[:, 1:2] - s_a[rows, m][:, None] * wz)
+    # The solve runs on the edges ordered by length in frames, then by the rank of the node
+    # they lead to (the tables' rows are the nodes ranked as :class:`_NodeArgmin` ranks
+    # them): the edges still going on after τ frames are a leading slice, those outlasting
+    # it a trailing one, and each step reads the tables in order of their rows. ``back``
+    # puts rows in graph order again.
+    rank = _NodeArgmin.ranks(ptr)
+    order = np.lexsort((rank[dst], frames))
+    back = np.argsort(order)
+    choose = _NodeArgmin(ptr, back)
+    frames_o, dst_o = frames[order], rank[dst[order]]
+    # where each edge reads its successor's value: the two bins either side of the wanted
+    # heading in the next node's frame and the weight between them, fixed for the solve
+    cell0, cell1, frac = _interp_cells(dst_o, theta_next[order], bins)
+    layer = n_nodes * bins  # cells in one τ layer of a table
+    base_o, terminal_o, dt_o = base[order], terminal[order], dt[order]
+    ox, oz, orr = off_x[order], off_z[order], off_rr[order]
+    cd_o, sd_o = cd[order], sd[order]
+    prefixes = (s_pp[order], s_aa[order], s_ap[order], s_p[order], s_a[order])
+
+    def local(j: int, m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Error (K, B) and its gradient in r (K, B) x 2 over the first m (K,) samples of
+        the ordered edges from row j on."""
+        rows = np.arange(j, n_edges)
+        pp, aa, ap, p, a = (x[rows, m] for x in prefixes)
+        d = dt_o[j:, None]
+        err = d * (pp[:, None] + aa[:, None] - 2.0 * (ap[:, 0:1] * wx + ap[:, 1:2] * wz))
+        gx = 2.0 * d * (p[:, 0:1] - a[:, None] * wx)
+        gz = 2.0 * d * (p[:, 1:2] - a[:, None] * wz)
         return err, gx, gz
 
-    # the value and its gradient per time left (frames 0..H), node and heading bin
-    v_tab = np.zeros((h_frames + 1, n_nodes, bins), dtype=np.float32)
-    g_tab = np.zeros((h_frames + 1, n_nodes, bins, 2), dtype=np.float32)
-    q = gq_x = gq_z = None
-    cols = np.arange(bins)
+    # the value and its gradient per time left (frames 0..H), node and heading bin, flat
+    v_tab = np.zeros((h_frames + 1) * layer, dtype=np.float32)
+    gx_tab = np.zeros_like(v_tab)
+    gz_tab = np.zeros_like(v_tab)
+    # each edge's own part of q and of its gradient; it changes only while the edge
+    # outlasts the time left (fewer of its samples count) and once as it stops doing so
+    q_own = np.zeros((n_edges, bins))
+    gx_own = np.zeros((n_edges, bins))
+    gz_own = np.zeros((n_edges, bins))
+    q = np.empty((n_edges, bins))
+    gq_x = np.empty((n_edges, bins))
+    gq_z = np.empty((n_edges, bins))
     degree = int(np.diff(ptr).max())
     act = np.zeros((h_frames + 1, n_nodes, bins), dtype="<u1" if degree <= 256 else "<u2")
     for tau in range(1, h_frames + 1):
+        # edges [k, E) last tau frames or more, [j, E) at least tau - 1: the others count
+        # all their samples, as they did a step before
+        k = int(np.searchsorted(frames_o, tau))
+        j = int(np.searchsorted(frames_o, tau - 1)) if tau > 1 else 0
         # samples at times <= tau count: all of them on an edge that ends before
-        m = np.minimum(n_samp, (tau * n_samp + 1e-6) // np.maximum(frames, 1)).astype(np.int64)
-        done = frames >= tau
-        err, gq_x, gq_z = local(m)
-        q = err + base[:, None] + np.where(done[:, None], terminal, 0.0)
-        go = ~done
-        if go.any():
-            left = tau - frames[go]  # frames left after the edge, >= 1
-            v_next = _interp_time(v_tab, left, dst_col[go], theta_next[go])
-            g_next = _interp_time(g_tab, left, dst_col[go], theta_next[go])
+        m = np.minimum(n_samp, (tau * n_samp + 1e-6) // np.maximum(frames_o[j:], 1)
+                       ).astype(np.int64)
+        err, gx, gz = local(j, m)
+        done = frames_o[j:, None] >= tau
+        q_own[j:] = err + base_o[j:, None] + np.where(done, terminal_o[j:], 0.0)
+        gx_own[j:], gz_own[j:] = gx, gz
+        q[k:], gq_x[k:], gq_z[k:] = q_own[k:], gx_own[k:], gz_own[k:]
+        if k:
+            left = tau - frames_o[:k]  # frames left after the edge, >= 1
+            shift = (left * layer)[:, None]
+            at0, at1, w = cell0[:k] + shift, cell1[:k] + shift, frac[:k]
+            v_next = _lerp(v_tab, at0, at1, w)
+            gx_next = _lerp(gx_tab, at0, at1, w)
+            gz_next = _lerp(gz_tab, at0, at1, w)
             t_left = (left / fps)[:, None]
-            ox, oz = off_x[go], off_z[go]
-            q[go] += v_next + g_next[..., 0] * ox + g_next[..., 1] * oz + t_left * off_rr[go]
-            # gradient back in this edge's start frame: R(Δ) (g' + 2 t r'')
-            hx = g_next[..., 0] + 2.0 * t_left * ox
-            hz = g_next[..., 1] + 2.0 * t_left * oz
-            c, s = cd[go], sd[go]
-            gq_x[go] += hx * c + hz * s
-            gq_z[go] += -hx * s + hz * c
-        best = _argmin_by_node(q, starts, n_edges)
-        act[tau] = best - starts[:, None]
-        v_tab[tau] = q[best, cols]
-        g_tab[tau, :, :, 0] = gq_x[best, cols]
-        g_tab[tau, :, :, 1] = gq_z[best, cols]
-    assert q is not None and gq_x is not None and gq_z is not None
-    g = np.stack([gq_x, gq_z], axis=2).astype(np.float32)
-    return SteerPolicy(q.astype(np.float32), g, act, costs, time.perf_counter() - t_begin)
+            rx, rz, c, s = ox[:k], oz[:k], cd_o[:k], sd_o[:k]
+            # q += v' + g'·r'' + t ‖r''‖², summed in that order
+            acc = gx_next * rx
+            acc += v_next
+            acc += gz_next * rz
+            acc += t_left * orr[:k]
+            np.add(q_own[:k], acc, out=q[:k])
+            # the gradient back in this edge's start frame: R(Δ) (g' + 2 t r'')
+            t2 = 2.0 * t_left
+            hx = t2 * rx
+            hx += gx_next
+            hz = t2 * rz
+            hz += gz_next
+            acc = hx * c
+            acc += hz * s
+            np.add(gx_own[:k], acc, out=gq_x[:k])
+            acc = hz * c
+            acc -= hx * s
+            np.add(gz_own[:k], acc, out=gq_z[:k])
+        value, pick, best = choose(q)
+        act[tau] = pick
+        cells = best * bins + np.arange(bins)  # (N, B) flat indices into (E, B)
+        at = slice(tau * layer, (tau + 1) * layer)
+        v_tab[at] = value.ravel()
+        gx_tab[at] = gq_x.take(cells).ravel()
+        gz_tab[at] = gq_z.take(cells).ravel()
+    act = act[:, rank]  # nodes in graph order
+    g = np.stack([gq_x[back], gq_z[back]], axis=2).astype(np.float32)
+    return SteerPolicy(q[back].astype(np.float32), g, act, costs,
+                       time.perf_counter() - t_begin)
 
 
-def _interp_time(table: np.ndarray, layer: np.ndarray, node: np.ndarray,
-                 theta: np.ndarray) -> np.ndarray:
-    """``table[layer, node, θ]`` interpolated in θ; table (T, N, B, ...), layer (K,), node
-    (K, 1), theta (K, B)."""
-    bins = table.shape[2]
+def _interp_cells(node: np.ndarray, theta: np.ndarray, bins: int
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where a value ``table[node, θ]`` interpolated in θ is read: node (K,), theta (K, B)
+    radians; returns the flat cells (K, B) of the bins below and above θ in a (N, B) layer
+    and the weight (K, B) of the upper one."""
     f = np.mod(theta, 2.0 * np.pi) * (bins / (2.0 * np.pi))
     i0 = np.floor(f).astype(np.int64)
     frac = f - i0
     i0 %= bins
     i1 = (i0 + 1) % bins
-    # one flat take per end rather than three index arrays over the table
-    n_nodes = table.shape[1]
-    row = (layer[:, None] * n_nodes + node) * bins
-    flat = table.reshape(-1, *table.shape[3:])
-    a = flat.take(row + i0, axis=0).astype(np.float64)
-    b = flat.take(row + i1, axis=0).astype(np.float64)
-    if table.ndim == 4:
-        frac = frac[..., None]
-    return a + (b - a) * frac
+    row = node[:, None] * bins
+    return row + i0, row + i1, frac
 
 
-def _argmin_by_node(q: np.ndarray, starts: np.ndarray, n_edges: int) -> np.ndarray:
-    """(N, B) the first edge of each node (edges sorted by source) with the least q, per
-    column."""
-    low = np.minimum.reduceat(q, starts, axis=0)
-    counts = np.diff(np.append(starts, n_edges))
-    is_min = q <= np.repeat(low, counts, axis=0)
-    index = np.where(is_min, np.arange(n_edges)[:, None], n_edges)
-    return np.minimum.reduceat(index, starts, axis=0)
+def _lerp(flat: np.ndarray, at0: np.ndarray, at1: np.ndarray, frac: np.ndarray) -> np.ndarray:
+    """``a + (b − a) frac`` in float64 with a, b read from the float32 table at the cells."""
+    a = flat.take(at0).astype(np.float64)
+    b = flat.take(at1).astype(np.float64)
+    b -= a
+    b *= frac
+    b += a
+    return b
+
+
+class _NodeArgmin:
+    """Per node and column, the least value over the node's out-edges and the first edge
+    that has it, with the nodes ranked by out-degree (most first, then by index).
+
+    The k-th out-edges of the nodes that have at least k + 1 are the leading rows of the
+    ranked nodes, so the least value is a running minimum over slots k, one numpy step per
+    slot rather than one per node.
+
+    Parameters
+    ----------
+    ptr : (N + 1,) int
+        Out-edges of node n are ``ptr[n]:ptr[n+1]`` in graph order.
+    position : (E,) int
+        Row of each graph-order edge in the arrays that will be passed in.
+
+    """
+
+    @staticmethod
+    def ranks(ptr: np.ndarray) -> np.ndarray:
+        """(N,) each node's rank: by out-degree, most first, then by index."""
+        return np.argsort(np.argsort(-np.diff(ptr), kind="stable"))
+
+    def __init__(self, ptr: np.ndarray, position: np.ndarray) -> None:
+        degree = np.diff(ptr)
+        if degree.size and degree.min() < 1:
+            raise BuildError(f"a steering policy needs an out-edge at every node; node "
+                             f"{int(np.argmin(degree))} has none")
+        nodes = np.argsort(self.ranks(ptr))
+        first = ptr[:-1][nodes]
+        ranked = degree[nodes]
+        # per slot k: the rows of the k-th out-edges of the leading ranked nodes
+        self.slots = [position[first[: int(np.sum(ranked > k))] + k]
+                      for k in range(int(degree.max(initial=0)))]
+        self.first = first
+        self.position = position
+
+    def __call__(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q (E, B) → the least value, the index of the first out-edge with it among its
+        node's, and that edge's row in q; each (N, B), nodes by rank."""
+        value = q[self.slots[0]]
+        pick = np.zeros(value.shape, dtype=np.int32)
+        for k, rows in enumerate(self.slots[1:], start=1):
+            candidate = q[rows]
+            low = value[: len(rows)]
+            np.putmask(pick[: len(rows)], candidate < low, k)  # strictly: the first wins
+            np.minimum(low, candidate, out=low)
+        return value, pick, self.position[self.first[:, None] + pick]
 
 
 def policy_arrays(policies: Mapping[str, SteerPolicy]) -> tuple[dict[str, np.ndarray],
