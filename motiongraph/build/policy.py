@@ -44,6 +44,10 @@ from motiongraph.core.errors import BuildError
 #: Heading bins of a steering policy unless asked otherwise.
 DEFAULT_BINS = 32
 
+#: Edges per block of a backup step: its float64 temporaries, (block, B) each, then stay
+#: in the core's cache (the step is bound by memory traffic, not arithmetic).
+_BLOCK = 512
+
 #: Prefix of the graph file's policy arrays: ``policy_<name>_q`` and ``policy_<name>_act``.
 ARRAY_PREFIX = "policy_"
 
@@ -240,21 +244,22 @@ def solve_steering(
         q_own[j:] = err + base_o[j:, None] + np.where(done, terminal_o[j:], 0.0)
         gx_own[j:], gz_own[j:] = gx, gz
         q[k:], gq_x[k:], gq_z[k:] = q_own[k:], gx_own[k:], gz_own[k:]
-        if k:
-            left = tau - frames_o[:k]  # frames left after the edge, >= 1
+        for lo in range(0, k, _BLOCK):
+            e = slice(lo, min(k, lo + _BLOCK))  # a block of the edges that go on
+            left = tau - frames_o[e]  # frames left after the edge, >= 1
             shift = (left * layer)[:, None]
-            at0, at1, w = cell0[:k] + shift, cell1[:k] + shift, frac[:k]
+            at0, at1, w = cell0[e] + shift, cell1[e] + shift, frac[e]
             v_next = _lerp(v_tab, at0, at1, w)
             gx_next = _lerp(gx_tab, at0, at1, w)
             gz_next = _lerp(gz_tab, at0, at1, w)
             t_left = (left / fps)[:, None]
-            rx, rz, c, s = ox[:k], oz[:k], cd_o[:k], sd_o[:k]
+            rx, rz, c, s = ox[e], oz[e], cd_o[e], sd_o[e]
             # q += v' + g'·r'' + t ‖r''‖², summed in that order
             acc = gx_next * rx
             acc += v_next
             acc += gz_next * rz
-            acc += t_left * orr[:k]
-            np.add(q_own[:k], acc, out=q[:k])
+            acc += t_left * orr[e]
+            np.add(q_own[e], acc, out=q[e])
             # the gradient back in this edge's start frame: R(Δ) (g' + 2 t r'')
             t2 = 2.0 * t_left
             hx = t2 * rx
@@ -263,10 +268,10 @@ def solve_steering(
             hz += gz_next
             acc = hx * c
             acc += hz * s
-            np.add(gx_own[:k], acc, out=gq_x[:k])
+            np.add(gx_own[e], acc, out=gq_x[e])
             acc = hz * c
             acc -= hx * s
-            np.add(gz_own[:k], acc, out=gq_z[:k])
+            np.add(gz_own[e], acc, out=gq_z[e])
         value, pick, best = choose(q)
         act[tau] = pick
         cells = best * bins + np.arange(bins)  # (N, B) flat indices into (E, B)
