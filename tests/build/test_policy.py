@@ -150,3 +150,136 @@ def test_a_baked_policy_is_what_the_runtime_chooses_by():
     # between bins the values are interpolated: +80° is nearer the turn's side
     assert pols.choose(tab, 0, math.radians(80)) == 1
     assert pols.walk(tab, 0, 0.0, math.pi / 2) == [1, 2, 0, 2]
+
+
+def _random_graph(seed: int, n_nodes: int = 7, bins: int = 8) -> dict[str, np.ndarray]:
+    """The arrays the solve reads of a random graph: out-degrees 1 to 4 in no order, edges
+    of 1, 2, 3, 5 and 40 frames at FPS (one outlasts the horizon), S samples each."""
+    rng = np.random.default_rng(seed)
+    degree = rng.permutation(np.resize([1, 2, 3, 4], n_nodes))
+    src = np.repeat(np.arange(n_nodes), degree)
+    n_edges = len(src)
+    dst = rng.integers(0, n_nodes, n_edges)
+    frames = rng.choice([1, 2, 3, 5, 40], n_edges)
+    steps = rng.normal([0.0, 0.3], 0.15, (n_edges, S, 2)) * (frames / FPS)[:, None, None]
+    samples = np.cumsum(steps, axis=1)
+    turn = rng.uniform(-1.0, 1.0, n_edges)
+    return {"node_edge_ptr": np.searchsorted(src, np.arange(n_nodes + 1)),
+            "edge_src": src, "edge_dst": dst, "edge_cost": rng.uniform(0, 0.1, n_edges),
+            "edge_label": rng.integers(0, 2, n_edges), "edge_samples": samples,
+            "edge_delta": np.column_stack([turn, samples[:, -1]]),
+            "edge_duration": frames / FPS}
+
+
+def _solve_edge_by_edge(arrays: dict[str, np.ndarray], fps: float, c: SteerCosts):
+    """The backup of the module docstring written directly, one edge at a time: the error
+    ``Σ ‖p_k − a_k w‖² dt`` over the samples within τ, and for an edge that ends before τ
+    the next node's value and gradient interpolated at ``θ − Δ`` and moved by the offset
+    at the edge's end. Returns q (E, B), g (E, B, 2) at the full horizon and act."""
+    ptr, dst = arrays["node_edge_ptr"], arrays["edge_dst"]
+    samples, turn = arrays["edge_samples"], arrays["edge_delta"][:, 0]
+    n_nodes, n_edges, n_samp = len(ptr) - 1, len(dst), samples.shape[1]
+    frames = np.rint(arrays["edge_duration"] * fps).astype(int)
+    base = (c.transition_weight * arrays["edge_cost"]
+            + np.array(c.label_cost)[arrays["edge_label"]] * arrays["edge_duration"])
+    horizon = math.ceil(c.horizon_s * fps - 1e-6)
+    theta = 2 * np.pi * np.arange(c.bins) / c.bins
+    w = np.column_stack([np.sin(theta), np.cos(theta)])  # (B, 2)
+    value = np.zeros((horizon + 1, n_nodes, c.bins), np.float32)
+    grad = np.zeros((horizon + 1, n_nodes, c.bins, 2), np.float32)
+    act = np.zeros((horizon + 1, n_nodes, c.bins), int)
+    for tau in range(1, horizon + 1):
+        q, g = np.zeros((n_edges, c.bins)), np.zeros((n_edges, c.bins, 2))
+        for e in range(n_edges):
+            p = samples[e]
+            arc = np.cumsum(np.linalg.norm(np.diff(np.vstack([[0, 0], p]), axis=0), axis=1))
+            dt = arrays["edge_duration"][e] / n_samp
+            m = min(n_samp, int((tau * n_samp + 1e-6) // frames[e]))
+            r = p[:m, None, :] - arc[:m, None, None] * w[None]  # (m, B, 2)
+            q[e] = dt * np.sum(r**2, axis=(0, 2)) + base[e]
+            g[e] = 2 * dt * r.sum(axis=0)
+            if frames[e] >= tau:
+                q[e] += c.heading_weight * (1 - np.cos(theta - turn[e]))
+                continue
+            left = tau - frames[e]
+            f = np.mod(theta - turn[e], 2 * np.pi) * c.bins / (2 * np.pi)
+            i0 = np.floor(f).astype(int)
+            t = (f - i0)[:, None]
+            i0 %= c.bins
+            v_next = (value[left, dst[e], i0] * (1 - t[:, 0])
+                      + value[left, dst[e], (i0 + 1) % c.bins] * t[:, 0])
+            g_next = grad[left, dst[e], i0] * (1 - t) + grad[left, dst[e], (i0 + 1) % c.bins] * t
+            end = p[-1] - arc[-1] * w  # (B, 2), in this edge's start frame
+            cs, sn = math.cos(turn[e]), math.sin(turn[e])
+            end_next = np.column_stack([end[:, 0] * cs - end[:, 1] * sn,
+                                        end[:, 0] * sn + end[:, 1] * cs])
+            q[e] += (v_next + np.sum(g_next * end_next, axis=1)
+                     + left / fps * np.sum(end**2, axis=1))
+            h = g_next + 2 * left / fps * end_next
+            g[e] += np.column_stack([h[:, 0] * cs + h[:, 1] * sn, -h[:, 0] * sn + h[:, 1] * cs])
+        for n in range(n_nodes):
+            out = slice(ptr[n], ptr[n + 1])
+            act[tau, n] = np.argmin(q[out], axis=0)
+            value[tau, n] = q[out][act[tau, n], np.arange(c.bins)]
+            grad[tau, n] = g[out][act[tau, n], np.arange(c.bins)]
+    return q, g, act
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_vectorised_solve_equals_the_backup_written_edge_by_edge(seed):
+    arrays = _random_graph(seed)
+    costs = SteerCosts(0.5, (0.0, 0.3), 0.5, 0.2, bins=8)  # 16 frames of horizon
+    pol = solve_steering(arrays, FPS, costs)
+    q, g, act = _solve_edge_by_edge(arrays, FPS, costs)
+    assert pol.act.shape == act.shape
+    np.testing.assert_allclose(pol.q, q, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(pol.g, g, rtol=1e-4, atol=1e-5)
+    # choices agree wherever the best edge wins by more than rounding
+    ptr = arrays["node_edge_ptr"]
+    agree = total = 0
+    for n in range(len(ptr) - 1):
+        if ptr[n + 1] - ptr[n] > 1:
+            total += act[1:, n].size
+            agree += np.sum(pol.act[1:, n] == act[1:, n])
+    assert total > 0 and agree == total
+
+
+def test_among_equal_edges_the_first_is_chosen_at_every_step():
+    arrays = _random_graph(3)
+    ptr = arrays["node_edge_ptr"]
+    node = int(np.argmax(np.diff(ptr)))  # a node of out-degree 4: copy its first edge
+    first = ptr[node]
+    for key in ("edge_dst", "edge_cost", "edge_label", "edge_samples", "edge_delta",
+                "edge_duration"):
+        arrays[key][first + 1 : ptr[node + 1]] = arrays[key][first]
+    pol = solve_steering(arrays, FPS, SteerCosts(0.5, (0.0, 0.3), 0.5, 0.0, bins=8))
+    assert np.all(pol.act[1:, node] == 0)
+    assert np.all(pol.q[first : ptr[node + 1]] == pol.q[first])
+
+
+def test_the_solve_is_the_same_whatever_the_order_of_equal_length_edges():
+    # the solve reorders edges internally; relabelling the nodes must permute its answer
+    arrays = _random_graph(4)
+    costs = SteerCosts(0.5, (0.0, 0.3), 0.5, 0.0, bins=8)
+    pol = solve_steering(arrays, FPS, costs)
+    ptr = arrays["node_edge_ptr"]
+    n_nodes = len(ptr) - 1
+    perm = np.random.default_rng(5).permutation(n_nodes)  # new id of each node
+    inv = np.argsort(perm)
+    edge_order = np.concatenate([np.arange(ptr[o], ptr[o + 1]) for o in inv])
+    moved = {k: v[edge_order] for k, v in arrays.items() if k.startswith("edge_")}
+    moved["edge_src"] = perm[arrays["edge_src"]][edge_order]
+    moved["edge_dst"] = perm[arrays["edge_dst"]][edge_order]
+    moved["node_edge_ptr"] = np.searchsorted(moved["edge_src"], np.arange(n_nodes + 1))
+    pol2 = solve_steering(moved, FPS, costs)
+    assert pol2.q.tobytes() == pol.q[edge_order].tobytes()
+    assert pol2.act.tobytes() == pol.act[:, inv].tobytes()
+
+
+def test_a_node_without_out_edges_is_one_build_error():
+    arrays = _random_graph(0)
+    n_nodes = len(arrays["node_edge_ptr"]) - 1
+    arrays["node_edge_ptr"] = np.append(arrays["node_edge_ptr"], arrays["node_edge_ptr"][-1])
+    arrays["edge_dst"][0] = n_nodes  # the new node, which has no way out
+    with pytest.raises(BuildError, match=f"node {n_nodes} has none"):
+        solve_steering(arrays, FPS, SteerCosts(0.5, (0.0, 0.3), 0.5, 0.0, bins=8))
