@@ -257,7 +257,7 @@ def test_among_equal_edges_the_first_is_chosen_at_every_step():
     assert np.all(pol.q[first : ptr[node + 1]] == pol.q[first])
 
 
-def test_the_solve_is_the_same_whatever_the_order_of_equal_length_edges():
+def test_relabelling_the_nodes_permutes_the_solved_tables():
     # the solve reorders edges internally; relabelling the nodes must permute its answer
     arrays = _random_graph(4)
     costs = SteerCosts(0.5, (0.0, 0.3), 0.5, 0.0, bins=8)
