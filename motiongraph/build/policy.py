@@ -146,6 +146,19 @@ def solve_steering(
     Returns
     -------
     SteerPolicy
+
+    Notes
+    -----
+    Each backup step is a handful of numpy passes over the (E, B) values: the edges are
+    ordered once by length, so that those still going on after τ frames are a slice; the
+    cells and weights each edge's successor value is interpolated from are fixed; the
+    edge's own error terms are recomputed only while they change; the argmin per node is
+    a running minimum over out-edge slots. Every value is summed in one order whatever the
+    edges' order or block, and float32 rounding happens where the tables store, so the
+    tables are the same bytes on any machine, BLAS or thread count (no BLAS is involved),
+    and as an edge-by-edge loop in that order would give. Time and memory: H steps of
+    E × B work; three (H + 1, N, B) float32 tables (value, gradient x and z), about 400 MB
+    for N = 33,000 at B = 32, H = 30.
     """
     t_begin = time.perf_counter()
     bins = costs.bins
