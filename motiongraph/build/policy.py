@@ -219,16 +219,25 @@ def solve_steering(
     cd_o, sd_o = cd[order], sd[order]
     prefixes = (s_pp[order], s_aa[order], s_ap[order], s_p[order], s_a[order])
 
-    def local(j: int, m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Error (K, B) and its gradient in r (K, B) x 2 over the first m (K,) samples of
-        the ordered edges from row j on."""
+    def own_terms(j: int, tau: int) -> None:
+        """The own parts ``q_own``, ``gx_own``, ``gz_own`` of the ordered edges from row j
+        on with tau frames left: the error over their samples within tau, and the base
+        cost and, for an edge that outlasts tau, the heading term."""
         rows = np.arange(j, n_edges)
+        # samples at times <= tau count: all of them on an edge that ends before
+        m = np.minimum(n_samp, (tau * n_samp + 1e-6) // np.maximum(frames_o[j:], 1)
+                       ).astype(np.int64)
         pp, aa, ap, p, a = (x[rows, m] for x in prefixes)
         d = dt_o[j:, None]
-        err = d * (pp[:, None] + aa[:, None] - 2.0 * (ap[:, 0:1] * wx + ap[:, 1:2] * wz))
-        gx = 2.0 * d * (p[:, 0:1] - a[:, None] * wx)
-        gz = 2.0 * d * (p[:, 1:2] - a[:, None] * wz)
-        return err, gx, gz
+        err = ap[:, 0:1] * wx
+        err += ap[:, 1:2] * wz
+        np.multiply(d, (pp + aa)[:, None] - 2.0 * err, out=q_own[j:])
+        q_own[j:] += base_o[j:, None]
+        if costs.heading_weight > 0:  # else the term is +0.0 and q_own never -0.0
+            q_own[j:] += np.where(frames_o[j:, None] >= tau, terminal_o[j:], 0.0)
+        d2 = 2.0 * d
+        np.multiply(d2, p[:, 0:1] - a[:, None] * wx, out=gx_own[j:])
+        np.multiply(d2, p[:, 1:2] - a[:, None] * wz, out=gz_own[j:])
 
     # the value and its gradient per time left (frames 0..H), node and heading bin, flat
     v_tab = np.zeros((h_frames + 1) * layer, dtype=np.float32)
@@ -248,14 +257,7 @@ def solve_steering(
         # edges [k, E) last tau frames or more, [j, E) at least tau - 1: the others count
         # all their samples, as they did a step before
         k = int(np.searchsorted(frames_o, tau))
-        j = int(np.searchsorted(frames_o, tau - 1)) if tau > 1 else 0
-        # samples at times <= tau count: all of them on an edge that ends before
-        m = np.minimum(n_samp, (tau * n_samp + 1e-6) // np.maximum(frames_o[j:], 1)
-                       ).astype(np.int64)
-        err, gx, gz = local(j, m)
-        done = frames_o[j:, None] >= tau
-        q_own[j:] = err + base_o[j:, None] + np.where(done, terminal_o[j:], 0.0)
-        gx_own[j:], gz_own[j:] = gx, gz
+        own_terms(int(np.searchsorted(frames_o, tau - 1)) if tau > 1 else 0, tau)
         q[k:], gq_x[k:], gq_z[k:] = q_own[k:], gx_own[k:], gz_own[k:]
         for lo in range(0, k, _BLOCK):
             e = slice(lo, min(k, lo + _BLOCK))  # a block of the edges that go on
@@ -303,13 +305,16 @@ def _interp_cells(node: np.ndarray, theta: np.ndarray, bins: int
     """Where a value ``table[node, θ]`` interpolated in θ is read: node (K,), theta (K, B)
     radians; returns the flat cells (K, B) of the bins below and above θ in a (N, B) layer
     and the weight (K, B) of the upper one."""
-    f = np.mod(theta, 2.0 * np.pi) * (bins / (2.0 * np.pi))
+    f = np.mod(theta, 2.0 * np.pi) * (bins / (2.0 * np.pi))  # in [0, B]
     i0 = np.floor(f).astype(np.int64)
     frac = f - i0
-    i0 %= bins
-    i1 = (i0 + 1) % bins
+    i0[i0 == bins] = 0  # f rounded up to B: the bin of 0
     row = node[:, None] * bins
-    return row + i0, row + i1, frac
+    cell0 = row + i0
+    i0 += 1
+    i0[i0 == bins] = 0
+    i0 += row
+    return cell0, i0, frac
 
 
 def _lerp(flat: np.ndarray, at0: np.ndarray, at1: np.ndarray, frac: np.ndarray) -> np.ndarray:
