@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import io
 import os
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TextIO
 
@@ -45,18 +46,25 @@ from motiongraph.mocap.amc import FPS_COMMENT
 from motiongraph.mocap.asf import AsfFile
 from motiongraph.mocap.asf_writer import AsfPlan, asf_text, length_unit_for, plan_asf
 from motiongraph.mocap.channel_values import (
+    EulerCarry,
+    RawAngles,
     check_finite,
-    euler_continuous,
-    raw_rotation_values,
+    euler_block,
+    raw_rotation_angles,
 )
 from motiongraph.mocap.rows_text import percent_codes
 
-#: Frames formatted and written at a time.
+#: Frames whose values are computed at a time: the writer's memory beyond the clip is that
+#: of one block.
+BLOCK_FRAMES = 4096
+#: Frames formatted into text and written at a time, within a block.
 CHUNK_FRAMES = 512
 
 
-def amc_values(motion: Motion, plan: AsfPlan) -> tuple[list[tuple[str, int]], np.ndarray]:
-    """The numbers of every AMC line.
+def amc_value_blocks(
+    motion: Motion, plan: AsfPlan
+) -> tuple[list[tuple[str, int]], Iterator[np.ndarray]]:
+    """The numbers of every AMC line, a block of frames at a time.
 
     Parameters
     ----------
@@ -68,85 +76,120 @@ def amc_values(motion: Motion, plan: AsfPlan) -> tuple[list[tuple[str, int]], np
     -------
     lines : list of (bone name, value count)
         The bone lines of one frame, in order (the root first).
-    values : (F, C) float array
-        All values of each frame, in file units (ASF lengths, degrees).
+    blocks : iterator of (B, C) float arrays
+        All values of each frame, in file units (ASF lengths, degrees), for
+        :data:`BLOCK_FRAMES` frames after the other; each is computed as it is drawn (the
+        Euler decomposition continuing from the block before). Which joints keep their raw
+        numbers is decided, over every frame, before this function returns.
+
+    Raises
+    ------
+    ValueError
+        While drawing a block whose values come out non-finite.
     """
     sk = motion.skeleton
-    f = motion.num_frames
-    unit = plan.length_unit_m
-    trans = motion.translations
     specs = [("root", 0, plan.root_dof, plan.root_rot_order, sk.axes[0])]
     specs += [(b.name, b.joint, b.dof, b.rot_order, b.axis_q) for b in plan.bones
               if b.joint is not None and b.dof]
-    dof_of = {j: dof for _, j, dof, _, _ in specs}
-    dir_of = {b.joint: b.vector / max(float(np.linalg.norm(b.vector)), 1e-300)
-              for b in plan.bones if b.joint is not None}
-    stretch: dict[int, np.ndarray] = {}  # metres, for bones with an 'l' dof
-    lines: list[tuple[str, int]] = []
-    blocks: list[np.ndarray] = []
-    angles = _rotation_values(motion, specs)
-    for (name, j, dof, _, axis), vals in zip(specs, angles, strict=True):
-        block = np.zeros((f, len(dof)))
-        rot = [k for k, d in enumerate(dof) if d[0] == "r"]
-        if rot:
-            block[:, rot] = vals
-        if j == 0:
-            for k, d in enumerate(dof):
-                if d[0] == "t":
-                    block[:, k] = motion.root_positions[:, "xyz".index(d[1])] / unit
-        elif trans is not None:
-            if "l" in dof:
-                stretch[j] = _stretch(motion, j, dir_of[j], dof_of)
-                block[:, dof.index("l")] = stretch[j] / unit
-            if any(d[0] == "t" for d in dof):
-                p = int(sk.parents[j])
-                moved = trans[:, j] - sk.offsets[j]
-                if p in stretch:
-                    moved = moved - stretch[p][:, None] * dir_of[p]
-                t = quat.mul_vec(quat.conj(axis), moved) / unit
-                for k, d in enumerate(dof):
-                    if d[0] == "t":
-                        block[:, k] = t[:, "xyz".index(d[1])]
-        lines.append((name, len(dof)))
-        blocks.append(block)
-    values = np.concatenate(blocks, axis=1) if blocks else np.zeros((f, 0))
-    if not np.all(np.isfinite(values)):
-        raise ValueError(f"{motion.name or 'motion'}: non-finite values cannot be written")
-    return lines, values
+    lines = [(name, len(dof)) for name, _, dof, _, _ in specs]
+    raw, decomposed = _rotation_sources(motion, specs)
+    return lines, _value_blocks(motion, plan, specs, raw, decomposed)
 
 
-def _rotation_values(motion: Motion, specs: list) -> list[np.ndarray | None]:
-    """Per AMC line, the (F, R) rotation dof values in degrees (None without rotations)."""
-    out: list[np.ndarray | None] = [None] * len(specs)
-    todo: dict[str, list[int]] = {}
+def _rotation_sources(
+    motion: Motion, specs: list
+) -> tuple[dict[int, RawAngles], dict[str, list[int]]]:
+    """Per AMC line with rotation dofs (by its index in ``specs``), where its angles come
+    from: the raw numbers that reproduce them, or else (grouped by rotation order) a
+    continuous decomposition of C⁻¹ q C."""
+    raw: dict[int, RawAngles] = {}
+    decomposed: dict[str, list[int]] = {}
     for i, (_, j, dof, rot_order, axis) in enumerate(specs):
         chans = [d for d in dof if d[0] == "r"]
         if not chans:
             continue
-        out[i] = raw_rotation_values(motion, j, chans, rot_order, axis=axis)
-        if out[i] is None:
-            todo.setdefault(rot_order, []).append(i)
-    for rot_order, items in todo.items():
-        # the angles of C⁻¹ q C, one continuous decomposition per rotation order
-        axes = np.array([specs[i][4] for i in items])
-        joints = [specs[i][1] for i in items]
-        local = quat.mul(quat.mul(quat.conj(axes), motion.rotations[:, joints]), axes)
-        eul = np.rad2deg(euler_continuous(local, rot_order))
-        for k, i in enumerate(items):
-            out[i] = eul[:, k]
-    return out
+        found = raw_rotation_angles(motion, j, chans, rot_order, axis=axis)
+        if found is None:
+            decomposed.setdefault(rot_order, []).append(i)
+        else:
+            raw[i] = found
+    return raw, decomposed
 
 
-def _stretch(motion: Motion, j: int, direction: np.ndarray, dof_of: dict) -> np.ndarray:
-    """(F,) metres: how far joint j's children are pushed along its bone direction."""
+def _value_blocks(
+    motion: Motion,
+    plan: AsfPlan,
+    specs: list,
+    raw: dict[int, RawAngles],
+    decomposed: dict[str, list[int]],
+) -> Iterator[np.ndarray]:
+    """The ``(B, C)`` values of the AMC lines, :data:`BLOCK_FRAMES` frames at a time."""
+    sk = motion.skeleton
+    f = motion.num_frames
+    unit = plan.length_unit_m
+    trans = motion.translations
+    dof_of = {j: dof for _, j, dof, _, _ in specs}
+    dir_of = {b.joint: b.vector / max(float(np.linalg.norm(b.vector)), 1e-300)
+              for b in plan.bones if b.joint is not None}
+    axes = {rot_order: np.array([specs[i][4] for i in items])
+            for rot_order, items in decomposed.items()}
+    carries: dict[str, EulerCarry | None] = dict.fromkeys(decomposed)
+    for start in range(0, f, BLOCK_FRAMES):
+        stop = min(start + BLOCK_FRAMES, f)
+        angles = {i: r.block(start, stop) for i, r in raw.items()}
+        for rot_order, items in decomposed.items():
+            # the angles of C⁻¹ q C, one continuous decomposition per rotation order
+            joints = [specs[i][1] for i in items]
+            c = axes[rot_order]
+            local = quat.mul(quat.mul(quat.conj(c), motion.rotations[start:stop, joints]), c)
+            eul, carries[rot_order] = euler_block(local, rot_order, carries[rot_order])
+            eul = np.rad2deg(eul)
+            for k, i in enumerate(items):
+                angles[i] = eul[:, k]
+        stretch: dict[int, np.ndarray] = {}  # metres, for bones with an 'l' dof
+        blocks: list[np.ndarray] = []
+        for i, (_, j, dof, _, axis) in enumerate(specs):
+            block = np.zeros((stop - start, len(dof)))
+            rot = [k for k, d in enumerate(dof) if d[0] == "r"]
+            if rot:
+                block[:, rot] = angles[i]
+            if j == 0:
+                for k, d in enumerate(dof):
+                    if d[0] == "t":
+                        block[:, k] = motion.root_positions[start:stop, "xyz".index(d[1])] / unit
+            elif trans is not None:
+                if "l" in dof:
+                    stretch[j] = _stretch(motion, j, dir_of[j], dof_of, start, stop)
+                    block[:, dof.index("l")] = stretch[j] / unit
+                if any(d[0] == "t" for d in dof):
+                    p = int(sk.parents[j])
+                    moved = trans[start:stop, j] - sk.offsets[j]
+                    if p in stretch:
+                        moved = moved - stretch[p][:, None] * dir_of[p]
+                    t = quat.mul_vec(quat.conj(axis), moved) / unit
+                    for k, d in enumerate(dof):
+                        if d[0] == "t":
+                            block[:, k] = t[:, "xyz".index(d[1])]
+            blocks.append(block)
+        values = np.concatenate(blocks, axis=1) if blocks else np.zeros((stop - start, 0))
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"{motion.name or 'motion'}: non-finite values cannot be written")
+        yield values
+
+
+def _stretch(
+    motion: Motion, j: int, direction: np.ndarray, dof_of: dict, start: int, stop: int
+) -> np.ndarray:
+    """(stop - start,) metres: how far joint j's children are pushed along its bone
+    direction in those frames."""
     sk = motion.skeleton
     kids = sk.children(j)
     if not kids or motion.translations is None:
-        return np.zeros(motion.num_frames)
+        return np.zeros(stop - start)
     # a child without translation dofs of its own shows the stretch alone
     plain = [c for c in kids if not any(d[0] == "t" for d in dof_of.get(c, ()))]
     c = (plain or kids)[0]
-    return (motion.translations[:, c] - sk.offsets[c]) @ direction
+    return (motion.translations[start:stop, c] - sk.offsets[c]) @ direction
 
 
 def amc_text(motion: Motion, plan: AsfPlan, precision: int = 6, asf_name: str = "") -> str:
@@ -159,7 +202,7 @@ def amc_text(motion: Motion, plan: AsfPlan, precision: int = 6, asf_name: str = 
 def write_amc_text(
     handle: TextIO, motion: Motion, plan: AsfPlan, precision: int = 6, asf_name: str = ""
 ) -> None:
-    """Write the AMC text of a clip to an open text file, :data:`CHUNK_FRAMES` frames at a time.
+    """Write the AMC text of a clip to an open text file, a block of frames at a time.
 
     Parameters
     ----------
@@ -176,11 +219,13 @@ def write_amc_text(
     shortest decimal that reads back as the same float: 30 is ``30``, 1 / 0.0333 s is
     ``30.03003003003003``).
 
-    All values are computed and checked before the first character is written (the
-    ``(F, C)`` numbers, 8 bytes each, and the temporaries of their decomposition); their text
-    is formatted one chunk of frames at a time and never held whole.
+    Each block of :data:`BLOCK_FRAMES` frames has its values computed
+    (:func:`amc_value_blocks`), checked and formatted, :data:`CHUNK_FRAMES` frames at a
+    time: beyond the clip itself the memory used is that of one block, whatever the clip's
+    length. A value that comes out non-finite raises ValueError with the text written so
+    far ending within the frames (:func:`write_amc` then leaves no file).
     """
-    lines, values = amc_values(motion, plan)
+    lines, blocks = amc_value_blocks(motion, plan)
     rate = np.format_float_positional(float(motion.fps), trim="-")
     head = [f"#!OML:ASF {asf_name}" if asf_name else "#!OML:ASF", f"{FPS_COMMENT} {rate}",
             ":FULLY-SPECIFIED", ":DEGREES"]
@@ -191,13 +236,16 @@ def write_amc_text(
     for name, n in lines:
         spans.append((name.replace("%", "%%") + (" " if n else ""), k, k + n))
         k += n
-    for start in range(0, values.shape[0], CHUNK_FRAMES):
-        codes, numbers = percent_codes(values[start : start + CHUNK_FRAMES], precision)
-        fmt = "".join(
-            f"{frame}\n" + "".join(name + " ".join(row[a:b]) + "\n" for name, a, b in spans)
-            for frame, row in enumerate(codes, start=start + 1)
-        )
-        handle.write(fmt % tuple(numbers))
+    first = 1  # the frame number of the next line
+    for values in blocks:
+        for start in range(0, values.shape[0], CHUNK_FRAMES):
+            codes, numbers = percent_codes(values[start : start + CHUNK_FRAMES], precision)
+            fmt = "".join(
+                f"{frame}\n" + "".join(name + " ".join(row[a:b]) + "\n" for name, a, b in spans)
+                for frame, row in enumerate(codes, start=first)
+            )
+            handle.write(fmt % tuple(numbers))
+            first += len(codes)
 
 
 def write_amc(
@@ -243,7 +291,8 @@ def write_amc(
     Notes
     -----
     Both files are written to temporary files beside their targets (the AMC as it is
-    formatted, :data:`CHUNK_FRAMES` frames at a time) and renamed only when both are
+    computed and formatted, :data:`BLOCK_FRAMES` frames at a time, so the memory it takes
+    beyond the clip does not grow with its length) and renamed only when both are
     complete, the ASF first (:func:`motiongraph.core.atomic.atomic_open_group`): any error
     leaves neither new file and no temporary file, and at no moment is a new AMC beside an
     old or missing ASF. A kill between the two renames can leave the new ASF beside the

@@ -30,6 +30,7 @@ from __future__ import annotations
 import io
 import os
 import re
+from collections.abc import Iterator
 from typing import TextIO
 
 import numpy as np
@@ -39,14 +40,19 @@ from motiongraph.core.atomic import atomic_open
 from motiongraph.core.motion import Motion
 from motiongraph.core.skeleton import Skeleton
 from motiongraph.mocap.channel_values import (
+    EulerCarry,
+    RawAngles,
     check_finite,
-    euler_continuous,
+    euler_block,
     format_number,
-    raw_rotation_values,
+    raw_rotation_angles,
 )
 from motiongraph.mocap.rows_text import rows_text
 
-#: Frames formatted and written at a time by the streaming writers.
+#: Frames whose channel values are computed at a time: the writer's memory beyond the
+#: clip is that of one block (about 1 KB a frame for a 31-joint skeleton, plus temporaries).
+BLOCK_FRAMES = 4096
+#: Frames formatted into text and written at a time, within a block.
 CHUNK_FRAMES = 512
 #: Rotation channel listing for joints without three rotation channels of their own.
 DEFAULT_CHANNEL_ORDER = "zyx"
@@ -98,16 +104,26 @@ def write_bvh_text(
     precision: int = 6,
     channel_order: str | None = None,
 ) -> None:
-    """Write the BVH text of a clip to an open text file, :data:`CHUNK_FRAMES` frames at a time.
+    """Write the BVH text of a clip to an open text file, a block of frames at a time.
 
-    Parameters are those of :func:`write_bvh`. Every check (finite values, options) is
-    done before the first character is written, and the frame lines are formatted one
-    chunk at a time: the ``(F, C)`` channel values (8 bytes a number, plus the temporaries
-    of their Euler decomposition) are built whole, their text never is.
+    Parameters are those of :func:`write_bvh`. The options, the clip's values (finite)
+    and which joints keep their raw numbers are checked before the first character is
+    written. Then each block of :data:`BLOCK_FRAMES` frames has its ``(B, C)`` channel
+    values computed (the Euler decomposition continuing from the block before), checked
+    and written as text, :data:`CHUNK_FRAMES` lines at a time: beyond the clip itself, the
+    memory used is that of one block, however many frames the clip has.
+
+    Raises
+    ------
+    ValueError
+        A bad option or a non-finite clip (before anything is written), or a channel value
+        that comes out non-finite (a length overflowing in ``unit_m``): then the text
+        written so far ends within the frames (:func:`write_bvh` leaves no file).
     """
-    head, values = _bvh_layout(motion, unit_m, precision, channel_order)
+    head, blocks = _bvh_layout(motion, unit_m, precision, channel_order)
     handle.write("\n".join(head) + "\n")
-    _write_rows(handle, values, precision)
+    for values in blocks:
+        _write_rows(handle, values, precision)
 
 
 def _write_rows(handle: TextIO, values: np.ndarray, precision: int) -> None:
@@ -118,8 +134,9 @@ def _write_rows(handle: TextIO, values: np.ndarray, precision: int) -> None:
 
 def _bvh_layout(
     motion: Motion, unit_m: float, precision: int, channel_order: str | None
-) -> tuple[list[str], np.ndarray]:
-    """The lines up to ``Frame Time`` and the ``(F, C)`` channel values of the frames."""
+) -> tuple[list[str], Iterator[np.ndarray]]:
+    """The lines up to ``Frame Time``, and the ``(B, C)`` channel values of the frames, one
+    block of :data:`BLOCK_FRAMES` after the other (computed as they are drawn)."""
     if not unit_m > 0:
         raise ValueError(f"unit_m must be positive, got {unit_m}")
     if channel_order is not None:
@@ -135,9 +152,9 @@ def _bvh_layout(
         j for j in range(sk.num_joints) if not sk.is_leaf_end_site(j) or _moving_offset(motion, j)
     ]
     listing = {j: _listing(sk, j, channel_order) for j in written}
-    angles = _rotation_channels(motion, listing)
+    raw, decomposed = _rotation_sources(motion, listing)
     head: list[str] = ["HIERARCHY"]
-    blocks: list[np.ndarray] = []
+    columns: list[tuple[bool, int]] = []  # (positions?, joint) of each group of 3 columns
 
     def end_site(offset: np.ndarray, pad: str) -> None:
         head.append(f"{pad}End Site")
@@ -166,43 +183,70 @@ def _bvh_layout(
         head.append(f"{pad}  OFFSET " + " ".join(fmt(v / unit_m) for v in sk.offsets[j]))
         labels: list[str] = []
         if _moving_offset(motion, j):
-            if j == 0:
-                pos = motion.root_positions
-            elif motion.translations is not None:
-                pos = motion.translations[:, j]
-            else:
-                pos = np.broadcast_to(sk.offsets[j], (f, 3))
             labels += ["Xposition", "Yposition", "Zposition"]
-            blocks.append(np.asarray(pos) / unit_m)
+            columns.append((True, j))
         labels += [_AXIS_NAME[a] + "rotation" for a in listing[j]]
-        blocks.append(angles[j])
+        columns.append((False, j))
         head.append(f"{pad}  CHANNELS {len(labels)} " + " ".join(labels))
         stack.append(("close", j, depth))
         stack.extend(("open", c, depth + 1) for c in reversed(sk.children(j)))
 
-    values = np.concatenate(blocks, axis=1)
-    if not np.all(np.isfinite(values)):
-        raise ValueError(f"{motion.name or 'motion'}: non-finite values cannot be written")
     head += ["MOTION", f"Frames: {f}", f"Frame Time: {1.0 / motion.fps:.10g}"]
-    return head, values
+    return head, _value_blocks(motion, columns, raw, decomposed, unit_m)
 
 
-def _rotation_channels(motion: Motion, listing: dict[int, str]) -> dict[int, np.ndarray]:
-    """(F, 3) degrees per joint, in its channel listing order: raw numbers or decomposed."""
-    out: dict[int, np.ndarray] = {}
-    todo: dict[str, list[int]] = {}
+def _rotation_sources(
+    motion: Motion, listing: dict[int, str]
+) -> tuple[dict[int, RawAngles], dict[str, list[int]]]:
+    """Per joint, where its rotation channels come from: the raw numbers that reproduce
+    them, or else (grouped by channel listing) a continuous decomposition."""
+    raw: dict[int, RawAngles] = {}
+    decomposed: dict[str, list[int]] = {}
     for j, lst in listing.items():
-        vals = raw_rotation_values(motion, j, ["r" + a for a in lst], lst[::-1])
-        if vals is None:
-            todo.setdefault(lst, []).append(j)
+        found = raw_rotation_angles(motion, j, ["r" + a for a in lst], lst[::-1])
+        if found is None:
+            decomposed.setdefault(lst, []).append(j)
         else:
-            out[j] = vals
-    for lst, joints in todo.items():
-        # applied last-to-first; one continuous decomposition for all joints of an order
-        eul = np.rad2deg(euler_continuous(motion.rotations[:, joints], lst[::-1]))
-        for k, j in enumerate(joints):
-            out[j] = eul[:, k, ::-1]
-    return out
+            raw[j] = found
+    return raw, decomposed
+
+
+def _value_blocks(
+    motion: Motion,
+    columns: list[tuple[bool, int]],
+    raw: dict[int, RawAngles],
+    decomposed: dict[str, list[int]],
+    unit_m: float,
+) -> Iterator[np.ndarray]:
+    """The ``(B, C)`` channel values of each block of :data:`BLOCK_FRAMES` frames: positions
+    in BVH units, rotations in degrees in each joint's listing order."""
+    sk = motion.skeleton
+    f = motion.num_frames
+    carries: dict[str, EulerCarry | None] = dict.fromkeys(decomposed)
+    for start in range(0, f, BLOCK_FRAMES):
+        stop = min(start + BLOCK_FRAMES, f)
+        angles = {j: r.block(start, stop) for j, r in raw.items()}
+        for lst, joints in decomposed.items():
+            # applied last-to-first; one continuous decomposition for all joints of an order
+            eul, carries[lst] = euler_block(motion.rotations[start:stop, joints], lst[::-1],
+                                            carries[lst])
+            eul = np.rad2deg(eul)
+            for k, j in enumerate(joints):
+                angles[j] = eul[:, k, ::-1]
+        parts = []
+        for positions, j in columns:
+            if not positions:
+                parts.append(angles[j])
+            elif j == 0:
+                parts.append(motion.root_positions[start:stop] / unit_m)
+            elif motion.translations is not None:
+                parts.append(motion.translations[start:stop, j] / unit_m)
+            else:
+                parts.append(np.broadcast_to(sk.offsets[j], (stop - start, 3)) / unit_m)
+        values = np.concatenate(parts, axis=1)
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"{motion.name or 'motion'}: non-finite values cannot be written")
+        yield values
 
 
 def _bvh_names(sk: Skeleton) -> list[str]:
@@ -249,8 +293,9 @@ def write_bvh(
     positions to the printed precision; end sites get the reader's names
     (``{parent}_end``).
 
-    The file is written as it is formatted, :data:`CHUNK_FRAMES` frames at a time
-    (:func:`write_bvh_text`), into a temporary file renamed over ``path`` at the end.
+    The file is written as it is computed and formatted, :data:`BLOCK_FRAMES` frames at a
+    time (:func:`write_bvh_text`), into a temporary file renamed over ``path`` at the end,
+    so the memory it takes beyond the clip does not grow with the clip's length.
 
     Examples
     --------

@@ -2,11 +2,16 @@
 
 Each writer turns a :class:`~motiongraph.core.motion.Motion` into rows of numbers: it
 refuses non-finite clips (:func:`check_finite`), writes the source file's own angle
-numbers where they reproduce the rotations exactly (:func:`raw_rotation_values`), and
+numbers where they reproduce the rotations exactly (:func:`raw_rotation_angles`), and
 otherwise decomposes the rotations into Euler angles without jumps between frames
 (:func:`euler_continuous`). :func:`format_number` and :func:`format_rows` print the
 numbers so that a value read from a file with at most that many digits is written back
 unchanged.
+
+All of it works a block of frames at a time, so a writer's memory does not grow with the
+clip: the raw numbers are checked block by block, and :func:`euler_block` decomposes one
+block and hands the next an :class:`EulerCarry`, which makes the block-wise angles those of
+one whole decomposition, bit for bit.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -62,7 +68,30 @@ def format_rows(values: np.ndarray, precision: int = 6) -> list[list[str]]:
     return out
 
 
-def euler_continuous(q: np.ndarray, order: str) -> np.ndarray:
+@dataclass(frozen=True, eq=False)
+class EulerCarry:
+    """Where one block of :func:`euler_block` ended: what the next block continues from.
+
+    Attributes
+    ----------
+    angles : (K, n) float array, radians
+        The block's last decomposed angles (K joints, n = ``len(order)``); three-axis
+        decompositions continue from these alone.
+    wrapped : (K, n) float array, radians
+        One and two axes: the last frame's angles before unwrapping.
+    correction : (K, n) float array, radians
+        One and two axes: the running sum of the unwrapping's corrections (multiples of
+        2π as rounded), which the next block's sums start from.
+    """
+
+    angles: np.ndarray
+    wrapped: np.ndarray
+    correction: np.ndarray
+
+
+def euler_continuous(
+    q: np.ndarray, order: str, previous: EulerCarry | None = None
+) -> np.ndarray:
     """Euler angles of rotations over frames, without jumps.
 
     Parameters
@@ -71,16 +100,21 @@ def euler_continuous(q: np.ndarray, order: str) -> np.ndarray:
         Unit quaternions; axis 0 is time.
     order : str
         One to three distinct axes in application order (``"xyz"`` is Rz @ Ry @ Rx).
+    previous : EulerCarry, optional
+        Where the decomposition of the frames just before ``q`` ended (from
+        :func:`euler_block`): the first frame then continues from it, as every later one
+        does from its predecessor. Decomposing a clip block by block this way gives the same
+        numbers, bit for bit, as decomposing it whole.
 
     Returns
     -------
     (F, len(order)) or (F, K, len(order)) array, radians
-        Frame 0 is the principal solution (middle angle in [-90°, 90°]). Each later
-        frame takes whichever of the two Euler solutions ``(a, b, c)`` and
-        ``(a + 180°, 180° - b, c + 180°)`` is closer to the previous frame, with each angle
-        moved by a multiple of 360° to the value nearest the previous one. In gimbal lock
-        (middle angle ±90°, where only a ± c is defined) the first and last angles are
-        split so that they stay closest to the previous frame.
+        Frame 0 is the principal solution (middle angle in [-90°, 90°]) unless
+        ``previous`` is given. Each later frame takes whichever of the two Euler solutions
+        ``(a, b, c)`` and ``(a + 180°, 180° - b, c + 180°)`` is closer to the previous
+        frame, with each angle moved by a multiple of 360° to the value nearest the
+        previous one. In gimbal lock (middle angle ±90°, where only a ± c is defined) the
+        first and last angles are split so that they stay closest to the previous frame.
 
     Notes
     -----
@@ -88,7 +122,39 @@ def euler_continuous(q: np.ndarray, order: str) -> np.ndarray:
     rotations made from those channels). One axis: the twist angle about it. Two axes:
     the missing axis is placed in the middle, the three-axis decomposition is taken
     (its middle angle is then near 0), and the missing angle is dropped. Both are then
-    unwrapped over frames.
+    unwrapped over frames as :func:`numpy.unwrap` does.
+    """
+    return euler_block(q, order, previous)[0]
+
+
+def euler_block(
+    q: np.ndarray, order: str, previous: EulerCarry | None = None
+) -> tuple[np.ndarray, EulerCarry | None]:
+    """:func:`euler_continuous` of one block of frames, and where it ends.
+
+    Parameters
+    ----------
+    q : (F, 4) or (F, K, 4) array
+        The block's unit quaternions; axis 0 is time.
+    order : str
+        Application order, as for :func:`euler_continuous`.
+    previous : EulerCarry, optional
+        The carry of the block before (None for the first block).
+
+    Returns
+    -------
+    angles : (F, len(order)) or (F, K, len(order)) array, radians
+    carry : EulerCarry or None
+        To pass with the next block; ``previous`` for an empty block.
+
+    Examples
+    --------
+    >>> carry, parts = None, []
+    >>> for start in range(0, len(q), 4096):  # doctest: +SKIP
+    ...     angles, carry = euler_block(q[start : start + 4096], "xyz", carry)
+    ...     parts.append(angles)
+    >>> np.array_equal(np.concatenate(parts), euler_continuous(q, "xyz"))  # doctest: +SKIP
+    True
     """
     q = np.asarray(q, dtype=float)
     single = q.ndim == 2
@@ -97,23 +163,56 @@ def euler_continuous(q: np.ndarray, order: str) -> np.ndarray:
     order = order.lower()
     f, k = q.shape[:2]
     n = len(order)
+    carry = previous
     if n == 0:
         out = np.zeros((f, k, 0))
     elif f == 0:
         out = np.zeros((0, k, n))
     elif n == 3:
-        out = _euler3_continuous(q, order)
-    elif n == 1:
-        # the twist about the one axis (exact for rotations about it)
-        axis = 1 + "xyz".index(order)
-        out = np.unwrap(2.0 * np.arctan2(q[..., axis], q[..., 0]), axis=0)[..., None]
+        out = _euler3_continuous(q, order, None if previous is None else previous.angles)
+        carry = EulerCarry(out[-1].copy(), np.zeros((k, n)), np.zeros((k, n)))
     else:
-        full, keep = _complete_order(order)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            angles = _by_frames(lambda x: quat.to_euler(x, full)[..., keep], q)
-        out = np.unwrap(angles, axis=0)
-    return out[:, 0] if single else out
+        if n == 1:
+            # the twist about the one axis (exact for rotations about it)
+            axis = 1 + "xyz".index(order)
+            wrapped = 2.0 * np.arctan2(q[..., axis], q[..., 0])[..., None]
+        else:
+            full, keep = _complete_order(order)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                wrapped = _by_frames(lambda x: quat.to_euler(x, full)[..., keep], q)
+        out, correction = _unwrap(wrapped, previous)
+        carry = EulerCarry(out[-1].copy(), wrapped[-1].copy(), correction)
+    return (out[:, 0] if single else out), carry
+
+
+def _unwrap(p: np.ndarray, previous: EulerCarry | None) -> tuple[np.ndarray, np.ndarray]:
+    """``numpy.unwrap(p, axis=0)`` continued from ``previous``, and its last running
+    correction ``(K, n)``.
+
+    The steps are numpy's own (period 2π, discontinuity π); the corrections are summed
+    with a sequential ``cumsum`` that starts from the previous block's sum, so a clip
+    unwrapped block by block gets the very numbers of one whole unwrap.
+    """
+    period = _TAU
+    high = period / 2
+    low = -high
+    before = p if previous is None else np.concatenate([previous.wrapped[None], p])
+    dd = np.diff(before, axis=0)
+    ddmod = np.mod(dd - low, period) + low
+    np.copyto(ddmod, high, where=(ddmod == low) & (dd > 0))
+    correct = ddmod - dd
+    np.copyto(correct, 0, where=abs(dd) < high)
+    if previous is None:
+        up = p.copy()
+        if len(p) == 1:
+            return up, np.zeros(p.shape[1:])
+        sums = correct.cumsum(axis=0)
+        up[1:] = p[1:] + sums
+    else:
+        sums = np.concatenate([previous.correction[None], correct]).cumsum(axis=0)[1:]
+        up = p + sums
+    return up, sums[-1].copy()
 
 
 def _complete_order(order: str) -> tuple[str, list[int]]:
@@ -122,8 +221,8 @@ def _complete_order(order: str) -> tuple[str, list[int]]:
     return order[0] + missing + order[1], [0, 2]
 
 
-# Frames per block of the element-wise decompositions: their temporaries (rotation
-# matrices of every frame and joint) stay a few tens of MB however long the clip is.
+# Frames per block of the element-wise decompositions and checks: their temporaries
+# (rotation matrices of every frame and joint) stay a few tens of MB however long the clip.
 _FRAME_BLOCK = 4096
 
 
@@ -136,7 +235,9 @@ def _by_frames(fn, *arrays: np.ndarray) -> np.ndarray:
                            for i in range(0, n, _FRAME_BLOCK)])
 
 
-def _euler3_continuous(q: np.ndarray, order: str) -> np.ndarray:
+def _euler3_continuous(q: np.ndarray, order: str, previous: np.ndarray | None) -> np.ndarray:
+    """Three-axis continuous decomposition of ``(F, K, 4)`` frames, continuing from the
+    ``(K, 3)`` angles ``previous`` (frame 0 principal without them)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         principal = _by_frames(lambda x: quat.to_euler(x, order), q)  # (F, K, 3)
@@ -157,9 +258,12 @@ def _euler3_continuous(q: np.ndarray, order: str) -> np.ndarray:
         same = _by_frames(same_family, principal, q)
         sign = np.where(same, 1.0, -1.0)
     out = np.empty_like(principal)
-    out[0] = principal[0]
-    for i in range(1, q.shape[0]):
-        prev = out[i - 1]
+    first = 0
+    if previous is None:
+        out[0] = principal[0]
+        first = 1
+    for i in range(first, q.shape[0]):
+        prev = out[i - 1] if i else previous
         best = None
         best_d = None
         for cand in (principal[i], alt[i]):
@@ -184,11 +288,18 @@ def _euler3_continuous(q: np.ndarray, order: str) -> np.ndarray:
 
 
 def check_finite(motion: Motion) -> None:
-    """Raise ValueError if the clip holds NaN or infinity (nothing could be written)."""
-    parts = [motion.root_positions, motion.rotations, motion.skeleton.offsets]
+    """Raise ValueError if the clip holds NaN or infinity (nothing could be written).
+
+    Checked a block of frames at a time, so the check's temporaries stay small.
+    """
+    parts = [motion.root_positions, motion.rotations]
     if motion.translations is not None:
         parts.append(motion.translations)
-    if not all(np.all(np.isfinite(p)) for p in parts):
+    ok = bool(np.all(np.isfinite(motion.skeleton.offsets)))
+    for p in parts:
+        for i in range(0, len(p), _FRAME_BLOCK):
+            ok = ok and bool(np.all(np.isfinite(p[i : i + _FRAME_BLOCK])))
+    if not ok:
         raise ValueError(f"{motion.name or 'motion'}: non-finite values (NaN or infinity) "
                          "cannot be written")
 
@@ -204,14 +315,39 @@ def rotation_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.minimum(np.linalg.norm(a - b, axis=-1), np.linalg.norm(a + b, axis=-1))
 
 
-def raw_rotation_values(
+@dataclass(frozen=True, eq=False)
+class RawAngles:
+    """A joint's angle columns in a clip's raw numbers, known to give its rotations.
+
+    Attributes
+    ----------
+    values : (F, C) float array
+        The clip's raw numbers (``motion.raw.values``, not a copy).
+    columns : tuple of int
+        The joint's columns, in the order of the channels asked for.
+    degrees : bool
+        Whether they are degrees (else radians, converted by :meth:`block`).
+    """
+
+    values: np.ndarray
+    columns: tuple[int, ...]
+    degrees: bool
+
+    def block(self, start: int, stop: int) -> np.ndarray:
+        """The angles of frames ``start`` to ``stop``, ``(stop - start, len(columns))``,
+        degrees."""
+        vals = self.values[start:stop, list(self.columns)]
+        return vals if self.degrees else np.rad2deg(vals)
+
+
+def raw_rotation_angles(
     motion: Motion,
     joint: int,
     channels: Sequence[str],
     order: str,
     axis: np.ndarray | None = None,
     tol: float = 1e-9,
-) -> np.ndarray | None:
+) -> RawAngles | None:
     """The file's own angle numbers for a joint, if they give exactly its rotations.
 
     Parameters
@@ -228,14 +364,15 @@ def raw_rotation_values(
         The pre-rotation C of the written format: rotation = C · E(angles) · C⁻¹.
     tol : float
         Largest accepted :func:`rotation_distance` between the rotation the raw numbers
-        give and ``motion.rotations[:, joint]``.
+        give and ``motion.rotations[:, joint]``, over every frame.
 
     Returns
     -------
-    (F, len(channels)) array in degrees, or None
-        None when there is no raw data for these channels or it does not reproduce the
-        rotations (raw numbers from another skeleton, or edited frames). AMC numbers are
-        tried as degrees, then as radians.
+    RawAngles or None
+        Where to read the ``(F, len(channels))`` degrees, a block of frames at a time; None
+        when there is no raw data for these channels or it does not reproduce the rotations
+        (raw numbers from another skeleton, or edited frames). AMC numbers are tried as
+        degrees, then as radians. The check runs a block of frames at a time.
     """
     raw = motion.raw
     if raw is None or not channels or raw.values.shape[0] != motion.num_frames:
@@ -246,14 +383,23 @@ def raw_rotation_values(
             cols.append(raw.layout.index((joint, c)))
         except ValueError:
             return None
-    vals = raw.values[:, cols]
-    per_axis = [list(channels).index("r" + a) for a in order]
-    target = motion.rotations[:, joint]
+    per_axis = [cols[list(channels).index("r" + a)] for a in order]
     units = (True, False) if raw.format == "amc" else (True,)
     for degrees in units:
-        m = quat.from_euler(vals[:, per_axis], order, degrees=degrees)
-        if axis is not None:
-            m = quat.mul(quat.mul(axis, m), quat.conj(axis))
-        if np.all(rotation_distance(m, target) <= tol):
-            return vals if degrees else np.rad2deg(vals)
+        if all(_raw_block_fits(raw.values[i : i + _FRAME_BLOCK, per_axis],
+                               motion.rotations[i : i + _FRAME_BLOCK, joint],
+                               order, degrees, axis, tol)
+               for i in range(0, motion.num_frames, _FRAME_BLOCK)):
+            return RawAngles(raw.values, tuple(cols), degrees)
     return None
+
+
+def _raw_block_fits(
+    vals: np.ndarray, target: np.ndarray, order: str, degrees: bool,
+    axis: np.ndarray | None, tol: float,
+) -> bool:
+    """Whether the ``(B, n)`` angles in application order give the ``(B, 4)`` rotations."""
+    m = quat.from_euler(vals, order, degrees=degrees)
+    if axis is not None:
+        m = quat.mul(quat.mul(axis, m), quat.conj(axis))
+    return bool(np.all(rotation_distance(m, target) <= tol))
