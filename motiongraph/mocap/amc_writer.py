@@ -146,32 +146,34 @@ def _value_blocks(
             eul = np.rad2deg(eul)
             for k, i in enumerate(items):
                 angles[i] = eul[:, k]
-        stretch: dict[int, np.ndarray] = {}  # metres, for bones with an 'l' dof
-        blocks: list[np.ndarray] = []
-        for i, (_, j, dof, _, axis) in enumerate(specs):
-            block = np.zeros((stop - start, len(dof)))
-            rot = [k for k, d in enumerate(dof) if d[0] == "r"]
-            if rot:
-                block[:, rot] = angles[i]
-            if j == 0:
-                for k, d in enumerate(dof):
-                    if d[0] == "t":
-                        block[:, k] = motion.root_positions[start:stop, "xyz".index(d[1])] / unit
-            elif trans is not None:
-                if "l" in dof:
-                    stretch[j] = _stretch(motion, j, dir_of[j], dof_of, start, stop)
-                    block[:, dof.index("l")] = stretch[j] / unit
-                if any(d[0] == "t" for d in dof):
-                    p = int(sk.parents[j])
-                    moved = trans[start:stop, j] - sk.offsets[j]
-                    if p in stretch:
-                        moved = moved - stretch[p][:, None] * dir_of[p]
-                    t = quat.mul_vec(quat.conj(axis), moved) / unit
+        with np.errstate(over="ignore"):  # an overflow is reported just below
+            stretch: dict[int, np.ndarray] = {}  # metres, for bones with an 'l' dof
+            blocks: list[np.ndarray] = []
+            for i, (_, j, dof, _, axis) in enumerate(specs):
+                block = np.zeros((stop - start, len(dof)))
+                rot = [k for k, d in enumerate(dof) if d[0] == "r"]
+                if rot:
+                    block[:, rot] = angles[i]
+                if j == 0:
                     for k, d in enumerate(dof):
                         if d[0] == "t":
-                            block[:, k] = t[:, "xyz".index(d[1])]
-            blocks.append(block)
-        values = np.concatenate(blocks, axis=1) if blocks else np.zeros((stop - start, 0))
+                            axis_k = "xyz".index(d[1])
+                            block[:, k] = motion.root_positions[start:stop, axis_k] / unit
+                elif trans is not None:
+                    if "l" in dof:
+                        stretch[j] = _stretch(motion, j, dir_of[j], dof_of, start, stop)
+                        block[:, dof.index("l")] = stretch[j] / unit
+                    if any(d[0] == "t" for d in dof):
+                        p = int(sk.parents[j])
+                        moved = trans[start:stop, j] - sk.offsets[j]
+                        if p in stretch:
+                            moved = moved - stretch[p][:, None] * dir_of[p]
+                        t = quat.mul_vec(quat.conj(axis), moved) / unit
+                        for k, d in enumerate(dof):
+                            if d[0] == "t":
+                                block[:, k] = t[:, "xyz".index(d[1])]
+                blocks.append(block)
+            values = np.concatenate(blocks, axis=1) if blocks else np.zeros((stop - start, 0))
         if not np.all(np.isfinite(values)):
             raise ValueError(f"{motion.name or 'motion'}: non-finite values cannot be written")
         yield values

@@ -233,17 +233,18 @@ def _value_blocks(
             eul = np.rad2deg(eul)
             for k, j in enumerate(joints):
                 angles[j] = eul[:, k, ::-1]
-        parts = []
-        for positions, j in columns:
-            if not positions:
-                parts.append(angles[j])
-            elif j == 0:
-                parts.append(motion.root_positions[start:stop] / unit_m)
-            elif motion.translations is not None:
-                parts.append(motion.translations[start:stop, j] / unit_m)
-            else:
-                parts.append(np.broadcast_to(sk.offsets[j], (stop - start, 3)) / unit_m)
-        values = np.concatenate(parts, axis=1)
+        with np.errstate(over="ignore"):  # an overflow is reported just below
+            parts = []
+            for positions, j in columns:
+                if not positions:
+                    parts.append(angles[j])
+                elif j == 0:
+                    parts.append(motion.root_positions[start:stop] / unit_m)
+                elif motion.translations is not None:
+                    parts.append(motion.translations[start:stop, j] / unit_m)
+                else:
+                    parts.append(np.broadcast_to(sk.offsets[j], (stop - start, 3)) / unit_m)
+            values = np.concatenate(parts, axis=1)
         if not np.all(np.isfinite(values)):
             raise ValueError(f"{motion.name or 'motion'}: non-finite values cannot be written")
         yield values

@@ -9,6 +9,7 @@ import pytest
 from motiongraph.core import quat
 from motiongraph.mocap.amc import read_amc
 from motiongraph.mocap.channel_values import (
+    euler_block,
     euler_continuous,
     format_number,
     format_rows,
@@ -81,3 +82,55 @@ def test_long_clips_decompose_in_blocks_of_frames_to_the_same_angles(monkeypatch
     monkeypatch.setattr(channel_values, "_FRAME_BLOCK", 10 * n)
     whole = euler_continuous(q, order)
     np.testing.assert_array_equal(blocked, whole)
+
+
+def _rotation_streams(frames: int) -> dict[str, np.ndarray]:
+    """(frames, 3, 4) quaternions: a smooth one (small steps, winding past ±180° and
+    through gimbal lock of the xyz order) and a non-smooth one (independent random
+    rotations, so every frame may flip branch or wrap)."""
+    rng = np.random.default_rng(7)
+    angles = np.cumsum(rng.normal(0, 0.08, (frames, 3, 3)), axis=0)
+    angles[frames // 3 : frames // 3 + 3, 0, 1] = np.pi / 2  # exactly in gimbal lock
+    rough = rng.normal(size=(frames, 3, 4))
+    return {"smooth": quat.from_euler(angles, "xyz"),
+            "non-smooth": rough / np.linalg.norm(rough, axis=-1, keepdims=True)}
+
+
+@pytest.mark.parametrize("block,frames", [(1, 300), (7, 2000), (4096, 9000)])
+@pytest.mark.parametrize("order", ["xyz", "zxy", "zx", "yz", "y", "x"])
+@pytest.mark.parametrize("stream", ["smooth", "non-smooth"])
+def test_block_by_block_decomposition_equals_the_whole_one_bit_for_bit(
+    block, frames, order, stream
+):
+    q = _rotation_streams(frames)[stream]
+    whole = euler_continuous(q, order)
+    carry, parts = None, []
+    for start in range(0, frames, block):
+        angles, carry = euler_block(q[start : start + block], order, carry)
+        parts.append(angles)
+    np.testing.assert_array_equal(np.concatenate(parts), whole)
+    # one joint given as (F, 4), continued with euler_continuous's own previous
+    first, carry = euler_block(q[:block, 1], order)
+    rest = euler_continuous(q[block:, 1], order, previous=carry)
+    np.testing.assert_array_equal(np.concatenate([first, rest]), whole[:, 1])
+
+
+def test_continuing_decomposition_starts_from_the_previous_block_not_the_principal_angles():
+    # a spin about z through 180°: the second block's principal angles are -170° and -160°
+    angle = np.deg2rad(np.array([150.0, 170.0, 190.0, 200.0]))
+    q = quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), angle)
+    for order in ("xyz", "zx"):
+        z = order.index("z")
+        _, carry = euler_block(q[:2], order)
+        alone = np.rad2deg(euler_continuous(q[2:], order))[:, z]
+        continued = np.rad2deg(euler_continuous(q[2:], order, previous=carry))[:, z]
+        np.testing.assert_allclose(alone, [-170.0, -160.0], atol=1e-9)
+        np.testing.assert_allclose(continued, [190.0, 200.0], atol=1e-9)
+
+
+def test_an_empty_block_hands_on_the_previous_carry():
+    q = _rotation_streams(10)["smooth"]
+    _, carry = euler_block(q[:5], "xyz")
+    angles, same = euler_block(q[5:5], "xyz", carry)
+    assert angles.shape == (0, 3, 3)
+    assert same is carry

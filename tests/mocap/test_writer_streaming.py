@@ -17,6 +17,7 @@ import pytest
 from motiongraph.core import quat
 from motiongraph.core.motion import Motion
 from motiongraph.core.resample import resample
+from motiongraph.mocap import amc_writer, bvh_writer
 from motiongraph.mocap.amc import read_amc
 from motiongraph.mocap.amc_writer import write_amc
 from motiongraph.mocap.asf import read_asf
@@ -107,3 +108,43 @@ def cases():
 def test_streaming_writers_write_the_bytes_of_the_whole_array_writers(tmp_path, cases, name):
     data = _case_bytes(*cases[name], tmp_path)
     assert hashlib.sha256(data).hexdigest() == GOLDEN[name]
+
+
+@pytest.mark.parametrize("name", sorted(GOLDEN))
+def test_blocks_of_seven_frames_write_the_same_bytes(tmp_path, cases, name, monkeypatch):
+    # 7 frames a block (and 3 lines a text chunk): every block boundary a decomposition,
+    # an unwrap and a frame number must continue across
+    monkeypatch.setattr(bvh_writer, "BLOCK_FRAMES", 7)
+    monkeypatch.setattr(amc_writer, "BLOCK_FRAMES", 7)
+    monkeypatch.setattr(bvh_writer, "CHUNK_FRAMES", 3)
+    monkeypatch.setattr(amc_writer, "CHUNK_FRAMES", 3)
+    data = _case_bytes(*cases[name], tmp_path)
+    assert hashlib.sha256(data).hexdigest() == GOLDEN[name]
+
+
+def _overflowing_at_the_end(motion: Motion) -> Motion:
+    """The clip with its last root position at 1e300 m (finite, but not in tiny units)."""
+    pos = np.array(motion.root_positions)
+    pos[-1] = 1e300
+    return replace(motion, root_positions=pos, raw=None)
+
+
+def test_a_value_overflowing_in_a_late_block_leaves_no_bvh(tmp_path, cases, monkeypatch):
+    monkeypatch.setattr(bvh_writer, "BLOCK_FRAMES", 7)
+    clip = _overflowing_at_the_end(cases["amc take -> bvh"][0])
+    (tmp_path / "old.bvh").write_text("old")
+    with pytest.raises(ValueError, match="non-finite values cannot be written"):
+        write_bvh(tmp_path / "old.bvh", clip, unit_m=1e-10)
+    assert [p.name for p in tmp_path.iterdir()] == ["old.bvh"]
+    assert (tmp_path / "old.bvh").read_text() == "old"
+
+
+def test_a_value_overflowing_in_a_late_block_leaves_neither_asf_nor_amc(
+    tmp_path, cases, monkeypatch
+):
+    monkeypatch.setattr(amc_writer, "BLOCK_FRAMES", 7)
+    clip = _overflowing_at_the_end(cases["amc take -> amc"][0])
+    with pytest.raises(ValueError, match="non-finite values cannot be written"):
+        # one ASF unit is 2.54e-12 m: 1e300 m is 4e311 units
+        write_amc(tmp_path / "x.amc", clip, tmp_path / "x.asf", length_scale=1e10)
+    assert list(tmp_path.iterdir()) == []
