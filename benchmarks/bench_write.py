@@ -7,6 +7,13 @@ reports its resident memory once the clip is built, the peak resident memory dur
 write (Linux ``VmHWM``, reset before the write through ``/proc/self/clear_refs``), the
 write's wall time and the file size. Prints a markdown table.
 
+The ``recording`` cases write what ``mgplay --record`` and ``bench_soak.py`` write: the
+tiled take's frames appended one by one to a :class:`motiongraph.sim.recording.Recording`
+(spilled to a temporary file) and its :meth:`~motiongraph.sim.recording.Recording.motion`,
+whose arrays map that file. The pages of the map that the write reads count in the
+resident memory as file-backed pages (reclaimable, not the process's own), so the table
+also gives the file-backed resident memory after the write (``RssFile``).
+
 ``--code FOLDER`` runs the cases against another checkout of the package (for example
 the commit before a change, from ``git worktree add`` or ``git archive``), so before and
 after are measured by the same script.
@@ -35,6 +42,8 @@ CASES = (
     ("AMC take -> BVH", "amc", "bvh"),
     ("AMC take -> AMC + ASF", "amc", "amc"),
     ("BVH take -> BVH", "bvh", "bvh"),
+    ("recording -> BVH", "recording", "bvh"),
+    ("recording -> AMC + ASF", "recording", "amc"),
 )
 
 
@@ -67,6 +76,18 @@ def tiled(motion, frames: int):
                    raw=raw)
 
 
+def recorded(motion):
+    """The clip as a run's recording gives it: its frames appended one by one to a
+    :class:`~motiongraph.sim.recording.Recording`, then the recording's clip (arrays that
+    map its spill file)."""
+    from motiongraph.sim.recording import Recording
+
+    recording = Recording(motion.skeleton, motion.fps)
+    for root, rotations in zip(motion.root_positions, motion.rotations, strict=True):
+        recording.append(root, rotations)
+    return recording.motion(motion.name)
+
+
 def child(source: str, fmt: str, minutes: float, out: Path) -> dict:
     """One case in this process: build the clip, write it, measure."""
     from motiongraph.mocap.amc import read_amc
@@ -76,9 +97,11 @@ def child(source: str, fmt: str, minutes: float, out: Path) -> dict:
     from motiongraph.mocap.bvh_writer import write_bvh
 
     asf = read_asf(CMU / "16.asf")
-    clip = read_amc(CMU / "16_15.amc", asf) if source == "amc" else read_bvh(BVH)
+    clip = read_bvh(BVH) if source == "bvh" else read_amc(CMU / "16_15.amc", asf)
     motion = tiled(clip, round(minutes * 60 * clip.fps))
     del clip
+    if source == "recording":
+        motion = recorded(motion)
     rss_before = _status_kib("VmRSS")
     with open("/proc/self/clear_refs", "w", encoding="ascii") as f:
         f.write("5")  # reset the peak (VmHWM) to the current RSS
@@ -88,12 +111,12 @@ def child(source: str, fmt: str, minutes: float, out: Path) -> dict:
         size = out.stat().st_size
     else:
         write_amc(out, motion, out.with_suffix(".asf"),
-                  source_asf=asf if source == "amc" else None)
+                  source_asf=None if source == "bvh" else asf)
         size = out.stat().st_size + out.with_suffix(".asf").stat().st_size
     seconds = time.perf_counter() - start
     return {"frames": motion.num_frames, "rss_mib": rss_before / 1024,
             "peak_mib": _status_kib("VmHWM") / 1024, "seconds": seconds,
-            "size_mib": size / 2**20}
+            "size_mib": size / 2**20, "file_rss_mib": _status_kib("RssFile") / 1024}
 
 
 def main() -> None:
@@ -114,8 +137,8 @@ def main() -> None:
         filter(None, [str(code), os.environ.get("PYTHONPATH")])), OPENBLAS_NUM_THREADS="1")
     print(f"code: {code}; {args.minutes:g} minutes of frames at the take's rate (120 Hz)\n")
     print("| case | frames | RSS with the clip (MiB) | peak while writing (MiB) | "
-          "peak - RSS (MiB) | write (s) | output (MiB) |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
+          "peak - RSS (MiB) | file-backed RSS after (MiB) | write (s) | output (MiB) |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
     with tempfile.TemporaryDirectory(prefix="mgbench_write_") as tmp:
         for name, source, fmt in CASES:
             out = Path(tmp) / f"long.{fmt}"
@@ -124,7 +147,8 @@ def main() -> None:
                                   capture_output=True, text=True, check=True)
             r = json.loads(done.stdout.strip().split("\n")[-1])
             print(f"| {name} | {r['frames']} | {r['rss_mib']:.0f} | {r['peak_mib']:.0f} | "
-                  f"{r['peak_mib'] - r['rss_mib']:.0f} | {r['seconds']:.1f} | "
+                  f"{r['peak_mib'] - r['rss_mib']:.0f} | {r['file_rss_mib']:.0f} | "
+                  f"{r['seconds']:.1f} | "
                   f"{r['size_mib']:.0f} |", flush=True)
             for f in Path(tmp).iterdir():
                 f.unlink()
