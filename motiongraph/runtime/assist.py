@@ -44,7 +44,7 @@ class AssistParams:
 
 def assist_step(
     wanted: float, heading: float, own_rate: float, speed: float, dt: float,
-    params: AssistParams, min_share: float = 0.0,
+    params: AssistParams,
 ) -> float:
     """The extra turn for one step, radians (positive turns +Z toward +X).
 
@@ -59,9 +59,6 @@ def assist_step(
     dt : float
         Step, seconds.
     params : AssistParams
-    min_share : float
-        The share of the full rate that applies however slow the motion (0: it scales
-        down to nothing at a standstill; a turn on the spot needs more).
     """
     rate = math.radians(params.rate_deg_s)
     if rate <= 0 or dt <= 0:
@@ -72,14 +69,13 @@ def assist_step(
         # of fighting it (about 180° either way is as good)
         err -= math.copysign(TWO_PI, err)
     step = err * (1.0 - 0.5 ** (dt / params.halflife_s)) - own_rate * dt
-    cap = rate * dt * max(min_share, min(1.0, speed / params.full_speed_m_s))
+    cap = rate * dt * min(1.0, speed / params.full_speed_m_s)
     return max(-cap, min(cap, step))
 
 
 def assist_on_edge(
     wanted: float, headings: np.ndarray, roots: np.ndarray, i0: int, u: float,
     adjust_theta: float, fps: float, dt: float, params: AssistParams,
-    min_share: float = 0.0,
 ) -> float:
     """:func:`assist_step` at a point of a placed edge, between two of its frames.
 
@@ -100,8 +96,6 @@ def assist_on_edge(
     dt : float
         Step, seconds.
     params : AssistParams
-    min_share : float
-        As in :func:`assist_step`.
 
     Returns
     -------
@@ -113,7 +107,6 @@ def assist_on_edge(
     return assist_step(
         wanted, h0 * (1 - u) + h1 * u + adjust_theta, (h1 - h0) * fps,
         math.hypot(float(r1[0] - r0[0]), float(r1[2] - r0[2])) * fps, dt, params,
-        min_share,
     )
 
 

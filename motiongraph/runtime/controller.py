@@ -148,8 +148,7 @@ class Controller:
         self.playhead.advance(dt * rate, self.navigator.next_edge, self._edge_started)
         self.mode.check_arrival(self.pose, self.intent, tick.now)
         self.mode.announce_standing(tick.now)
-        goal, in_place = self._assist_goal()
-        self.posing.assist(self.playhead, goal, self.pose, dt, in_place)
+        self.posing.assist(self.playhead, self._assist_goal(), self.pose, dt)
         self.pose = self.posing.pose(self.playhead, dt)
         self.telemetry.update_speed(self.pose.root, dt)
         if self.playhead.segment is segment:
@@ -162,24 +161,22 @@ class Controller:
         self.posing.switch(segment, self.pose)
         self.mode.on_edge_started(segment, self.intent.steering, self.tick.now)
 
-    def _assist_goal(self) -> tuple[float | None, bool]:
-        """The heading the assist turns toward, and whether that is a turn on the spot: the
-        held one itself while steering (the assist has its own half-life, and chasing the
-        spring-smoothed heading would hold back a quick graph turn); while going to a point
-        with no plan that reaches it yet (seeking), the bearing of the point (in a room:
-        see :meth:`~motiongraph.runtime.control.planning.PlanScheduler.seek_assist`, which
-        turns a character that stands still on the spot, toward its way out); else None (a
-        complete plan is played as the graph made it)."""
+    def _assist_goal(self) -> float | None:
+        """The heading the assist turns toward: the held one itself while steering (the
+        assist has its own half-life, and chasing the spring-smoothed heading would hold
+        back a quick graph turn); while going to a point with no plan that reaches it yet
+        (seeking), the bearing of the point (in a room: see
+        :meth:`~motiongraph.runtime.control.planning.PlanScheduler.seek_assist`); else None
+        (a complete plan is played as the graph made it)."""
         if self.wanted_heading() is not None:
             if not assist_allowed(self.scene, self.telemetry.speed):
-                return None, False  # (running in a room: see obstacles.assist_allowed)
-            return self.intent.hold_heading, False
+                return None  # (running in a room: see obstacles.assist_allowed)
+            return self.intent.hold_heading
         goal = self.mode.goal
         if goal is not None and not self.scheduler.complete:
             root = self.pose.root
-            toward = self.scheduler.seek_assist(root, goal.point, self.telemetry.speed)
-            return toward, toward is not None and self.scene is not None
-        return None, False
+            return self.scheduler.seek_assist(root, goal.point, self.telemetry.speed)
+        return None
 
     # -- public API ------------------------------------------------------------------------
     @property

@@ -194,22 +194,6 @@ def test_a_click_near_a_wall_is_not_walked_through_into_the_wall(default_graph, 
     assert np.hypot(*(end - np.array(target))) < 0.75
 
 
-def test_a_character_stopped_facing_a_wall_turns_on_the_spot_to_its_click(default_graph):
-    """Started facing the wall away from its target, the character stops short of the wall
-    and stands there (every walk start from that stance heads into the wall). Seeking then
-    turns it on the spot toward the way out: once it stood in its standing loop for good
-    (20 s and more), as the assist never turned a still character nor one on a jump clip's
-    standing frames."""
-    floor = FloorMap(load_scene("default"))
-    target = [-1.77, 0.24]
-    run = run_script(default_graph, script([{"t": 0.0, "click": target}], 16.0), scene=floor,
-                     keep_records=True, record=False, position=(-4.18, 1.08),
-                     heading_deg=-26.0)
-    arrived = [t for t, name in run.events if name == "arrived"]
-    assert arrived and arrived[0] < 15.0
-    assert min(r["clearance"] for r in run.records) >= 0.15
-
-
 def write_path(tmp_path, points) -> str:
     p = tmp_path / "path.json"
     p.write_text(json.dumps({"points": points}))

@@ -17,15 +17,10 @@ from motiongraph.runtime.assist import (
 )
 from motiongraph.runtime.control.params import ControllerParams
 from motiongraph.runtime.control.playhead import Playhead
-from motiongraph.runtime.control.takeoff import anticipation_frames
 from motiongraph.runtime.footlock import FootLocker, fk_pose
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.inertialize import Inertializer
 from motiongraph.runtime.playback import PlacedEdge
-
-#: A turn on the spot (:meth:`Posing.assist` with ``in_place``) turns at least this share of
-#: the assist's rate, however still the motion (60 % of 90°/s: 180° in about 3.5 s).
-IN_PLACE_SHARE = 0.6
 
 
 @dataclass
@@ -64,9 +59,6 @@ class Posing:
         self._a = graph.arrays
         self._fps = graph.fps
         self._jump = graph.label_index("jump")
-        anticipation, flying = anticipation_frames(graph)
-        #: (F,) frames of a jump's crouch or flight (no turn on the spot there)
-        self._jumping = anticipation | flying
         chains = np.asarray(self._a["leg_chains"], dtype=np.int64)
         self._toes = chains[:, 3]
         self.assist_params = AssistParams(
@@ -91,8 +83,7 @@ class Posing:
                 segment.roots[0], segment.rots[0], None, None,
             )
 
-    def assist(self, playhead: Playhead, wanted: float | None, shown: Pose, dt: float,
-               in_place: bool = False) -> None:
+    def assist(self, playhead: Playhead, wanted: float | None, shown: Pose, dt: float) -> None:
         """Turn toward ``wanted`` (radians; None: not steering), on top of the graph, about
         the planted foot of the pose ``shown``; the turn accumulates in ``playhead.adjust``.
 
@@ -100,20 +91,15 @@ class Posing:
         ``heading_assist_halflife_s``; the assist supplies what the motion's own turn lacks
         (or holds back an overshooting turn), capped at ``heading_assist_deg_s`` scaled by
         the motion's ground speed up to ``assist_full_speed_m_s``. It never acts during a
-        jump. ``in_place``: a turn on the spot (a character standing in a room, facing away
-        from its way out): at least :data:`IN_PLACE_SHARE` of the rate however still the
-        motion, and the standing frames of a jump clip turn too (not its crouch or flight).
-        """
+        jump."""
         if self.assist_params.rate_deg_s <= 0 or wanted is None:
             return
         seg = playhead.segment
         if self._jump is not None and self._a["edge_label"][seg.edge] == self._jump:
-            if not in_place or self._jumping[playhead.frame_index()]:
-                return
+            return
         i0, u = playhead.frame_point()
         step = assist_on_edge(wanted, seg.headings, seg.roots, i0, u,
-                              float(playhead.adjust[0]), self._fps, dt, self.assist_params,
-                              IN_PLACE_SHARE if in_place else 0.0)
+                              float(playhead.adjust[0]), self._fps, dt, self.assist_params)
         if step != 0.0:
             playhead.adjust = turn_about_planted(playhead.adjust, step, shown.positions,
                                                  self._toes, shown.contacts, shown.root)
