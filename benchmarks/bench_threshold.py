@@ -33,35 +33,38 @@ import numpy as np
 
 from motiongraph.build import transitions as transitions_module
 from motiongraph.build.assets import default_manifest
+from motiongraph.build.bridges import join_clips
 from motiongraph.build.clipset import ClipSet, load_clipset
+from motiongraph.build.distance import sample_pair_distances
 from motiongraph.build.manifest import ClipSpec, read_manifest
 from motiongraph.build.pipeline import BuildResult, specs_from_paths, summarise
-from motiongraph.build.structure import Transitions, build_structure, prune
-from motiongraph.build.threshold import (
-    ThresholdChoice,
-    ThresholdRule,
-    choose_threshold,
-    sample_best_matches,
-    window_labels_from_clips,
-)
-from motiongraph.build.transitions import (  # _bridges: the build's own choice of bridges
+from motiongraph.build.structure import build_structure, prune
+from motiongraph.build.threshold import ThresholdRule, choose_threshold, sample_best_matches
+from motiongraph.build.transitions import (
     TransitionParams,
-    _bridges,
     find_transitions,
     joint_weights,
+    window_labels,
 )
 from motiongraph.build.windows import window_features
 from motiongraph.core.graphschema import CLIP
 
 REPO = Path(__file__).resolve().parents[1]
 FPS = 30.0
-#: Highest threshold any rule may ask for, metres (the minima are scanned once, up to it).
-SCAN_MAX_M = 0.12
+#: Highest threshold any rule may ask for, metres (the minima are scanned once, up to it):
+#: the build's bridge limit, so that bridges are chosen from the same candidates.
+SCAN_MAX_M = TransitionParams().bridge_max_m
 
 #: Fixed thresholds tried, cm RMS.
 FIXED_CM = (3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
 #: The first rule tried, kept for comparison: the median best match within 4–6 cm.
 FIRST_RULE = ThresholdRule(percentile=50.0, floor_m=0.04, cap_m=0.06)
+#: Variants of the default rule tried beside it (name -> TransitionParams fields).
+CANDIDATES: dict[str, dict[str, float]] = {
+    "p75 within 4–8 cm, label p95": {"threshold_label_percentile": 95.0},
+    "p75 within 4.5–8 cm, label p90": {"threshold_floor_m": 0.045},
+    "p75 within 5–8 cm, label p90": {"threshold_floor_m": 0.05},
+}
 SUBJECTS = ("03", "05", "14", "16", "17", "29", "49", "127", "135")
 #: Small sets: name -> (subject, clip stems).
 SMALL_SETS = {
@@ -86,6 +89,11 @@ def dataset_specs(mocap: Path, name: str) -> list[ClipSpec]:
         return specs_from_paths([mocap / "cmu" / name], None, None)
     subject, stems = SMALL_SETS[name]
     return specs_from_paths([mocap / "cmu" / subject / f"{s}.amc" for s in stems], None, None)
+
+
+def candidate_rules() -> dict[str, TransitionParams]:
+    """The :data:`CANDIDATES` as build parameters (the threshold from the data)."""
+    return {name: TransitionParams(**fields) for name, fields in CANDIDATES.items()}
 
 
 def motion_class(clips: ClipSet, frames: np.ndarray, k: int) -> np.ndarray:
@@ -122,45 +130,24 @@ class CachedMinima:
         return m[m["d"] < threshold]
 
 
-def search_with_labels(clips: ClipSet, tp: TransitionParams, choice: ThresholdChoice):
-    """``find_transitions`` with per-label thresholds from ``choice`` (what the lead wires
-    into transitions.py): a search at the highest of them, then each transition between two
-    windows of one label is held to that label's threshold. Bridges are the same at any
-    threshold (the best minima per label pair), so they are kept as the search found them."""
-    names = list(dict.fromkeys(clips.clip_labels))
-    by_name = {names[c]: v for c, v in choice.label_threshold_m.items()}
-    top = max([choice.threshold_m, *by_name.values()])
-    search = find_transitions(clips, dataclasses.replace(tp, threshold_m=top))
-    tr = search.transitions
-    labels = np.array(clips.clip_labels)
-    fc = clips.frame_clip()
-    la, lb = labels[fc[tr.src]], labels[fc[tr.dst]]
-    limit = np.full(len(tr), choice.threshold_m)
-    for lab, value in by_name.items():
-        limit[(la == lab) & (lb == lab)] = value
-    # the bridges among the found transitions are those of all minima (see above)
-    feats = search.features
-    found = np.zeros(len(tr), dtype=[("a", np.int64), ("b", np.int64)])
-    found["a"] = np.searchsorted(feats.window_start, tr.src)
-    found["b"] = np.searchsorted(feats.window_start, tr.dst)
-    bridge = (_bridges(clips, feats, found, tr.cost, tp.bridges_per_pair)
-              if tp.bridges_per_pair > 0 else np.zeros(len(tr), dtype=bool))
-    keep = (tr.cost < limit) | bridge
-    kept = Transitions(tr.src[keep], tr.dst[keep], tr.cost[keep], tr.align[keep])
-    label_thr = {lab: by_name.get(lab, choice.threshold_m) for lab in names}
-    return dataclasses.replace(search, transitions=kept, threshold_m=choice.threshold_m,
-                               label_threshold_m=label_thr)
+def evaluate(clips: ClipSet, tp: TransitionParams) -> tuple[BuildResult, dict]:
+    """Transitions, bridges, graph and pruning of the real build under ``tp`` (the steps of
+    ``pipeline._build_graph``: ``find_transitions``, ``join_clips``, ``build_structure``,
+    ``prune``), with quality figures.
 
-
-def evaluate(
-    clips: ClipSet, tp: TransitionParams, choice: ThresholdChoice | None = None
-) -> tuple[BuildResult, dict]:
-    """Transitions, graph and pruning of the real build under ``tp`` (with per-label
-    thresholds from ``choice`` if given), with quality figures."""
-    if choice is not None and choice.label_threshold_m:
-        search = search_with_labels(clips, tp, choice)
-    else:
-        search = find_transitions(clips, tp)
+    Of the kept transitions, those under their threshold (the label's own when both windows
+    carry it, else the global one) are "joins"; the rest are bridges (label bridges of
+    ``find_transitions`` and those of ``build.bridges``), counted apart: "unlike" counts
+    joins only, since a bridge joins unlike motions by design."""
+    search = find_transitions(clips, tp)
+    labels = clips.frame_label_names()
+    cand = search.candidates
+    cand_limit = np.full(len(cand), search.threshold_m)
+    for lab, value in search.label_threshold_m.items():
+        cand_limit[(labels[cand.src] == lab) & (labels[cand.dst] == lab)] = value
+    keep = join_clips(clips, search.candidates, search.kept, search.window,
+                      tp.bridges_per_pair)
+    search = dataclasses.replace(search, transitions=search.candidates.take(keep), kept=keep)
     full = build_structure(clips, search.transitions, search.window)
     graph, _ = prune(full)
     stats = summarise(clips, search, full, graph)
@@ -168,30 +155,32 @@ def evaluate(
     t_idx = graph.edge_transition[graph.edge_kind != CLIP]
     tr = search.transitions
     cost = tr.cost[t_idx]
-    # bridges: kept above the (label) threshold they were judged by
-    labels = np.array(clips.clip_labels)
-    fc = clips.frame_clip()
-    la, lb = labels[fc[tr.src[t_idx]]], labels[fc[tr.dst[t_idx]]]
+    la, lb = labels[tr.src[t_idx]], labels[tr.dst[t_idx]]
     limit = np.full(len(t_idx), search.threshold_m)
     for lab, value in search.label_threshold_m.items():
         limit[(la == lab) & (lb == lab)] = value
     bridge = cost >= limit
     unlike = motion_class(clips, tr.src[t_idx], k) != motion_class(clips, tr.dst[t_idx], k)
+    fc = clips.frame_clip()
     clips_kept = len({int(c) for c in fc[graph.node_frame]}) if graph.num_nodes else 0
+    joins = cost[~bridge]
     q = {
         "threshold_cm": 100 * search.threshold_m,
         "label_threshold_cm": {a: 100 * v for a, v in search.label_threshold_m.items()},
         "label_frames_kept": {a: f"{v['frames_kept']}/{v['frames']}"
                               for a, v in stats["labels"].items()},
-        "found": len(tr),
+        "found": len(search.candidates),
+        "under": int(np.count_nonzero(search.candidates.cost < cand_limit)),
         "kept": len(t_idx),
         "bridges": int(bridge.sum()),
         "clips": f"{clips_kept}/{len(clips.clip_names)}",
         "clip_share": clips_kept / len(clips.clip_names),
+        "frames_kept": int(stats["frames_kept"]),
         "frame_share": stats["frames_kept"] / stats["frames"],
-        "median_cm": float(100 * np.median(cost)) if len(cost) else float("nan"),
-        "p95_cm": float(100 * np.percentile(cost, 95)) if len(cost) else float("nan"),
-        "worst_cm": float(100 * cost.max()) if len(cost) else float("nan"),
+        "median_cm": float(100 * np.median(joins)) if len(joins) else float("nan"),
+        "p95_cm": float(100 * np.percentile(joins, 95)) if len(joins) else float("nan"),
+        "worst_cm": float(100 * joins.max()) if len(joins) else float("nan"),
+        "bridge_worst_cm": float(100 * cost[bridge].max()) if bridge.any() else float("nan"),
         "unlike": int(unlike[~bridge].sum()),
         "unlike_share": float(unlike[~bridge].mean()) if np.any(~bridge) else 0.0,
         "strongly_connected": stats["strongly_connected"],
@@ -212,48 +201,54 @@ def run_set(mocap: Path, name: str, report_dir: Path | None) -> dict:
     t0 = time.perf_counter()
     best, rows = sample_best_matches(feats, diag_band=band, rng=0)
     best_s = time.perf_counter() - t0
-    win_labels = window_labels_from_clips(feats, clips.clip_labels)
+    names = list(clips.labels)
+    code = np.array([names.index(lab) for lab in window_labels(clips, feats)], dtype=np.int64)
     figures = {
         "set": name,
         "clips": len(clips.clip_names),
         "frames": int(clips.num_frames),
         "windows": feats.n_windows,
+        "labels": names,
         "best_match_cm_p25_50_75": [float(100 * np.percentile(best, q)) for q in (25, 50, 75)],
         "best_match_seconds": best_s,
         "load_seconds": load_s,
     }
-    rules: dict[str, tuple[TransitionParams, ThresholdChoice | None]] = {
-        "old: 2nd pct of random pairs": (base, None)}
+    pairs = sample_pair_distances(feats, 40000, rng=0, diag_band=band)
+    old = float(np.percentile(np.sqrt(np.maximum(pairs, 0) / feats.total_weight), 2.0))
+    rules: dict[str, TransitionParams] = {
+        "old: 2nd pct of random pairs": TransitionParams(threshold_m=min(old, SCAN_MAX_M))}
     for cm in FIXED_CM:
-        rules[f"fixed {cm:g} cm"] = (TransitionParams(threshold_m=cm / 100), None)
+        rules[f"fixed {cm:g} cm"] = TransitionParams(threshold_m=cm / 100)
     best_other, _ = sample_best_matches(feats, diag_band=band, rng=0, other_clips_only=True)
     figures["best_other_cm_p25_50_75"] = [
         float(100 * np.percentile(best_other, q)) for q in (25, 50, 75)]
     for q in (50.0, 75.0):
         thr = float(np.percentile(best, q))
-        rules[f"best-match p{q:g}, no bounds"] = (
-            TransitionParams(threshold_m=min(thr, SCAN_MAX_M)), None)
+        rules[f"best-match p{q:g}, no bounds"] = TransitionParams(
+            threshold_m=min(thr, SCAN_MAX_M))
     first = choose_threshold(best, rule=FIRST_RULE)
-    rules[f"{FIRST_RULE.describe()}"] = (TransitionParams(threshold_m=first.threshold_m), None)
+    rules[f"{FIRST_RULE.describe()}"] = TransitionParams(threshold_m=first.threshold_m)
     rule = ThresholdRule()
     no_labels = choose_threshold(best, rule=rule)
-    rules[f"{rule.describe()}, one threshold"] = (
-        TransitionParams(threshold_m=no_labels.threshold_m), None)
-    choice = choose_threshold(best, win_labels[rows] if win_labels is not None else None, rule)
-    rules["NEW: " + rule.describe() + (", per label" if win_labels is not None else "")] = (
-        TransitionParams(threshold_m=choice.threshold_m), choice)
+    rules[f"{rule.describe()}, one threshold"] = TransitionParams(
+        threshold_m=no_labels.threshold_m)
+    for rname, tp in candidate_rules().items():
+        rules[rname] = tp
+    choice = choose_threshold(best, code[rows] if len(names) > 1 else None, rule)
+    rules["DEFAULT: " + rule.describe() + (", per label" if len(names) > 1 else "")] = (
+        TransitionParams())
     cached = CachedMinima(transitions_module.find_local_minima)
     transitions_module.find_local_minima = cached
     results = {}
     try:
-        for rname, (tp, label_choice) in rules.items():
+        for rname, tp in rules.items():
             try:
-                result, q = evaluate(clips, tp, label_choice)
+                result, q = evaluate(clips, tp)
             except Exception as exc:  # a rule that finds nothing: report it, go on
                 results[rname] = {"error": str(exc)[:120]}
                 continue
             results[rname] = q
-            if report_dir is not None and rname.startswith("NEW"):
+            if report_dir is not None and rname.startswith("DEFAULT"):
                 from motiongraph.build.report import write_report
 
                 slug = name.replace(" ", "_").replace(",", "").replace("+", "and")
@@ -261,7 +256,9 @@ def run_set(mocap: Path, name: str, report_dir: Path | None) -> dict:
     finally:
         transitions_module.find_local_minima = cached.real
     figures["scan_seconds"] = cached.scan_seconds
-    figures["choice"] = {"threshold_cm": 100 * choice.threshold_m, "why": choice.reason}
+    figures["choice"] = {
+        "threshold_cm": 100 * choice.threshold_m, "why": choice.reason,
+        "label_threshold_cm": {names[c]: 100 * v for c, v in choice.label_threshold_m.items()}}
     figures["rules"] = results
     return figures
 
@@ -273,16 +270,19 @@ def print_set(fig: dict) -> None:
           f"({fig['best_match_seconds']:.1f} s); scan {fig['scan_seconds']:.1f} s")
     o = fig["best_other_cm_p25_50_75"]
     print(f"   best match in other clips p25/50/75 {o[0]:.1f}/{o[1]:.1f}/{o[2]:.1f} cm")
-    print(f"   rule chose {fig['choice']['threshold_cm']:.2f} cm: {fig['choice']['why']}")
-    print("| rule | thr cm | kept/found | bridges | clips | frames | median/p95/worst cm "
-          "| unlike |")
+    print(f"   rule chose {fig['choice']['threshold_cm']:.2f} cm: {fig['choice']['why']}; "
+          "labels " + ", ".join(f"{a} {v:.1f}" for a, v in
+                                fig["choice"]["label_threshold_cm"].items()))
+    print("| rule | thr cm | kept/under | bridges | clips | frames | join median/p95/worst cm "
+          "| unlike joins |")
     print("|---|---|---|---|---|---|---|---|")
     for rname, q in fig["rules"].items():
         if "error" in q:
             print(f"| {rname} | — | {q['error']} |")
             continue
-        print(f"| {rname} | {q['threshold_cm']:.1f} | {q['kept']}/{q['found']} | "
-              f"{q['bridges']} | {q['clips']} | {100 * q['frame_share']:.0f} % | "
+        print(f"| {rname} | {q['threshold_cm']:.1f} | {q['kept']}/{q['under']} | "
+              f"{q['bridges']} | {q['clips']} | {q['frames_kept']} "
+              f"({100 * q['frame_share']:.0f} %) | "
               f"{q['median_cm']:.1f}/{q['p95_cm']:.1f}/{q['worst_cm']:.1f} | "
               f"{q['unlike']} ({100 * q['unlike_share']:.0f} %) |")
 
