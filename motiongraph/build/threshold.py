@@ -22,6 +22,13 @@ somewhere, so the rule looks at each window's *best match*:
 Labels, when given, get their own threshold by the same rule over their own windows, so a
 motion that never repeats closely (running) is not held to walking's standard, yet never
 beyond the physical cap.
+
+A clip whose closest window in the other clips is above the cap has no transition under
+any threshold the rule can choose, and pruning drops it unless it is the only data of a
+label (:mod:`motiongraph.build.bridges` joins such labels). That is the rule working: of
+three bundled jogs of subject 16, 16_45 (4.0 m/s, the others 2.7 m/s) is 11.4 cm from the
+other two at its closest, so 16_35 and 16_36 are kept and it is not, at any threshold up
+to 11.4 cm (benchmarks/bench_threshold.py, set "16 three jogs").
 """
 
 from __future__ import annotations

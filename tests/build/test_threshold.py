@@ -6,8 +6,12 @@ import numpy as np
 import pytest
 
 from motiongraph.build import distance, threshold, windows
+from motiongraph.build.clipset import load_clipset
+from motiongraph.build.manifest import ClipSpec
 from motiongraph.build.threshold import ThresholdRule, choose_threshold, sample_best_matches
+from motiongraph.build.transitions import TransitionParams, joint_weights
 from tests.build.windowdata import clips, move, periodic_motion
+from tests.paths import MOCAP
 
 RULE = ThresholdRule(percentile=50.0, floor_m=0.04, cap_m=0.06)
 
@@ -146,3 +150,28 @@ def test_window_labels_follow_their_clip_and_one_label_means_none():
     codes = threshold.window_labels_from_clips(f, ("walk", "run"))
     np.testing.assert_array_equal(codes, np.repeat([0, 1], 36))
     assert threshold.window_labels_from_clips(f, ("walk", "walk")) is None
+
+
+def test_a_jog_faster_than_the_others_has_no_match_in_them_within_the_cap():
+    """16_35 and 16_36 jog at 2.7-2.8 m/s, 16_45 at 4.0 m/s (bundled CMU clips, 30 Hz, the
+    default window): the rule's threshold is the 75th percentile of the three clips' best
+    matches, 5.8 cm, but 16_45's closest window in the other two is 11.4 cm away, above the
+    8 cm cap, so no threshold the rule can choose joins it to them."""
+    asf = MOCAP / "cmu16" / "16.asf"
+    specs = [ClipSpec(path=MOCAP / "cmu16" / f"{n}.amc", label="run", asf=asf)
+             for n in ("16_35", "16_36", "16_45")]
+    params = TransitionParams()
+    k = params.window_frames(30.0)
+    jogs = load_clipset(specs, 30.0, min_frames=k + 1)
+    f = windows.window_features(jogs.positions, jogs.starts, jogs.stops, k,
+                                joint_weights(jogs, params), dtype=np.float32)
+    band = round(params.diag_band_s * 30.0)
+    best, rows = sample_best_matches(f, band)
+    other, _ = sample_best_matches(f, band, other_clips_only=True)
+    clip = f.window_clip[rows]
+    choice = choose_threshold(best)
+    assert choice.threshold_m == pytest.approx(0.0577, abs=5e-4)
+    assert choice.reason == "p75 of best matches"
+    assert other[clip == 2].min() == pytest.approx(0.1138, abs=5e-4)
+    assert other[clip == 2].min() > ThresholdRule().cap_m
+    assert other[clip != 2].min() == pytest.approx(0.0296, abs=5e-4)  # 16_35 ↔ 16_36
