@@ -163,6 +163,11 @@ def evaluate(clips: ClipSet, tp: TransitionParams) -> tuple[BuildResult, dict]:
     unlike = motion_class(clips, tr.src[t_idx], k) != motion_class(clips, tr.dst[t_idx], k)
     fc = clips.frame_clip()
     clips_kept = len({int(c) for c in fc[graph.node_frame]}) if graph.num_nodes else 0
+    played = np.zeros(clips.num_frames, dtype=bool)  # frames kept clip edges play
+    for f0, n, kind in zip(graph.edge_frame, graph.edge_length, graph.edge_kind, strict=True):
+        if kind == CLIP:
+            played[f0 : f0 + n] = True
+    per_clip = np.bincount(fc[played], minlength=len(clips.clip_names))
     joins = cost[~bridge]
     q = {
         "threshold_cm": 100 * search.threshold_m,
@@ -174,6 +179,9 @@ def evaluate(clips: ClipSet, tp: TransitionParams) -> tuple[BuildResult, dict]:
         "kept": len(t_idx),
         "bridges": int(bridge.sum()),
         "clips": f"{clips_kept}/{len(clips.clip_names)}",
+        "clip_frames_kept": {n: f"{int(per_clip[c])}/{int(b - a)}" for c, (n, a, b) in
+                            enumerate(zip(clips.clip_names, clips.starts, clips.stops,
+                                          strict=True))},
         "clip_share": clips_kept / len(clips.clip_names),
         "frames_kept": int(stats["frames_kept"]),
         "frame_share": stats["frames_kept"] / stats["frames"],
