@@ -39,7 +39,12 @@ from motiongraph.build.distance import sample_pair_distances
 from motiongraph.build.manifest import ClipSpec, read_manifest
 from motiongraph.build.pipeline import BuildResult, specs_from_paths, summarise
 from motiongraph.build.structure import build_structure, prune
-from motiongraph.build.threshold import ThresholdRule, choose_threshold, sample_best_matches
+from motiongraph.build.threshold import (
+    ThresholdChoice,
+    ThresholdRule,
+    choose_threshold,
+    sample_best_matches,
+)
 from motiongraph.build.transitions import (
     TransitionParams,
     find_transitions,
@@ -65,6 +70,8 @@ CANDIDATES: dict[str, dict[str, float]] = {
     "p75 within 4.5–8 cm, label p90": {"threshold_floor_m": 0.045},
     "p75 within 5–8 cm, label p90": {"threshold_floor_m": 0.05},
 }
+#: The automatic labels' catch-all ("fits none"): not motions of one kind.
+POOLED = "other"
 SUBJECTS = ("03", "05", "14", "16", "17", "29", "49", "127", "135")
 #: Small sets: name -> (subject, clip stems).
 SMALL_SETS = {
@@ -196,7 +203,22 @@ def evaluate(clips: ClipSet, tp: TransitionParams) -> tuple[BuildResult, dict]:
     return BuildResult(clips, search, full, graph, stats, {}, {}), q
 
 
-def run_set(mocap: Path, name: str, report_dir: Path | None) -> dict:
+def _pooling(choose: Callable, code: int) -> Callable:
+    """``choose_threshold`` whose label ``code`` takes the global threshold (as labels with
+    few windows do)."""
+
+    def pooled(*args, **kwargs) -> ThresholdChoice:
+        choice = choose(*args, **kwargs)
+        per_label = dict(choice.label_threshold_m)
+        if code in per_label:
+            per_label[code] = choice.threshold_m
+        return dataclasses.replace(choice, label_threshold_m=per_label)
+
+    return pooled
+
+
+def run_set(mocap: Path, name: str, report_dir: Path | None,
+            only: tuple[str, ...] = ()) -> dict:
     specs = dataset_specs(mocap, name)
     base = TransitionParams()
     k = base.window_frames(FPS)
@@ -245,11 +267,19 @@ def run_set(mocap: Path, name: str, report_dir: Path | None) -> dict:
     choice = choose_threshold(best, code[rows] if len(names) > 1 else None, rule)
     rules["DEFAULT: " + rule.describe() + (", per label" if len(names) > 1 else "")] = (
         TransitionParams())
+    if POOLED in names:
+        rules[f"default, but '{POOLED}' takes the global threshold"] = TransitionParams()
+    if only:
+        rules = {k: v for k, v in rules.items() if any(o in k for o in only)}
     cached = CachedMinima(transitions_module.find_local_minima)
     transitions_module.find_local_minima = cached
+    real_choose = transitions_module.choose_threshold
     results = {}
     try:
         for rname, tp in rules.items():
+            transitions_module.choose_threshold = (
+                _pooling(real_choose, names.index(POOLED)) if f"'{POOLED}'" in rname
+                else real_choose)
             try:
                 result, q = evaluate(clips, tp)
             except Exception as exc:  # a rule that finds nothing: report it, go on
@@ -263,6 +293,7 @@ def run_set(mocap: Path, name: str, report_dir: Path | None) -> dict:
                 write_report(report_dir / f"{slug}.png", result)
     finally:
         transitions_module.find_local_minima = cached.real
+        transitions_module.choose_threshold = real_choose
     figures["scan_seconds"] = cached.scan_seconds
     figures["choice"] = {
         "threshold_cm": 100 * choice.threshold_m, "why": choice.reason,
@@ -303,13 +334,16 @@ def main(argv: list[str] | None = None) -> int:
                    help="comma-separated data sets (subjects like 16, or small-set names)")
     p.add_argument("--json", type=Path, help="write all figures here")
     p.add_argument("--reports", type=Path, help="write a report PNG per set here")
+    p.add_argument("--rules", default=None,
+                   help="comma-separated substrings: run only the rules whose names hold one")
     args = p.parse_args(argv)
     names = args.sets.split(",") if args.sets else list(SUBJECTS) + list(SMALL_SETS)
     if args.reports is not None:
         args.reports.mkdir(parents=True, exist_ok=True)
     out = []
     for name in names:
-        fig = run_set(args.mocap, name.strip(), args.reports)
+        fig = run_set(args.mocap, name.strip(), args.reports,
+                      tuple(args.rules.split(",")) if args.rules else ())
         print_set(fig)
         sys.stdout.flush()
         out.append(fig)
