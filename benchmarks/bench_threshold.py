@@ -67,6 +67,7 @@ FIRST_RULE = ThresholdRule(percentile=50.0, floor_m=0.04, cap_m=0.06)
 #: Variants of the default rule tried beside it (name -> TransitionParams fields).
 CANDIDATES: dict[str, dict[str, float]] = {
     "p75 within 4–8 cm, label p95": {"threshold_label_percentile": 95.0},
+    "p75 within 4–8 cm, label p75": {"threshold_label_percentile": 75.0},
     "p75 within 4.5–8 cm, label p90": {"threshold_floor_m": 0.045},
     "p75 within 5–8 cm, label p90": {"threshold_floor_m": 0.05},
 }
