@@ -14,9 +14,11 @@ the build's ``find_local_minima``; the rest of the build (bridges, pruning) is t
 Usage::
 
     python benchmarks/bench_threshold.py [--mocap ../shared/mocap] [--sets 16,16runs]
-        [--json out.json] [--reports DIR]
+        [--json out.json] [--reports DIR] [--rules DEFAULT,"one threshold"]
 
-``--reports DIR`` also writes ``mgbuild --report`` images with the chosen rule.
+``--reports DIR`` also writes ``mgbuild --report`` images with the default rule (the row
+``DEFAULT``: ``TransitionParams()`` as ``mgbuild`` runs it). ``--rules`` keeps only the rules
+whose names contain one of the given substrings.
 """
 
 from __future__ import annotations
