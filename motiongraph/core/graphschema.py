@@ -266,7 +266,7 @@ def _check_content(
     _check_rates(meta, d, path)
     _check_finite(a, path)
     _check_node_index(a, d, path)
-    _check_edges(a, meta["window"], len(meta["labels"]), d, path)
+    _check_edges(a, meta["window"], len(meta["labels"]), d, path, float(meta["fps"]))
     _check_clips_and_skeleton(a, meta, d, path)
     check_policies(a, meta, d, path)
 
@@ -365,7 +365,8 @@ def _check_node_index(a: Mapping[str, np.ndarray], d: GraphDims, path: str) -> N
 
 
 def _check_edges(
-    a: Mapping[str, np.ndarray], window: int, num_labels: int, d: GraphDims, path: str
+    a: Mapping[str, np.ndarray], window: int, num_labels: int, d: GraphDims, path: str,
+    fps: float,
 ) -> None:
     """What each edge plays and for how long, and the transitions it uses."""
     length, kind, trans = a["edge_length"], a["edge_kind"], a["edge_transition"]
@@ -431,6 +432,13 @@ def _check_edges(
         if len(a[name]) and a[name].min() < 0:
             bad = _first(a[name] < 0)
             raise _fail(path, f"{name}[{bad}] should be >= 0, found {float(a[name][bad])}")
+    # a duration is its frames at the graph's rate (search and A* size their tables by it)
+    expected = length.astype(np.float64) / fps
+    off = ~(np.abs(dur - expected) <= 1e-9 * expected)
+    if off.any():
+        bad = _first(off)
+        raise _fail(path, f"edge_duration[{bad}] should be edge_length / fps = "
+                          f"{float(expected[bad]):.6g} s, found {float(dur[bad]):.6g}")
 
 
 def _check_clips_and_skeleton(

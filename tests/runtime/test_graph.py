@@ -208,6 +208,16 @@ def test_a_transition_must_last_the_window(tmp_path):
     expect(tmp_path, damage, r"edge_length\[1\] of a transition should be the window 5, found 4")
 
 
+def test_an_edge_must_last_its_frames_at_the_graphs_rate(tmp_path):
+    """A tiny positive duration once passed the checks and made the steering search size a
+    table by horizon / duration (found by the fuzz benchmark's CRC-valid tampering)."""
+    def damage(a, m):
+        a["edge_duration"] = a["edge_duration"].copy()
+        a["edge_duration"][1] = 1e-300
+
+    expect(tmp_path, damage, r"edge_duration\[1\] should be edge_length / fps = ")
+
+
 def test_an_edge_must_arrive_at_its_destination_frame(tmp_path):
     def damage(a, m):
         a["trans_dst"] = np.array([0, 2, 0], np.int64)
