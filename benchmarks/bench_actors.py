@@ -49,6 +49,7 @@ import resource
 import sys
 import time
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -136,8 +137,10 @@ def timed_build(specs: list[ClipSpec], out: Path, fps: float) -> dict[str, Any]:
 def build_in_child(specs: list[ClipSpec], out: Path, fps: float) -> dict[str, Any]:
     """:func:`timed_build` in a fresh (spawned) process, so its peak RSS is the build's."""
     out.parent.mkdir(parents=True, exist_ok=True)
-    with multiprocessing.get_context("spawn").Pool(1) as pool:
-        return pool.apply(timed_build, (specs, out, fps))
+    # not a multiprocessing.Pool: its workers are daemonic, and the build reads large sets
+    # of clips in worker processes of its own
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return pool.submit(timed_build, specs, out, fps).result()
 
 
 def kept_per_subject(graph: MotionGraph, clip_frames: Sequence[int]) -> dict[str, dict]:
