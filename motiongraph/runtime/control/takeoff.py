@@ -54,7 +54,21 @@ def anticipation_frames(graph: MotionGraph, lead_s: float = LEAD_S
         ``lead_s`` later in the same clip (all False without a jump label).
     flying : (F,) bool
         Frames of the "jump" label with both feet off the ground.
+
+    Computed once per graph and lead, kept with the graph (read-only arrays).
     """
+
+    def compute(g: MotionGraph) -> tuple[np.ndarray, np.ndarray]:
+        out = _anticipation_frames(g, lead_s)
+        for x in out:
+            x.flags.writeable = False
+        return out
+
+    return graph.derived(("takeoff_anticipation", float(lead_s)), compute)
+
+
+def _anticipation_frames(graph: MotionGraph, lead_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`anticipation_frames`, computed."""
     a = graph.arrays
     n = len(a["frame_label"])
     jump = graph.label_index("jump")
