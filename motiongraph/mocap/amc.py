@@ -30,7 +30,8 @@ from motiongraph.mocap.limits import (
     MAX_JOINT_FRAMES,
     MIN_FPS,
 )
-from motiongraph.mocap.textio import parse_float, parse_int, quote, read_text
+from motiongraph.mocap.textio import BLOCK_CHARS as TEXT_BLOCK_CHARS
+from motiongraph.mocap.textio import parse_float, parse_int, quote, text_blocks
 
 #: CMU's capture rate.
 CMU_FPS = 120.0
@@ -40,6 +41,12 @@ _INT = re.compile(r"-?[0-9]+")
 #: :mod:`motiongraph.mocap.amc_writer`): ``# motiongraph: fps 30``.
 FPS_COMMENT = "# motiongraph: fps"
 _FPS_COMMENT = re.compile(r"#\s*motiongraph:\s*fps\b(.*)", re.IGNORECASE)
+#: Characters read at a time (a module value, so that tests can make blocks small).
+BLOCK_CHARS = TEXT_BLOCK_CHARS
+#: Longest AMC line accepted: a bone's line holds at most six numbers.
+MAX_AMC_LINE_CHARS = 1 << 16
+#: A body piece this long without a frame start is parsed line by line as it stands.
+BODY_PIECE_CHARS = 1 << 22
 
 
 def read_amc(
@@ -80,14 +87,37 @@ def read_amc(
     if fps is not None and not MIN_FPS <= fps <= MAX_FPS:
         raise FormatError(path, None, f"an AMC frame rate from {MIN_FPS:g} to {MAX_FPS:g} Hz",
                           quote(repr(fps)))
-    text = read_text(path, "an AMC motion")
-    return _AmcReader(str(path), text, asf, fps).read()
+    return _AmcReader(str(path), asf, fps).read()
+
+
+def _frame_line(line: str) -> bool:
+    """Whether a line holds a frame number alone (the start of a frame)."""
+    return _INT.fullmatch(line.strip()) is not None
+
+
+def _last_frame_start(text: str) -> int:
+    """Offset of the last line of ``text`` that starts a frame, or -1 (text of whole lines)."""
+    end = len(text) - 1 if text.endswith("\n") else len(text)
+    while end > 0:
+        start = text.rfind("\n", 0, end) + 1
+        if _frame_line(text[start:end]):
+            return start
+        end = start - 1
+    return -1
 
 
 class _AmcReader:
-    def __init__(self, path: str, text: str, asf: AsfFile, fps: float | None) -> None:
+    """Reads the file a block at a time (:func:`~motiongraph.mocap.textio.text_blocks`).
+
+    The body is cut into pieces of whole frames. A piece whose frames all list the same
+    bones in the same order parses as one token array (:meth:`_fast`); any other piece goes
+    line by line (:meth:`_slow`), which also gives the exact message for a bad line. The
+    frame count is checked against the bound after every piece, so the work and the memory
+    follow the data a file really holds.
+    """
+
+    def __init__(self, path: str, asf: AsfFile, fps: float | None) -> None:
         self.path = path
-        self.text = text
         self.asf = asf
         self.fps = fps
         sk = asf.skeleton
@@ -100,47 +130,85 @@ class _AmcReader:
                 self.layout.append((j, bone, sk.channels[j]))
         self.by_name = {name: k for k, (_, name, _) in enumerate(self.layout)}
         self.dofless = {b for b, info in asf.bones.items() if not info.dof}
+        self.offsets = np.cumsum([0] + [len(d) for _, _, d in self.layout])
+        self.max_frames = MAX_JOINT_FRAMES // sk.num_joints
+        # the body's state between pieces
+        self.pieces: list[np.ndarray] = []
+        self.frames = 0
+        self.rows: list[np.ndarray] = []
+        self.current: np.ndarray | None = None
+        self.seen: set[str] = set()
+        self.frame_line = 0
+        self.expected_number: int | None = None
 
     def err(self, line: int | None, expected: str, found: str) -> FormatError:
         return FormatError(self.path, line, expected, found)
 
     def read(self) -> Motion:
-        lines = self.text.split("\n")
         degrees = self.asf.angle_unit == "deg"
-        body_start = None
         file_fps: float | None = None
-        for i, raw in enumerate(lines):
-            s = raw.strip()
-            if s.startswith("#"):
-                comment = _FPS_COMMENT.match(s)
-                if comment is not None and file_fps is None:
-                    file_fps = self._comment_fps(i + 1, comment.group(1).strip())
+        blocks = text_blocks(self.path, "an AMC motion", block_chars=BLOCK_CHARS,
+                             max_line_chars=MAX_AMC_LINE_CHARS)
+        pending = ""
+        pending_line = 0
+        for first, text in blocks:
+            lines = text.split("\n")
+            for i, raw in enumerate(lines):
+                s = raw.strip()
+                if s.startswith("#"):
+                    comment = _FPS_COMMENT.match(s)
+                    if comment is not None and file_fps is None:
+                        file_fps = self._comment_fps(first + i, comment.group(1).strip())
+                    continue
+                if not s:
+                    continue
+                if s.startswith(":"):
+                    key = s.split()[0].upper()
+                    if key == ":DEGREES":
+                        degrees = True
+                    elif key == ":RADIANS":
+                        degrees = False
+                    elif key in (":FULLY-SPECIFIED", ":FULLY_SPECIFIED"):
+                        pass
+                    else:
+                        raise self.err(first + i, ":FULLY-SPECIFIED, :DEGREES or :RADIANS",
+                                       quote(key))
+                    continue
+                first_words = raw.split()
+                if len(first_words) != 1 or not _INT.fullmatch(first_words[0]):
+                    raise self.err(first + i, "a frame number", quote(s))
+                pending = "\n".join(lines[i:])
+                pending_line = first + i
+                break
+            else:
                 continue
-            if not s:
-                continue
-            if s.startswith(":"):
-                key = s.split()[0].upper()
-                if key == ":DEGREES":
-                    degrees = True
-                elif key == ":RADIANS":
-                    degrees = False
-                elif key in (":FULLY-SPECIFIED", ":FULLY_SPECIFIED"):
-                    pass
-                else:
-                    raise self.err(i + 1, ":FULLY-SPECIFIED, :DEGREES or :RADIANS", quote(key))
-                continue
-            body_start = i
             break
-        if body_start is None:
+        else:
             raise self.err(None, "AMC frames (a frame number, then one line a bone)", "none")
-        first = lines[body_start].split()
-        if len(first) != 1 or not _INT.fullmatch(first[0]):
-            raise self.err(body_start + 1, "a frame number", quote(lines[body_start].strip()))
         if self.fps is None:
             self.fps = CMU_FPS if file_fps is None else file_fps
-        values = self._fast(lines, body_start)
-        if values is None:
-            values = self._slow(lines, body_start)
+        # the body: pieces of whole frames, cut before the last frame start of each block
+        for _, text in blocks:
+            text = pending + text
+            cut = _last_frame_start(text)
+            if cut <= 0:
+                pending = text
+                if len(pending) > BODY_PIECE_CHARS:  # one frame this long: line by line
+                    self._piece(pending, pending_line)
+                    pending_line += pending.count("\n")
+                    pending = ""
+                continue
+            self._piece(text[:cut], pending_line)
+            pending_line += text.count("\n", 0, cut)
+            pending = text[cut:]
+        if pending.strip():
+            self._piece(pending, pending_line)
+        if self.current is None and not self.pieces and not self.rows:
+            raise self.err(None, "at least one frame", "none")
+        self._close_frame(self.frame_line)
+        self._flush_rows()
+        values = self.pieces[0] if len(self.pieces) == 1 else np.concatenate(self.pieces)
+        self.pieces = []
         return self._motion(values, degrees)
 
     def _comment_fps(self, line: int, text: str) -> float:
@@ -155,9 +223,46 @@ class _AmcReader:
             raise self.err(line, expected, quote(words[0]))
         return rate
 
-    # A regular file (same bone order in every frame) parses as one token array.
-    def _fast(self, lines: list[str], start: int) -> np.ndarray | None:
-        tokens = "\n".join(lines[start:]).split()
+    def _piece(self, text: str, first: int) -> None:
+        """Parse a piece of the body whose first line is number ``first``."""
+        values = None
+        head = text[: text.find("\n") + 1 or len(text)]
+        if _frame_line(head):
+            values = self._fast(text)
+        if values is not None:
+            self._close_frame(first)
+            number = int(values[1])
+            if self.expected_number is not None and number != self.expected_number:
+                raise self.err(first, f"frame number {self.expected_number}",
+                               quote(head.strip()))
+            self.expected_number = number + len(values[0])
+            self._add(values[0])
+        else:
+            self._slow(text, first)
+        if self.frames + len(self.rows) > self.max_frames:
+            raise self._too_many(self.frames + len(self.rows))
+
+    def _too_many(self, frames: int) -> FormatError:
+        joints = self.asf.skeleton.num_joints
+        return self.err(None, f"at most {MAX_JOINT_FRAMES} frames × joints",
+                        f"{frames} frames × {joints} joints"
+                        if frames * joints > MAX_JOINT_FRAMES else
+                        f"over {self.max_frames} frames × {joints} joints")
+
+    def _add(self, values: np.ndarray) -> None:
+        self._flush_rows()
+        self.pieces.append(values)
+        self.frames += len(values)
+
+    def _flush_rows(self) -> None:
+        if self.rows:
+            rows, self.rows = self.rows, []
+            self.pieces.append(np.array(rows))
+            self.frames += len(rows)
+
+    # A piece whose frames list the same bones in the same order parses as one token array.
+    def _fast(self, text: str) -> tuple[np.ndarray, int] | None:
+        tokens = text.split()
         # layout of the first frame
         order: list[tuple[str, int]] = []
         k = 1
@@ -181,14 +286,15 @@ class _AmcReader:
                 return None
             cols[name] = list(range(pos + 1, pos + 1 + n))
             pos += 1 + n
+        if len(tokens[0]) > MAX_FRAME_NUMBER_DIGITS:
+            return None
         try:
             numbers = np.array(tokens[0::width], dtype=np.int64)
         except (ValueError, OverflowError):
             return None
         if not np.array_equal(numbers, numbers[0] + np.arange(frames)):
             return None
-        total = sum(len(d) for _, _, d in self.layout)
-        out = np.empty((frames, total))
+        out = np.empty((frames, int(self.offsets[-1])))
         c = 0
         try:
             for _, name, _dofs in self.layout:
@@ -199,43 +305,41 @@ class _AmcReader:
             return None
         if not np.all(np.abs(out) <= MAX_ABS_VALUE):  # (NaN fails the comparison too)
             return None
-        return out
+        return out, int(numbers[0])
 
-    # Line by line, for irregular files and for exact error messages.
-    def _slow(self, lines: list[str], start: int) -> np.ndarray:
-        offsets = np.cumsum([0] + [len(d) for _, _, d in self.layout])
-        rows: list[np.ndarray] = []
-        current: np.ndarray | None = None
-        seen: set[str] = set()
-        frame_line = 0
-        expected_number: int | None = None
+    def _close_frame(self, line: int) -> None:
+        """End the frame being read line by line (at ``line``, for a message)."""
+        if self.current is None:
+            return
+        missing = [name for _, name, _ in self.layout if name not in self.seen]
+        if missing:
+            number = self.expected_number
+            frame = "" if number is None else f" in frame {number - 1}"
+            raise self.err(line, f"a line for bone '{quote(missing[0])}'{frame}",
+                           "none (truncated frame?)")
+        self.rows.append(self.current)
+        self.current = None
 
-        def finish(line: int) -> None:
-            missing = [name for _, name, _ in self.layout if name not in seen]
-            if missing:
-                frame = "" if expected_number is None else f" in frame {expected_number - 1}"
-                raise self.err(line, f"a line for bone '{quote(missing[0])}'{frame}",
-                               "none (truncated frame?)")
-
-        for i in range(start, len(lines)):
-            s = lines[i].split("#", 1)[0].split()
-            line = i + 1
+    # Line by line, for irregular pieces and for exact error messages.
+    def _slow(self, text: str, first: int) -> None:
+        offsets = self.offsets
+        for i, raw in enumerate(text.split("\n")):
+            s = raw.split("#", 1)[0].split()
+            line = first + i
             if not s:
                 continue
             if len(s) == 1 and _INT.fullmatch(s[0]):
-                if current is not None:
-                    finish(line)
-                    rows.append(current)
+                self._close_frame(line)
                 number = parse_int(s[0], self.path, line, "a frame number",
                                    digits=MAX_FRAME_NUMBER_DIGITS)
-                if expected_number is not None and number != expected_number:
-                    raise self.err(line, f"frame number {expected_number}", quote(s[0]))
-                expected_number = number + 1
-                current = np.zeros(offsets[-1])
-                seen = set()
-                frame_line = line
+                if self.expected_number is not None and number != self.expected_number:
+                    raise self.err(line, f"frame number {self.expected_number}", quote(s[0]))
+                self.expected_number = number + 1
+                self.current = np.zeros(offsets[-1])
+                self.seen = set()
+                self.frame_line = line
                 continue
-            if current is None:
+            if self.current is None:
                 raise self.err(line, "a frame number", quote(" ".join(s)))
             name = s[0]
             if name not in self.by_name:
@@ -246,9 +350,9 @@ class _AmcReader:
                     raise self.err(line, "a bone name or a frame number", quote(" ".join(s)))
                 raise self.err(line, "a bone of the ASF skeleton",
                                f"unknown bone '{quote(name)}'")
-            if name in seen:
+            if name in self.seen:
                 raise self.err(line, f"bone '{quote(name)}' once in frame "
-                               f"{expected_number - 1}", "it again")
+                               f"{self.expected_number - 1}", "it again")
             k = self.by_name[name]
             dofs = self.layout[k][2]
             if len(s) - 1 != len(dofs):
@@ -257,13 +361,8 @@ class _AmcReader:
                                f"{len(s) - 1} values")
             what = f"a number for bone '{quote(name)}'"
             vals = [parse_float(t, self.path, line, what) for t in s[1:]]
-            current[offsets[k] : offsets[k + 1]] = vals
-            seen.add(name)
-        if current is None:
-            raise self.err(None, "at least one frame", "none")
-        finish(frame_line)
-        rows.append(current)
-        return np.array(rows)
+            self.current[offsets[k] : offsets[k + 1]] = vals
+            self.seen.add(name)
 
     def _motion(self, values: np.ndarray, degrees: bool) -> Motion:
         asf = self.asf

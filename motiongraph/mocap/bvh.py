@@ -23,6 +23,7 @@ from __future__ import annotations
 import bisect
 import os
 import re
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +41,8 @@ from motiongraph.mocap.limits import (
     MIN_FPS,
     MIN_UNIT_M,
 )
-from motiongraph.mocap.textio import check_range, parse_float, parse_int, quote, read_text
+from motiongraph.mocap.textio import BLOCK_CHARS as TEXT_BLOCK_CHARS
+from motiongraph.mocap.textio import check_range, parse_float, parse_int, quote, text_blocks
 
 _CHANNELS = {
     "xposition": "tx",
@@ -51,6 +53,11 @@ _CHANNELS = {
     "zrotation": "rz",
 }
 _NAME_OK = re.compile(r"^[^\s{}]+$")
+#: Characters read at a time (a module value, so that tests can make blocks small).
+BLOCK_CHARS = TEXT_BLOCK_CHARS
+#: Most characters of hierarchy before MOTION: some 150,000 joints, far beyond any rig,
+#: and a bound on the hierarchy's tokens, which are parsed whole.
+MAX_HIERARCHY_CHARS = 1 << 24
 
 
 def read_bvh(
@@ -79,14 +86,15 @@ def read_bvh(
     if not MIN_UNIT_M <= unit_m <= MAX_UNIT_M:
         raise FormatError(path, None, f"a BVH unit from {MIN_UNIT_M:g} to {MAX_UNIT_M:g} "
                           "metres", quote(repr(unit_m)))
-    text = read_text(path, "a BVH motion")
-    return _BvhReader(str(path), text, unit_m).read()
+    return _BvhReader(str(path), unit_m).read()
 
 
 class _BvhReader:
-    def __init__(self, path: str, text: str, unit_m: float) -> None:
+    """Reads the file a block at a time (:func:`~motiongraph.mocap.textio.text_blocks`):
+    the hierarchy whole (it is bounded), then the frames block by block."""
+
+    def __init__(self, path: str, unit_m: float) -> None:
         self.path = path
-        self.text = text
         self.unit = unit_m
         #: the hierarchy's tokens; their line numbers are worked out only for a message
         self.tokens: list[str] = []
@@ -110,22 +118,41 @@ class _BvhReader:
         return bisect.bisect_right(self.token_ends, min(k, len(self.tokens) - 1)) + 1
 
     def read(self) -> Motion:
-        lines = self.text.split("\n")
-        motion_line = None
-        for i, raw in enumerate(lines):
-            if raw.strip().upper() == "MOTION":
-                motion_line = i
-                break
-        self.head = lines if motion_line is None else lines[:motion_line]
-        # one split of the whole text: the same tokens as line by line, at C speed
+        blocks = text_blocks(self.path, "a BVH motion", block_chars=BLOCK_CHARS)
+        head: list[str] = []
+        held = 0
+        after: tuple[int, list[str]] | None = None  # the block's lines after MOTION
+        for first, text in blocks:
+            lines = _lines(text)
+            for i, raw in enumerate(lines):
+                if raw.strip().upper() == "MOTION":
+                    head.extend(lines[:i])
+                    after = (first + i + 1, lines[i + 1 :])
+                    break
+            else:
+                held += len(text)
+                if held > MAX_HIERARCHY_CHARS:
+                    raise self.err(first, f"MOTION within {MAX_HIERARCHY_CHARS} characters "
+                                   "of hierarchy", "more hierarchy")
+                head.extend(lines)
+                continue
+            break
+        self.head = head
+        # one split of the whole hierarchy: the same tokens as line by line, at C speed
         self.tokens = "\n".join(self.head).replace("{", " { ").replace("}", " } ").split()
         self.parse_hierarchy()
-        if motion_line is None:
+        if after is None:
             raise self.err(self.line(len(self.tokens)), "a MOTION section", "the end of the file")
         if self.k < len(self.tokens):
             raise self.err(self.line(self.k), "MOTION after the hierarchy",
                            quote(self.tokens[self.k]))
-        values, fps = self.parse_motion(lines, motion_line)
+
+        def line_blocks():
+            yield after
+            for first, text in blocks:
+                yield first, _lines(text)
+
+        values, fps = self.parse_motion(line_blocks(), after[0] - 1)
         return self.build(values, fps)
 
     # -- hierarchy -----------------------------------------------------------------------
@@ -251,79 +278,104 @@ class _BvhReader:
         return tuple(chans)
 
     # -- motion --------------------------------------------------------------------------
-    def parse_motion(self, lines: list[str], motion_line: int) -> tuple[np.ndarray, float]:
+    def parse_motion(self, blocks: Iterator[tuple[int, list[str]]], motion_line: int
+                     ) -> tuple[np.ndarray, float]:
+        """The frames after the MOTION line (number ``motion_line``), from blocks of lines
+        (each with the number of its first line)."""
         width = sum(len(c) for c in self.chans)
         if width == 0:
             # a frame line would be empty: nothing could say how many frames there are
-            raise self.err(motion_line + 1, "CHANNELS on at least one joint",
+            raise self.err(motion_line, "CHANNELS on at least one joint",
                            "no channels in the hierarchy")
-        i = motion_line + 1
         frames = None
-        frames_line = i
+        frames_line = motion_line
         frame_time = None
-        while i < len(lines) and (frames is None or frame_time is None):
-            s = lines[i].strip()
-            i += 1
+        line = motion_line  # the last line read
+        first, lines = motion_line + 1, []
+        at = 0
+        while frames is None or frame_time is None:
+            if at == len(lines):
+                got = next(blocks, None)
+                if got is None:
+                    raise self.err(line, "'Frames:' and 'Frame Time:' after MOTION",
+                                   "the end of the file")
+                (first, lines), at = got, 0
+                continue
+            s = lines[at].strip()
+            line = first + at
+            at += 1
             if not s:
                 continue
             low = s.lower()
             if low.startswith("frames:"):
                 t = s.split(":", 1)[1].strip()
                 if not (t.isascii() and t.isdigit()):
-                    raise self.err(i, "'Frames: N' with a whole number", quote(s))
-                frames = parse_int(t, self.path, i, "a frame count")
-                frames_line = i
+                    raise self.err(line, "'Frames: N' with a whole number", quote(s))
+                frames = parse_int(t, self.path, line, "a frame count")
+                frames_line = line
             elif low.startswith("frame time:"):
                 t = s.split(":", 1)[1].strip()
-                frame_time = parse_float(t, self.path, i, "a Frame Time in seconds")
+                frame_time = parse_float(t, self.path, line, "a Frame Time in seconds")
                 if frame_time <= 0:
-                    raise self.err(i, "a positive Frame Time", quote(t))
-                check_range(frame_time, 1.0 / MAX_FPS, 1.0 / MIN_FPS, self.path, i,
+                    raise self.err(line, "a positive Frame Time", quote(t))
+                check_range(frame_time, 1.0 / MAX_FPS, 1.0 / MIN_FPS, self.path, line,
                             "a Frame Time in seconds", t)
             else:
                 what = "'Frames: N'" if frames is None else "'Frame Time: T'"
-                raise self.err(i, what, quote(s))
-        if frames is None or frame_time is None:
-            raise self.err(i, "'Frames:' and 'Frame Time:' after MOTION", "the end of the file")
+                raise self.err(line, what, quote(s))
         joints = len(self.names)
         if frames * joints > MAX_JOINT_FRAMES:
             raise self.err(frames_line, f"at most {MAX_JOINT_FRAMES} frames × joints",
                            f"{frames} frames × {joints} joints")
-        body = lines[i:]
-        rows = [r for r in body if r.strip()]
-        values = None
-        # The fast path only for a file whose row count matches 'Frames:' and whose every
-        # line holds one frame (counts that only add up are an error); the slow path finds
-        # and names whatever is wrong, reading no more than the lines present.
-        if len(rows) == frames and all(len(r.split()) == width for r in rows):
-            try:
-                values = np.array(" ".join(rows).split(), dtype=np.float64).reshape(
-                    frames, width)
-            except ValueError:
-                values = None
-            if values is not None and not np.all(np.abs(values) <= MAX_ABS_VALUE):
-                values = None  # (NaN fails the comparison too)
-        if values is None:
-            values = self.slow_motion(body, i, frames, width)
+        # Frame lines a block at a time. The fast path takes a block whose every line holds
+        # one frame, while the count stays within 'Frames:'; the slow path finds and names
+        # whatever is wrong. Nothing is allocated beyond the lines present.
+        pieces: list[np.ndarray] = []
+        done = 0
+        last = line
+        block: tuple[int, list[str]] | None = (first + at, lines[at:])
+        while block is not None:
+            first, lines = block
+            rows = [r for r in lines if r.strip()]
+            values = None
+            if rows and done + len(rows) <= frames and all(len(r.split()) == width
+                                                           for r in rows):
+                try:
+                    values = np.array(" ".join(rows).split(), dtype=np.float64).reshape(
+                        len(rows), width)
+                except ValueError:
+                    values = None
+                if values is not None and not np.all(np.abs(values) <= MAX_ABS_VALUE):
+                    values = None  # (NaN fails the comparison too)
+            if values is None and rows:
+                values = self.slow_rows(lines, first, frames - done, frames, width)
+            if rows:
+                pieces.append(values)
+                done += len(rows)
+                last = first + max(k for k, r in enumerate(lines) if r.strip())
+            block = next(blocks, None)
+        if done != frames:
+            raise self.err(last, f"{frames} frames as 'Frames:' says",
+                           f"{done} (truncated file?)")
+        values = np.concatenate(pieces) if pieces else np.empty((0, width))
         return values, _snap_fps(1.0 / frame_time)
 
-    def slow_motion(self, body: list[str], first: int, frames: int, width: int) -> np.ndarray:
+    def slow_rows(self, lines: list[str], first: int, room: int, frames: int, width: int
+                  ) -> np.ndarray:
+        """The frames of one block of lines (the first is number ``first``), line by line,
+        with at most ``room`` more of the ``frames`` 'Frames:' states."""
         rows = []
-        line = first  # the last line read (the Frame Time line before any rows)
-        for k, raw in enumerate(body):
+        for k, raw in enumerate(lines):
             s = raw.split()
             if not s:
                 continue
-            line = first + k + 1
-            if len(rows) == frames:
+            line = first + k
+            if len(rows) == room:
                 raise self.err(line, f"{frames} frames as 'Frames:' says", "more data")
             if len(s) != width:
                 raise self.err(line, f"{width} channel values a frame", f"{len(s)} values")
             rows.append([parse_float(t, self.path, line, "a channel value") for t in s])
-        if len(rows) != frames:
-            raise self.err(line, f"{frames} frames as 'Frames:' says",
-                           f"{len(rows)} (truncated file?)")
-        return np.array(rows, dtype=np.float64).reshape(frames, width)
+        return np.array(rows, dtype=np.float64).reshape(len(rows), width)
 
     # -- model ---------------------------------------------------------------------------
     def build(self, values: np.ndarray, fps: float) -> Motion:
@@ -376,6 +428,14 @@ class _BvhReader:
             name=Path(self.path).name,
             raw=RawChannels("bvh", values, tuple(layout)),
         )
+
+
+def _lines(text: str) -> list[str]:
+    """The lines of a block of whole lines (a block's last line end starts no new line)."""
+    lines = text.split("\n")
+    if text.endswith("\n"):
+        lines.pop()
+    return lines
 
 
 def _snap_fps(fps: float) -> float:

@@ -34,5 +34,8 @@ MAX_UNIT_M = 1e3
 #: Frames × joints of one clip: rotations alone take 32 bytes per joint-frame, so this
 #: keeps a clip's arrays under about a gigabyte.
 MAX_JOINT_FRAMES = 2**24
+#: Characters on one line of a mocap file. Real lines hold a few hundred numbers at most;
+#: the bound keeps a reader's work on a line (and a file with no line ends) bounded.
+MAX_LINE_CHARS = 1 << 24
 #: Characters of file text quoted in a message; longer text is cut with an ellipsis.
 QUOTE_CHARS = 40

@@ -294,3 +294,14 @@ def test_a_hundred_thousand_sibling_bones_parse_in_linear_time(tmp_path):
     # a few seconds on an idle machine; the bound leaves room for a loaded one
     assert time.perf_counter() - start < 90
     assert asf.skeleton.num_joints == 2 * n + 1
+
+
+def test_a_skeleton_file_beyond_the_size_bound_is_refused_while_read(monkeypatch, tmp_path):
+    from motiongraph.mocap import asf as asf_module
+
+    monkeypatch.setattr(asf_module, "MAX_ASF_CHARS", 10_000)
+    p = tmp_path / "big.asf"
+    text = (ROOT / "assets" / "mocap" / "cmu16" / "16.asf").read_text()
+    p.write_text(text * 3)
+    with pytest.raises(FormatError, match="an ASF skeleton of at most 10000 characters"):
+        read_asf(p)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from motiongraph.core.errors import FormatError
-from motiongraph.mocap.textio import parse_float, parse_int, quote, read_text
+from motiongraph.mocap.textio import parse_float, parse_int, quote, read_text, text_blocks
 
 
 def test_read_text_drops_a_utf8_byte_order_mark(tmp_path):
@@ -46,3 +46,52 @@ def test_parse_float_rejects_non_finite_and_out_of_bound_numbers():
         parse_float("2e9", "f", 1, "a value")
     with pytest.raises(FormatError, match=r"f:1: expected a value within ±10, found 11"):
         parse_float("11", "f", 1, "a value", limit=10)
+
+
+def _old_read_text(data: bytes) -> str:
+    """What reading the whole file gives: BOM dropped, UTF-8 else Latin-1, LF line ends."""
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = data.decode("latin-1")
+    return text.replace("\r\n", "\n").replace("\r", "\n")
+
+
+@pytest.mark.parametrize("ending", [b"\n", b"\r\n", b"\r"])
+@pytest.mark.parametrize("chars", [1, 2, 7, 64, 1 << 22])
+def test_text_blocks_are_whole_lines_that_join_to_the_whole_text(tmp_path, ending, chars):
+    lines = [b"# comment caf\xc3\xa9", b"", b"12", b"root 1.5 2 3", b"x" * 150, b"end"]
+    data = b"\xef\xbb\xbf" + ending.join(lines) + ending + b"last"
+    path = tmp_path / "t.txt"
+    path.write_bytes(data)
+    blocks = list(text_blocks(path, "a file", block_chars=chars))
+    assert "".join(text for _, text in blocks) == _old_read_text(data)
+    line = 1
+    for first, text in blocks:
+        assert first == line
+        assert text.endswith("\n") or text == blocks[-1][1]
+        line += text.count("\n")
+
+
+def test_text_blocks_read_a_file_that_is_not_utf8_as_latin1(tmp_path):
+    # valid UTF-8 up to the last megabyte, then one Latin-1 byte: the whole file is Latin-1
+    data = b"\xc3\xa9 ok\n" * 300_000 + b"caf\xe9\n"
+    path = tmp_path / "latin.txt"
+    path.write_bytes(data)
+    assert read_text(path, "a file") == data.decode("latin-1")
+
+
+def test_text_blocks_name_the_line_of_a_nul_byte_anywhere_in_the_file(tmp_path):
+    path = tmp_path / "nul.txt"
+    path.write_bytes(b"a line\n" * 400_000 + b"bin\x00ary\n")
+    with pytest.raises(FormatError, match=r"nul.txt:400001: expected a file, found binary"):
+        next(text_blocks(path, "a file"))
+
+
+def test_text_blocks_refuse_an_empty_file_of_whitespace(tmp_path):
+    path = tmp_path / "blank.txt"
+    path.write_bytes(b"\xef\xbb\xbf \r\n\t\n")
+    with pytest.raises(FormatError, match="found an empty file"):
+        next(text_blocks(path, "a file"))
