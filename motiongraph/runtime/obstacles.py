@@ -13,6 +13,9 @@ less half a cell diagonal (the most a 1-Lipschitz distance can fall from a node 
 nearer it than any other node), keeps ``radius + margin``. So a free sample is truly free; a
 sample up to half a cell diagonal outside the grown obstacles may be judged blocked.
 
+Between stored samples the root is tested at points at most :data:`MAX_SAMPLE_GAP_M` apart:
+a run's or a jump's samples can lie a metre apart, on both sides of a thin wall.
+
 An edge is first tested as a whole: if its start keeps ``reach`` (its farthest sample's
 distance from the start) more than that, none of its samples can collide, and the samples are
 not looked at. In open floor that settles almost every edge with one look-up.
@@ -51,9 +54,17 @@ STOP_MARGIN_M = 0.15
 ROOM_ASSIST_MAX_M_S = 0.0
 #: How far ahead :func:`clearest_walk` looks, seconds.
 CLEAREST_AHEAD_S = 0.6
+#: Root positions of a placed edge, a walk or a track are tested at most this far apart,
+#: metres: where two stored samples lie farther apart (a run, a jump's flight), points are
+#: tested between them. A 20 cm wall grown by the body radius is some 70 cm thick, so no
+#: crossing falls between two tested points.
+MAX_SAMPLE_GAP_M = 0.25
 #: A search that starts closer to an obstacle than the radius and the margin may go this
 #: much closer than where it starts, metres (its grid's margin is lowered in these steps).
 START_SLACK_M = 0.05
+
+
+_GAP2 = MAX_SAMPLE_GAP_M**2
 
 
 class ObstacleGrid:
@@ -127,7 +138,8 @@ class ObstacleGrid:
         Returns
         -------
         bool
-            True if some sample is not certainly free (see the module docstring).
+            True if some sample, or some point tested between two samples (and between the
+            start and the first), is not certainly free (see the module docstring).
         """
         x0, z0, inv, nx, nz, spare = (self.x0, self.z0, self.inv_cell, self.nx, self.nz,
                                       self.spare)
@@ -135,12 +147,25 @@ class ObstacleGrid:
         fz = (z - z0) * inv + 0.5
         if 0.0 <= fx < nx and 0.0 <= fz < nz and spare[int(fz) * nx + int(fx)] > reach:
             return False  # no sample is farther than reach from the start
+        ax = az = 0.0  # the previous point tested, in the start frame (first the start)
         for k in range(len(xs)):
             px, pz = xs[k], zs[k]
+            dx, dz = px - ax, pz - az
+            gap2 = dx * dx + dz * dz
+            if gap2 > _GAP2:  # points between the samples, at most MAX_SAMPLE_GAP_M apart
+                pieces = math.ceil(math.sqrt(gap2) / MAX_SAMPLE_GAP_M)
+                for j in range(1, pieces):
+                    qx, qz = ax + dx * j / pieces, az + dz * j / pieces
+                    fx = (c * qx + s * qz + x - x0) * inv + 0.5
+                    fz = (c * qz - s * qx + z - z0) * inv + 0.5
+                    if (not (0.0 <= fx < nx and 0.0 <= fz < nz)
+                            or spare[int(fz) * nx + int(fx)] < 0.0):
+                        return True
             fx = (c * px + s * pz + x - x0) * inv + 0.5
             fz = (c * pz - s * px + z - z0) * inv + 0.5
             if not (0.0 <= fx < nx and 0.0 <= fz < nz) or spare[int(fz) * nx + int(fx)] < 0.0:
                 return True
+            ax, az = px, pz
         return False
 
     # -- vectorised tests ---------------------------------------------------------------------
@@ -170,11 +195,12 @@ class ObstacleGrid:
         Parameters
         ----------
         track : (K, 2) float
-            Points (x, z) in the frame, metres.
+            Points (x, z) in the frame, metres, from the frame's origin on; tested with
+            points between them (:func:`dense_points`).
         c, s, x, z : float
             The frame as in :meth:`edge_hits`.
         """
-        t = np.asarray(track, dtype=np.float64)
+        t = dense_points(np.asarray(track, dtype=np.float64), np.zeros(2))
         wx = c * t[:, 0] + s * t[:, 1] + x
         wz = c * t[:, 1] - s * t[:, 0] + z
         return bool(self.blocked(np.stack([wx, wz], axis=1)).any())
@@ -204,6 +230,46 @@ def walk_points(graph: MotionGraph, pose: Sequence[float] | np.ndarray,
     return np.concatenate(out) if out else np.zeros((0, 2))
 
 
+def dense_points(points: np.ndarray, start: np.ndarray,
+                 max_gap: float = MAX_SAMPLE_GAP_M) -> np.ndarray:
+    """A polyline's points with points added wherever two lie more than ``max_gap`` apart.
+
+    Parameters
+    ----------
+    points : (K, 2) float
+        Floor points (x, z) in order, metres.
+    start : (2,) float
+        Where the polyline starts (the point before ``points[0]``; not returned).
+    max_gap : float
+        Metres, > 0.
+
+    Returns
+    -------
+    (K', 2) float64
+        ``points`` in order, each gap longer than ``max_gap`` (the first from ``start``) cut
+        into equal pieces no longer than it.
+
+    Examples
+    --------
+    >>> dense_points(np.array([[1.0, 0.0], [1.1, 0.0]]), np.zeros(2), 0.3)
+    array([[0.25, 0.  ],
+           [0.5 , 0.  ],
+           [0.75, 0.  ],
+           [1.  , 0.  ],
+           [1.1 , 0.  ]])
+    """
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    prev = np.vstack([np.asarray(start, dtype=np.float64).reshape(1, 2), pts[:-1]])
+    step = pts - prev
+    pieces = np.maximum(np.ceil(np.hypot(step[:, 0], step[:, 1]) / max_gap), 1).astype(np.int64)
+    if not (pieces > 1).any():
+        return pts
+    seg = np.repeat(np.arange(len(pts)), pieces)
+    first = np.cumsum(pieces) - pieces
+    frac = (np.arange(len(seg)) - first[seg] + 1) / pieces[seg]
+    return prev[seg] + step[seg] * frac[:, None]
+
+
 def walk_hits(grid: ObstacleGrid, graph: MotionGraph, pose: Sequence[float] | np.ndarray,
               edges: Sequence[int]) -> bool:
     """Whether a walk (a route, a queued plan) placed at ``pose`` may collide.
@@ -219,9 +285,14 @@ def walk_hits(grid: ObstacleGrid, graph: MotionGraph, pose: Sequence[float] | np
     Returns
     -------
     bool
+        True if some root sample, or some point between two (:func:`dense_points`), is not
+        certainly free.
     """
     pts = walk_points(graph, pose, edges)
-    return bool(len(pts)) and bool(grid.blocked(pts).any())
+    if not len(pts):
+        return False
+    pts = dense_points(pts, np.asarray(pose, dtype=np.float64).reshape(3)[1:])
+    return bool(grid.blocked(pts).any())
 
 
 class StopTracks(dict):  # type: ignore[type-arg]
