@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import math
 import os
+import time
 from pathlib import Path
 
 import numpy as np
 
 from motiongraph.core import planar, quat
-from motiongraph.core.errors import ScriptError
+from motiongraph.core.errors import BuildError, ScriptError
 from motiongraph.core.motion import Motion
 from motiongraph.runtime.assist import (
     AssistParams,
@@ -31,6 +32,7 @@ from motiongraph.runtime.playback import (
     place_edge,
     start_transform,
 )
+from motiongraph.runtime.policy import PolicySet, SteerTable
 from motiongraph.sim.jsonfile import read_json_file
 
 #: Longest path accepted, metres.
@@ -72,6 +74,11 @@ def load_path(path: str | os.PathLike[str]) -> np.ndarray:
     return arr[np.concatenate([[True], seg > 1e-9])]
 
 
+#: Path-following controllers (``mgsynth --control``), as the runtime's
+#: :data:`~motiongraph.runtime.control.params.CONTROLS`.
+CONTROLS = ("policy", "search", "hybrid")
+
+
 def follow_path(
     graph: MotionGraph,
     points: np.ndarray,
@@ -83,16 +90,29 @@ def follow_path(
     max_seconds: float | None = None,
     assist: AssistParams | None = None,
     lookahead_m: float = 1.0,
+    control: str = "search",
+    policy_lookahead_m: float = 1.0,
+    lag_gain: float = 0.0,
+    lookahead_range_m: tuple[float, float] = (0.3, 1.5),
 ) -> tuple[Motion, dict]:
     """Motion that follows the floor polyline ``points`` (P, 2).
 
-    The walk is Kovar's: branch-and-bound over ``horizon_s`` minimising the arc-length path
-    error, ``commit_s`` of it committed, then searched again from there. While it plays,
-    the heading assist (:mod:`motiongraph.runtime.assist`, the runtime's, default 90°/s) turns the
-    character toward the path point ``lookahead_m`` further along in arc length than the
-    distance it has walked, on top of the graph's motion and about the planted foot; tight
-    curves then need no sharper turning clips than the data has. ``AssistParams(0)`` plays
-    the pure graph walk.
+    The edges are chosen by ``control``:
+
+    - "search": Kovar's walk, branch-and-bound over ``horizon_s`` minimising the
+      arc-length path error, ``commit_s`` of it committed, then searched again from there;
+    - "policy": the graph's baked walking policy
+      (:class:`~motiongraph.runtime.control.steerpolicy.PolicySteering`) chooses one edge
+      at each node, steering toward the path point ``policy_lookahead_m`` further along
+      in arc length than the distance walked (pure pursuit of the arc-length reference);
+    - "hybrid": the search of "search", started from the policy's walk as its incumbent
+      (the walk to beat), committed as "search" commits.
+
+    While it plays, the heading assist (:mod:`motiongraph.runtime.assist`, the runtime's,
+    default 90°/s) turns the character toward the path point ``lookahead_m`` further along
+    in arc length than the distance it has walked, on top of the graph's motion and about
+    the planted foot; tight curves then need no sharper turning clips than the data has.
+    ``AssistParams(0)`` plays the pure graph walk.
 
     Returns
     -------
@@ -100,14 +120,25 @@ def follow_path(
         At the graph's rate, ending when the root reaches the last point (within
         ``end_radius``) or has covered the path's length.
     info : dict
-        ``rms_m`` and ``max_m`` path error (matched by arc length), ``edges`` (how many),
-        ``walk`` (the edges), ``seconds`` and ``reached``. With the assist off,
-        :func:`motiongraph.runtime.playback.play_walk` of ``walk`` plays the same motion; with it
-        on, the motion is that walk turned frame by frame.
+        ``rms_m`` and ``max_m`` path error (matched by arc length,
+        :func:`motiongraph.sim.quality.path_error`), ``edges`` (how many), ``walk`` (the
+        edges), ``seconds``, ``reached``, ``control`` and ``decide_ms`` (wall time of the
+        edge choices, milliseconds). With the assist off,
+        :func:`motiongraph.runtime.playback.play_walk` of ``walk`` plays the same motion;
+        with it on, the motion is that walk turned frame by frame.
+
+    Raises
+    ------
+    BuildError
+        ``control`` is "policy" or "hybrid" and the graph has no baked walking policy.
+    ValueError
+        ``control`` is not one of :data:`CONTROLS`.
     """
     from motiongraph.runtime.search import SearchWeights, path_search
     from motiongraph.sim.quality import path_error, point_at_arc_length
 
+    if control not in CONTROLS:
+        raise ValueError(f"control must be one of {', '.join(CONTROLS)}, not {control!r}")
     assist = AssistParams() if assist is None else assist
     a = graph.arrays
     fps = graph.fps
@@ -125,6 +156,7 @@ def follow_path(
     weights = SearchWeights(transition_weight=transition_weight, label_cost=label_cost,
                             horizon_s=horizon_s, budget_s=math.inf,
                             max_expansions=max_expansions)
+    steering = _walking_policy(graph) if control != "search" else None
     limit = max_seconds if max_seconds is not None else 3.0 * length / 0.5 + 10.0
     toes = np.asarray(a["leg_chains"], dtype=np.int64)[:, 3]
     edges: list[int] = []
@@ -132,12 +164,32 @@ def follow_path(
     rots: list[np.ndarray] = []
     travelled = 0.0
     elapsed = 0.0
+    decide_s = 0.0
     prev = pose[1:].copy()
     end = points[-1]
     done = False
     while not done and elapsed < limit:
-        result = path_search(graph, node, pose, points, travelled, weights=weights)
-        chosen = result.edges or [int(graph.out_edges(node)[0])]
+        t0 = time.perf_counter()
+        if steering is not None:
+            table, policy = steering
+            reach = _lookahead(points, arc, pose[1:], travelled, policy_lookahead_m,
+                               lag_gain, lookahead_range_m)
+            ahead = point_at_arc_length(points, travelled + reach, arc)
+            wanted = math.atan2(ahead[0] - pose[1], ahead[1] - pose[2])
+            chosen = policy.walk(table, node, float(pose[0]), wanted,
+                                 max_edges=64 if control == "hybrid" else 1)
+            commit = 0.0  # the policy chooses again at every node
+            if control == "hybrid":
+                result = path_search(graph, node, pose, points, travelled, weights=weights,
+                                     incumbent=chosen)
+                chosen = list(result.edges) or chosen
+                commit = commit_s
+        else:
+            result = path_search(graph, node, pose, points, travelled, weights=weights)
+            chosen = list(result.edges)
+            commit = commit_s
+        decide_s += time.perf_counter() - t0
+        chosen = chosen or [int(graph.out_edges(node)[0])]
         spent = 0.0
         for e in chosen:
             # the edge placed where the walk is, as the controller places it, plus the
@@ -160,7 +212,9 @@ def follow_path(
                     break
                 if assist.rate_deg_s <= 0:
                     continue
-                ahead = point_at_arc_length(points, travelled + lookahead_m, arc)
+                reach = _lookahead(points, arc, q, travelled, lookahead_m, lag_gain,
+                                   lookahead_range_m)
+                ahead = point_at_arc_length(points, travelled + reach, arc)
                 wanted = math.atan2(ahead[0] - q[0], ahead[1] - q[1])
                 step = assist_on_edge(wanted, placed.headings, placed.roots, i, 0.0,
                                       float(adjust[0]), fps, 1.0 / fps, assist)
@@ -174,7 +228,7 @@ def follow_path(
             d = float(a["edge_duration"][e])
             spent += d
             elapsed += d
-            if done or spent >= commit_s:
+            if done or spent >= commit:
                 break
     motion = Motion(graph.skeleton, np.array(roots), quat.normalize(np.array(rots)), fps,
                     name="path")
@@ -195,7 +249,46 @@ def follow_path(
     xz = xz[: cut + 1]
     rms, mx = path_error(xz, points)
     return motion, {"rms_m": rms, "max_m": mx, "edges": len(edges), "walk": edges,
-                    "seconds": motion.duration, "reached": bool(dist[cut] <= end_radius)}
+                    "seconds": motion.duration, "reached": bool(dist[cut] <= end_radius),
+                    "control": control, "decide_ms": decide_s * 1e3}
+
+
+def _lookahead(points: np.ndarray, arc: np.ndarray, q: np.ndarray, travelled: float,
+               base_m: float, gain: float, bounds: tuple[float, float]) -> float:
+    """Look-ahead distance, metres: ``base_m`` plus ``gain`` times how far the character
+    is behind its arc-length reference point along the path's tangent there (negative
+    when ahead), within ``bounds``."""
+    from motiongraph.sim.quality import point_at_arc_length
+
+    if gain == 0.0:
+        return base_m
+    ref = point_at_arc_length(points, np.array([travelled, travelled + 0.05]), arc)
+    tangent = ref[1] - ref[0]
+    norm = float(np.hypot(*tangent))
+    if norm < 1e-9:
+        return base_m
+    behind = -float(np.dot(q - ref[0], tangent)) / norm
+    return min(max(base_m + gain * behind, bounds[0]), bounds[1])
+
+
+def _walking_policy(graph: MotionGraph) -> tuple[SteerTable, PolicySet]:
+    """The graph's baked walking policy (the table for the weights a controller walks
+    with) and its policy set.
+
+    Raises
+    ------
+    BuildError
+        The graph has no such table (built with ``--no-policies``, or before policies).
+    """
+    from motiongraph.runtime.control.steerpolicy import steering_weight_sets
+
+    policies = PolicySet.of(graph)
+    table = policies.for_weights(steering_weight_sets(graph)["walk"]) if policies else None
+    if table is None:
+        raise BuildError("the graph has no baked walking policy (built with --no-policies "
+                         "or by an older mgbuild); rebuild it with mgbuild, or use "
+                         "--control search")
+    return table, policies
 
 
 def _at_end(q: np.ndarray, end: np.ndarray, travelled: float, length: float, radius: float) -> bool:
