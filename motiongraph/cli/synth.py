@@ -18,6 +18,9 @@ from motiongraph.cli.common import (
 RANDOM_MAX_S = 24 * 3600.0
 #: Largest seed (NumPy seeds are non-negative).
 SEED_MAX = 2**63 - 1
+#: The path-following controllers (:data:`motiongraph.sim.pathfollow.CONTROLS`, named here
+#: so that parsing imports none of the runtime).
+CONTROLS = ("policy", "search", "hybrid")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -34,9 +37,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=bounded_int(0, SEED_MAX), default=0,
                    help="random seed (default 0)")
     turn_rate = bounded_float(*TURN_ASSIST_RANGE_DEG_S, "degrees per second")
-    p.add_argument("--turn-assist", type=turn_rate, default=90.0, metavar="DEG_PER_S",
+    p.add_argument("--turn-assist", type=turn_rate, default=None, metavar="DEG_PER_S",
                    help="with --path: extra turn toward the path, at most this rate on top of "
-                        "the graph's motion (default 90; 0 plays Kovar's pure graph walk)")
+                        "the graph's motion (default 180; 0 plays Kovar's pure graph walk)")
+    p.add_argument("--control", choices=CONTROLS, default=None,
+                   help="with --path: how edges are chosen: the walking policy baked with the "
+                        "graph (mgbuild --policies), Kovar's branch-and-bound search, or the "
+                        "search starting from the policy's walk (default: policy, or search "
+                        "for a graph without policies)")
     p.add_argument("--scene", metavar="FILE|default",
                    help="with --path: a room (JSON scene file, or 'default' for the bundled "
                         "one); a path that crosses an obstacle grown by the body radius is "
@@ -54,6 +62,8 @@ def _main(argv: Sequence[str] | None) -> int:
         parser.error("--scene needs --path")
     if args.avoid and args.scene is None:
         parser.error("--avoid needs --scene")
+    if args.control is not None and args.path is None:
+        parser.error("--control needs --path (a random walk does not steer)")
     from motiongraph.mocap.save import save_motion
     from motiongraph.runtime.graph import MotionGraph
 
@@ -67,9 +77,15 @@ def _main(argv: Sequence[str] | None) -> int:
         motion = motion.slice(0, n)
         summary = f"random walk of {len(edges)} edges"
     else:
+        from motiongraph.core.errors import BuildError
         from motiongraph.runtime.assist import AssistParams
-        from motiongraph.sim.pathfollow import follow_path, load_path
+        from motiongraph.sim.pathfollow import follow_path, has_walking_policy, load_path
 
+        if args.control in ("policy", "hybrid") and not has_walking_policy(graph):
+            raise BuildError(f"{args.graph}: --control {args.control} needs the walking "
+                             "policy baked with the graph, and this one has none (built with "
+                             "--no-policies or by an older mgbuild): rebuild it, or use "
+                             "--control search")
         points = load_path(args.path)
         around = ""
         if args.scene is not None:
@@ -83,9 +99,10 @@ def _main(argv: Sequence[str] | None) -> int:
                 around = f" ({len(points) - given} corners added round the obstacles)"
             else:
                 check_path(floor, points, args.path)
-        motion, info = follow_path(graph, points, assist=AssistParams(args.turn_assist))
-        summary = (f"followed {len(points)} points{around}: RMS error {info['rms_m']:.2f} m, "
-                   f"max {info['max_m']:.2f} m")
+        assist = None if args.turn_assist is None else AssistParams(args.turn_assist)
+        motion, info = follow_path(graph, points, assist=assist, control=args.control)
+        summary = (f"followed {len(points)} points{around} by {info['control']}: RMS error "
+                   f"{info['rms_m']:.2f} m, max {info['max_m']:.2f} m")
     files = save_motion(args.output, motion)
     print(f"mgsynth: {summary}, {motion.num_frames} frames at {motion.fps:g} Hz "
           f"({motion.duration:.1f} s) -> {', '.join(map(str, files))}")

@@ -1,9 +1,12 @@
-"""Offline path synthesis: follow a floor polyline with incremental branch-and-bound.
+"""Offline path synthesis: follow a floor polyline by the baked steering policy or by
+incremental branch-and-bound.
 
 Kovar's scheme: search a walk over a horizon that minimises the arc-length path error,
 commit its first part, and search again from there, until the character reaches the end
-of the path. The character starts at the first point facing along the first segment. The
-runtime's heading assist turns it toward the path as it plays (see :func:`follow_path`).
+of the path; or let the graph's baked walking policy choose an edge at each node toward a
+look-ahead point on the path. The character starts at the first point facing along the
+first segment. The runtime's heading assist turns it toward the path as it plays (see
+:func:`follow_path`).
 """
 
 from __future__ import annotations
@@ -77,6 +80,18 @@ def load_path(path: str | os.PathLike[str]) -> np.ndarray:
 #: Path-following controllers (``mgsynth --control``), as the runtime's
 #: :data:`~motiongraph.runtime.control.params.CONTROLS`.
 CONTROLS = ("policy", "search", "hybrid")
+#: The heading assist's rate while following a path, degrees per second: twice the
+#: runtime's default (90), within its bounds (0 to 720). At 90°/s a walk at 1 m/s turns
+#: on a radius of about 0.6 m and cuts 90° corners by up to 0.3 m; at 180°/s, half that
+#: (``benchmarks/bench_pathfollow.py``).
+PATH_ASSIST_DEG_S = 180.0
+#: Base look-ahead of the assist and of the policy's wanted heading, metres of arc length.
+LOOKAHEAD_M = 0.5
+#: Look-ahead added per metre that the character is behind its arc-length reference
+#: point (along the path's tangent; negative when ahead), dimensionless.
+LAG_GAIN = 2.0
+#: Bounds of the look-ahead, metres.
+LOOKAHEAD_RANGE_M = (0.3, 1.5)
 
 
 def follow_path(
@@ -89,11 +104,11 @@ def follow_path(
     end_radius: float = 0.5,
     max_seconds: float | None = None,
     assist: AssistParams | None = None,
-    lookahead_m: float = 1.0,
-    control: str = "search",
-    policy_lookahead_m: float = 1.0,
-    lag_gain: float = 0.0,
-    lookahead_range_m: tuple[float, float] = (0.3, 1.5),
+    lookahead_m: float = LOOKAHEAD_M,
+    control: str | None = None,
+    policy_lookahead_m: float = LOOKAHEAD_M,
+    lag_gain: float = LAG_GAIN,
+    lookahead_range_m: tuple[float, float] = LOOKAHEAD_RANGE_M,
 ) -> tuple[Motion, dict]:
     """Motion that follows the floor polyline ``points`` (P, 2).
 
@@ -101,18 +116,26 @@ def follow_path(
 
     - "search": Kovar's walk, branch-and-bound over ``horizon_s`` minimising the
       arc-length path error, ``commit_s`` of it committed, then searched again from there;
-    - "policy": the graph's baked walking policy
-      (:class:`~motiongraph.runtime.control.steerpolicy.PolicySteering`) chooses one edge
-      at each node, steering toward the path point ``policy_lookahead_m`` further along
-      in arc length than the distance walked (pure pursuit of the arc-length reference);
-    - "hybrid": the search of "search", started from the policy's walk as its incumbent
-      (the walk to beat), committed as "search" commits.
+    - "policy": the graph's baked walking policy (the table ``mgbuild`` bakes for the
+      controller's walking weights, :mod:`motiongraph.runtime.policy`) chooses one edge at
+      each node, steering toward the look-ahead point (below) seen from the node;
+    - "hybrid": the search of "search" with the policy's walk over the horizon as its
+      incumbent (the walk to beat), committed as "search" commits;
+    - None (default): "policy" where the graph has a walking policy, else "search".
 
-    While it plays, the heading assist (:mod:`motiongraph.runtime.assist`, the runtime's,
-    default 90°/s) turns the character toward the path point ``lookahead_m`` further along
-    in arc length than the distance it has walked, on top of the graph's motion and about
-    the planted foot; tight curves then need no sharper turning clips than the data has.
-    ``AssistParams(0)`` plays the pure graph walk.
+    While it plays, the heading assist (:mod:`motiongraph.runtime.assist`, default
+    :data:`PATH_ASSIST_DEG_S`) turns the character toward the look-ahead point, on top of
+    the graph's motion and about the planted foot; tight curves then need no sharper
+    turning clips than the data has. ``AssistParams(0)`` plays the pure graph walk.
+
+    The look-ahead point is the path's point at the character's walked arc length plus
+    ``lookahead_m`` (``policy_lookahead_m`` for the policy's choice), plus ``lag_gain``
+    times how far the character is behind the path point at its walked arc length (the
+    reference the error is measured against), within ``lookahead_range_m``. Pure pursuit of
+    that point keeps the character on the line but cannot catch up a lag along it (any
+    step off the tangent only adds to it), and the root's sway adds about 0.6 % to its arc
+    length; the longer look-ahead of a lagging character cuts the next corner by as much as
+    it lags, so the lag does not grow corner after corner.
 
     Returns
     -------
@@ -137,9 +160,11 @@ def follow_path(
     from motiongraph.runtime.search import SearchWeights, path_search
     from motiongraph.sim.quality import path_error, point_at_arc_length
 
+    if control is None:
+        control = "policy" if has_walking_policy(graph) else "search"
     if control not in CONTROLS:
         raise ValueError(f"control must be one of {', '.join(CONTROLS)}, not {control!r}")
-    assist = AssistParams() if assist is None else assist
+    assist = AssistParams(PATH_ASSIST_DEG_S) if assist is None else assist
     a = graph.arrays
     fps = graph.fps
     seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
@@ -269,6 +294,15 @@ def _lookahead(points: np.ndarray, arc: np.ndarray, q: np.ndarray, travelled: fl
         return base_m
     behind = -float(np.dot(q - ref[0], tangent)) / norm
     return min(max(base_m + gain * behind, bounds[0]), bounds[1])
+
+
+def has_walking_policy(graph: MotionGraph) -> bool:
+    """Whether ``graph`` holds a baked policy for the weights a controller walks with."""
+    from motiongraph.runtime.control.steerpolicy import steering_weight_sets
+
+    policies = PolicySet.of(graph)
+    return bool(policies) and policies.for_weights(
+        steering_weight_sets(graph)["walk"]) is not None
 
 
 def _walking_policy(graph: MotionGraph) -> tuple[SteerTable, PolicySet]:
