@@ -197,7 +197,7 @@ def follow_path(
         t0 = time.perf_counter()
         if steering is not None:
             table, policy = steering
-            reach = _lookahead(points, arc, pose[1:], travelled, policy_lookahead_m,
+            reach = lookahead_distance(points, arc, pose[1:], travelled, policy_lookahead_m,
                                lag_gain, lookahead_range_m)
             ahead = point_at_arc_length(points, travelled + reach, arc)
             wanted = math.atan2(ahead[0] - pose[1], ahead[1] - pose[2])
@@ -237,7 +237,7 @@ def follow_path(
                     break
                 if assist.rate_deg_s <= 0:
                     continue
-                reach = _lookahead(points, arc, q, travelled, lookahead_m, lag_gain,
+                reach = lookahead_distance(points, arc, q, travelled, lookahead_m, lag_gain,
                                    lookahead_range_m)
                 ahead = point_at_arc_length(points, travelled + reach, arc)
                 wanted = math.atan2(ahead[0] - q[0], ahead[1] - q[1])
@@ -278,11 +278,33 @@ def follow_path(
                     "control": control, "decide_ms": decide_s * 1e3}
 
 
-def _lookahead(points: np.ndarray, arc: np.ndarray, q: np.ndarray, travelled: float,
-               base_m: float, gain: float, bounds: tuple[float, float]) -> float:
-    """Look-ahead distance, metres: ``base_m`` plus ``gain`` times how far the character
-    is behind its arc-length reference point along the path's tangent there (negative
-    when ahead), within ``bounds``."""
+def lookahead_distance(points: np.ndarray, arc: np.ndarray, q: np.ndarray, travelled: float,
+                       base_m: float, gain: float, bounds: tuple[float, float]) -> float:
+    """Look-ahead distance in arc length, metres: ``base_m`` plus ``gain`` times how far
+    the character is behind its reference point, within ``bounds`` (lo, hi).
+
+    Parameters
+    ----------
+    points : (P, 2) float
+        The path, metres.
+    arc : (P,) float
+        Its arc length at each point, from 0, metres.
+    q : (2,) float
+        The character's floor position (x, z), metres.
+    travelled : float
+        Arc length the character has walked, metres; its reference point is the path's
+        point at that arc length.
+    base_m, gain : float
+        Look-ahead with no lag, metres; look-ahead added per metre of lag.
+    bounds : (2,) float
+        Shortest and longest look-ahead, metres.
+
+    Returns
+    -------
+    float, metres
+        The lag is ``q``'s distance behind the reference point along the path's tangent
+        there (negative when ahead; a step beside the path is no lag).
+    """
     from motiongraph.sim.quality import point_at_arc_length
 
     if gain == 0.0:
