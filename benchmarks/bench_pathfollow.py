@@ -4,7 +4,10 @@ On one graph, in one run, each controller of ``mgsynth --path --control`` follow
 paths (:func:`motiongraph.sim.pathsets.corner_set`: zigzags of 45°, 60° and 90° corners
 with 3, 4 and 5 m legs, two squares, four random polylines with corners of 45° to 90°
 every 3 to 5 m; ``--held-out N`` adds N more random polylines of other seeds, which
-played no part in choosing the settings). Rows:
+played no part in choosing the settings; ``--curves`` adds the paths bench_controller follows
+and the README quotes: a radius-3 m circle, a figure eight with 2 m lobes, and its
+"zigzag", legs at 45° to the z axis, that is 90° corners every 2.8 m; ``--no-corners``
+leaves the corner set out). Rows:
 
 - "search, before": the settings before issue 15 (search, assist 90°/s, look-ahead 1 m,
   no lag feedback);
@@ -128,6 +131,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--held-out", type=int, default=0,
                    help="this many more random polylines (seeds 101, 102, …)")
     p.add_argument("--paths", nargs="*", help="only these paths of the set (by name)")
+    p.add_argument("--curves", action="store_true",
+                   help="also the circle, figure eight and zigzag of bench_controller")
+    p.add_argument("--no-corners", action="store_true", help="leave the corner set out")
     args = p.parse_args(argv)
     graph = MotionGraph.load(graph_path(args.graph))
     sets = {"corner set": corner_set()}
@@ -138,6 +144,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"random {s}": random_corners(s) for s in range(101, 101 + args.held_out)}
     print(f"graph: {graph.num_frames} frames, {graph.num_nodes} nodes, {graph.num_edges} "
           f"edges; python {platform.python_version()}; path assist {PATH_ASSIST_DEG_S:g}°/s\n")
+    if args.curves:
+        s = np.linspace(0, 2 * np.pi, 97)
+        sets["bench_controller's paths"] = {
+            "circle r=3": np.c_[3 * np.sin(s), 3 - 3 * np.cos(s)],
+            "figure eight": np.c_[3 * np.sin(s), 3 * np.sin(s) * np.cos(s)][::-1] * [1, 2],
+            "zigzag 2 m × 2 m": np.array([[0, 0], [2, 2], [0, 4], [2, 6], [0, 8], [2, 10]],
+                                         dtype=float)}
+    if args.no_corners:
+        del sets["corner set"]
     for title, paths in sets.items():
         results: dict = {row: {} for row in ROWS}
         for name, pts in paths.items():

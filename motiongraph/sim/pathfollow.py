@@ -132,10 +132,11 @@ def follow_path(
     ``lookahead_m`` (``policy_lookahead_m`` for the policy's choice), plus ``lag_gain``
     times how far the character is behind the path point at its walked arc length (the
     reference the error is measured against), within ``lookahead_range_m``. Pure pursuit of
-    that point keeps the character on the line but cannot catch up a lag along it (any
-    step off the tangent only adds to it), and the root's sway adds about 0.6 % to its arc
-    length; the longer look-ahead of a lagging character cuts the next corner by as much as
-    it lags, so the lag does not grow corner after corner.
+    that point keeps the character on the line but never makes up a lag along it (a step
+    off the tangent only adds to it), and the root's sway and small weaves lengthen the
+    walked arc by about half a percent (0.16 m behind after 25 m of a 45° zigzag, without
+    the feedback); the longer look-ahead of a lagging character cuts the next corner a
+    little more, which takes the lag back, so it does not grow leg after leg.
 
     Returns
     -------
