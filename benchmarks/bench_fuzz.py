@@ -301,6 +301,7 @@ def worker() -> None:
     for line in sys.stdin:
         case = json.loads(line)
         path = case["path"]
+        started = time.perf_counter()
         try:
             if case["reader"] == "asf":
                 result = read_asf(path).skeleton
@@ -319,7 +320,10 @@ def worker() -> None:
             answer = ("memory", "MemoryError")
         except Exception as exc:  # the point of the benchmark: count, do not stop
             answer = ("internal", f"{type(exc).__name__}: {exc}")
-        print(json.dumps({"outcome": answer[0], "detail": answer[1][:300]}), flush=True)
+        # the worker times its own case: the parent may be busy writing the next one (a
+        # mutated file of hundreds of megabytes) when this answer arrives
+        print(json.dumps({"outcome": answer[0], "detail": answer[1][:300],
+                          "seconds": time.perf_counter() - started}), flush=True)
 
 
 class Worker:
@@ -357,7 +361,8 @@ class Worker:
         """The outcome of the case in flight (its output is ready, or its time is up)."""
         assert self.proc is not None and self.proc.stdout is not None
         self.case = None
-        if time.monotonic() > self.deadline:
+        answered, _, _ = select.select([self.proc.stdout], [], [], 0)
+        if not answered and time.monotonic() > self.deadline:
             self.stop()
             return "hang", f"over {self.timeout:g} s"
         line = self.proc.stdout.readline()
@@ -369,6 +374,9 @@ class Worker:
                 return "memory", f"worker died with signal {-code}"
             return "internal", f"worker exited with {code}"
         answer = json.loads(line)
+        seconds = answer.get("seconds", 0.0)
+        if seconds > self.timeout:
+            return "hang", f"answered in {seconds:.1f} s, over {self.timeout:g} s"
         return answer["outcome"], answer["detail"]
 
 
