@@ -39,6 +39,21 @@ WAYPOINT_M = 3.0
 SEEK_ASSIST_MAX_M_S = 0.3
 
 
+def plan_weights(graph: MotionGraph, params: ControllerParams) -> planner.PlanWeights:
+    """The click-to-go planner's weights of a controller with ``params`` on ``graph``:
+    going to a point walks (or runs, where that saves much); stopping and jumps are
+    priced, and the actions of the action keys far more (A* then leaves their branches
+    early). The go-to policy is baked with the same weights."""
+    return planner.PlanWeights(
+        transition_weight=params.plan_transition_weight,
+        label_cost=tuple(
+            0.0 if n in ("walk", "motion") else
+            params.plan_run_cost_s if n == "run" else
+            params.plan_label_cost_s if n in ("stop", "stand", "jump") else
+            params.plan_action_cost_s for n in graph.labels),
+    )
+
+
 class SliceClock:
     """Planning time only: a clock that runs while a plan job runs and stands still between
     its slices.
@@ -136,17 +151,7 @@ class PlanScheduler:
         self.eta = math.inf
         #: when A* last started, seconds
         self.last_astar_t = -1e9
-        self._weights = planner.PlanWeights(
-            transition_weight=params.plan_transition_weight,
-            # going to a point walks (or runs, where that saves much): stopping and jumps
-            # are priced, and the actions of the action keys far more (A* then leaves
-            # their branches early)
-            label_cost=tuple(
-                0.0 if n in ("walk", "motion") else
-                params.plan_run_cost_s if n == "run" else
-                params.plan_label_cost_s if n in ("stop", "stand", "jump") else
-                params.plan_action_cost_s for n in graph.labels),
-        )
+        self._weights = plan_weights(graph, params)
 
     def seek_heading(self, pose: np.ndarray, target: np.ndarray) -> float:
         """The heading to seek along while A* has only partial plans, radians: toward the
