@@ -27,6 +27,7 @@ from motiongraph.build.bridges import join_clips
 from motiongraph.build.cache import BuildWork, work_key
 from motiongraph.build.clipset import ClipSet, load_clipset
 from motiongraph.build.executor import ClusterError, TileExecutor
+from motiongraph.build.gotopolicy import GotoProblem
 from motiongraph.build.manifest import ClipSpec
 from motiongraph.build.policy import SteerCosts, bake_policies
 from motiongraph.build.structure import GraphStructure, build_structure, prune, strongly_connected
@@ -100,8 +101,9 @@ class RunOptions:
 
 
 #: What ``build(policies=...)`` takes: the baked graph's (arrays, metadata) -> the steering
-#: weight sets to bake.
-PolicyRequest = Callable[[Mapping[str, np.ndarray], Mapping[str, Any]], Mapping[str, SteerCosts]]
+#: weight sets to bake (and a go-to problem, see :func:`motiongraph.build.policy.bake_policies`).
+PolicyRequest = Callable[[Mapping[str, np.ndarray], Mapping[str, Any]],
+                         Mapping[str, SteerCosts | GotoProblem]]
 
 
 @dataclass
@@ -311,6 +313,8 @@ def _without_times(meta: dict[str, Any]) -> dict[str, Any]:
     stored = {k: v for k, v in pol.items() if k != "seconds"}
     stored["steer"] = {name: {k: v for k, v in w.items() if k != "seconds"}
                        for name, w in pol["steer"].items()}
+    if "goto" in pol:
+        stored["goto"] = {k: v for k, v in pol["goto"].items() if k != "seconds"}
     return {**meta, "policies": stored}
 
 

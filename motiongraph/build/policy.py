@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from motiongraph.build.gotopolicy import GotoProblem, goto_arrays, solve_goto
 from motiongraph.core.errors import BuildError
 
 #: Heading bins of a steering policy unless asked otherwise.
@@ -408,24 +409,39 @@ def policy_arrays(policies: Mapping[str, SteerPolicy]) -> tuple[dict[str, np.nda
 
 
 def bake_policies(
-    arrays: Mapping[str, np.ndarray], fps: float, weight_sets: Mapping[str, SteerCosts]
+    arrays: Mapping[str, np.ndarray], fps: float,
+    weight_sets: Mapping[str, SteerCosts | GotoProblem],
 ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """Solve a steering policy per weight set and return what the graph file stores.
+    """Solve a steering policy per weight set, and the go-to policy if asked, and return
+    what the graph file stores.
 
     Parameters
     ----------
     arrays : mapping of str to ndarray
         The baked graph's arrays.
     fps : float
-    weight_sets : mapping of name to SteerCosts
+    weight_sets : mapping of name to SteerCosts or GotoProblem
+        Steering weight sets by name; a :class:`~motiongraph.build.gotopolicy.GotoProblem`
+        (under any name, at most one) asks for the go-to policy too.
 
     Returns
     -------
     arrays, meta
-        As :func:`policy_arrays`; ``meta["seconds"]`` is the total solve time.
+        As :func:`policy_arrays`, with the go-to policy's array
+        (:func:`motiongraph.build.gotopolicy.goto_arrays`) and ``meta["goto"]``;
+        ``meta["seconds"]`` is the total solve time, ``meta["bytes"]`` the total size.
     """
     t0 = time.perf_counter()
-    solved = {name: solve_steering(arrays, fps, c) for name, c in weight_sets.items()}
+    steer = {n: c for n, c in weight_sets.items() if isinstance(c, SteerCosts)}
+    goto = [c for c in weight_sets.values() if isinstance(c, GotoProblem)]
+    if len(goto) > 1:
+        raise BuildError("a graph holds at most one go-to policy")
+    solved = {name: solve_steering(arrays, fps, c) for name, c in steer.items()}
     out, meta = policy_arrays(solved)
+    if goto:
+        g_arrays, g_meta = goto_arrays(solve_goto(arrays, goto[0]))
+        out |= g_arrays
+        meta["goto"] = g_meta
+        meta["bytes"] += g_meta["bytes"]
     meta["seconds"] = round(time.perf_counter() - t0, 3)
     return out, meta

@@ -103,7 +103,11 @@ class Navigator:
         planning = sched.job is not None
         mode = self.mode.mode
         if mode is Mode.GOING:
-            if planning:
+            if sched.drives(goal.point):
+                if not queue or due:
+                    sched.goto_step(goal.point)
+                    self.last_search_t = now
+            elif planning:
                 sched.run_tick()
             elif not queue and sched.ends_standing and sched.complete:
                 pass  # the plan has walked into the standing loop; it stands next edge
@@ -151,7 +155,8 @@ class Navigator:
         if sched.job is not None and sched.prefix_left(sched.job) == []:
             sched.run(math.inf)  # its plan starts here: finish it now
         if (not ph.queue and mode.goal is not None and sched.ends_standing
-                and sched.complete and mode.idle_routes.node[node]):
+                and sched.complete and mode.idle_routes.node[node]
+                and (sched.goto_stop or not sched.driving)):
             e = self._idle_edge(node)  # a plan that ends standing has arrived: stand
             if e is not None:
                 return e
@@ -252,6 +257,10 @@ class Navigator:
         toward the goal by branch-and-bound instead, and plan again soon. ``urgent``: the
         plan is needed now (the edge playing ends this tick)."""
         ph, sched, now = self.playhead, self.scheduler, self.playhead.tick.now
+        if sched.drives(self.mode.goal.point):
+            sched.goto_step(self.mode.goal.point)  # the go-to policy: a look-up a node
+            self.last_search_t = now
+            return
         node, pose = ph.end_state()
         t0 = time.perf_counter()
         target = np.array(self.mode.goal.point)

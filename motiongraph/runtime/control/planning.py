@@ -23,6 +23,7 @@ from motiongraph.runtime import planner, search
 from motiongraph.runtime.control.params import ControllerParams
 from motiongraph.runtime.control.playhead import Playhead
 from motiongraph.runtime.control.telemetry import Telemetry
+from motiongraph.runtime.gotopolicy import GotoTable, goto_table
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import IdleRoutes
 from motiongraph.runtime.obstacles import fallback_grid, planning_grids, walk_hits
@@ -93,6 +94,9 @@ class PlanJob:
     segment: PlacedEdge  # the edge playing when it started
     eta_base: float  # absolute time at which the plan starts, seconds
     ms: float = 0.0  # wall time spent on it so far
+    node: int = -1  # where the plan starts: node, world floor pose and target
+    pose: np.ndarray | None = None
+    target: tuple[float, float] | None = None
 
 
 class PlanScheduler:
@@ -152,6 +156,23 @@ class PlanScheduler:
         #: when A* last started, seconds
         self.last_astar_t = -1e9
         self._weights = plan_weights(graph, params)
+        #: the graph's go-to policy, where the controller may use it: not with
+        #: control="search", not in a room (the table knows no obstacles), and only if it
+        #: was baked for this planner's weights and goal radius
+        self.goto: GotoTable | None = None
+        if params.control != "search" and scene is None:
+            table = goto_table(graph, idle)
+            if table is not None and table.matches(
+                    self._weights, params.arrive_radius_m * params.plan_radius_share):
+                self.goto = table
+        #: the go-to policy drives the current goal (no A*): a choice at each node
+        self.driving = False
+        #: ... and it has queued the way into the standing loop
+        self.goto_stop = False
+        #: the current goal was offered to the go-to policy
+        self._goto_tried = False
+        #: latest time by which a walk the go-to policy drives must have stood, seconds
+        self._goto_deadline = math.inf
 
     def seek_heading(self, pose: np.ndarray, target: np.ndarray) -> float:
         """The heading to seek along while A* has only partial plans, radians: toward the
@@ -208,6 +229,57 @@ class PlanScheduler:
         self.ends_standing = False
         self.complete = False
         self.stand_only = stand_only and self.idle is not None
+        self.driving = False
+        self.goto_stop = False
+        self._goto_tried = False
+
+    # -- the go-to policy ------------------------------------------------------------------
+    def drives(self, target: tuple[float, float]) -> bool:
+        """Whether the go-to policy drives the current goal, taking it up first if it is
+        new: with control="policy", a target within the table's reach whose walk of the
+        policy ends standing there (else A* plans, as with the other controls). A walk the
+        policy drives that has not stood well after its expected arrival is handed to A*.
+        """
+        if self.driving:
+            if self.playhead.tick.now > self._goto_deadline and not self.goto_stop:
+                self.driving = False  # (has not happened on the bundled graph)
+                self.complete = self.ends_standing = self.optimal = False
+                self.fresh = True
+                self.playhead.queue.clear()
+            return self.driving
+        if (self._goto_tried or not self.fresh or self.goto is None
+                or self.params.control != "policy"):
+            return False
+        self._goto_tried = True
+        t0 = time.perf_counter()
+        node, pose = self.playhead.end_state()
+        walk = None
+        if self.goto.in_reach(pose, target):
+            walk = self.goto.walk(node, pose, target)
+        self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
+        if walk is None or not walk.stands:
+            return False
+        self.fresh = False
+        self.driving = True
+        self.complete = self.ends_standing = self.optimal = True
+        self.eta = self.playhead.time_to_node() + walk.arrive_time_s
+        self._goto_deadline = self.eta + max(5.0, self.eta - self.playhead.tick.now)
+        return True
+
+    def goto_step(self, target: tuple[float, float]) -> None:
+        """Queue the go-to policy's next choices from where the edge playing ends: a
+        look-up at each of the next few nodes (the edges the playhead prepares ahead), or
+        its way into the standing loop once it stops."""
+        if self.goto_stop or self.goto is None:
+            return
+        t0 = time.perf_counter()
+        node, pose = self.playhead.end_state()
+        walk = self.goto.walk(node, pose, target, self.params.prefetch_edges + 1)
+        self.playhead.queue = list(walk.edges)
+        self.goto_stop = walk.stands
+        ms = (time.perf_counter() - t0) * 1e3
+        self.telemetry.search_ms += ms
+        self.telemetry.last_plan_ms = ms
 
     def drop(self) -> None:
         """Abandon the plan in progress, if any."""
@@ -240,7 +312,8 @@ class PlanScheduler:
             steps = self._astar(node, pose, goal, p.refine_budget_s,
                                 p.plan_expansions // p.refine_expansions_div,
                                 self.idle is not None, clock)
-        self.job = PlanJob(kind, steps, clock, list(prefix), self.playhead.segment, eta_base)
+        self.job = PlanJob(kind, steps, clock, list(prefix), self.playhead.segment, eta_base,
+                           node=node, pose=pose, target=(float(goal[0]), float(goal[1])))
 
     def refine(self, target: tuple[float, float]) -> None:
         """A short A* from where the plan will be after its next few edges (:meth:`lead`),
@@ -428,6 +501,8 @@ class PlanScheduler:
             and stand.arrive_time_s > quick.arrive_time_s + self.params.stand_delay_s
         ):
             result = stand
+        if self._adopt_goto(result, job, remaining):
+            return
         if result is quick and quick.reached and not self._stops_clear(
                 remaining + list(quick.edges)):
             result = stand if stands else None
@@ -452,6 +527,25 @@ class PlanScheduler:
         self.ends_standing = result is stand
         # a quick plan is refined until a standing one is found (or it arrives)
         self.optimal = bool(result.optimal) and (self.ends_standing or self.idle is None)
+
+    def _adopt_goto(self, result: Any, job: PlanJob, remaining: list[int]) -> bool:
+        """control="hybrid": roll the go-to policy out from where the click's plan starts
+        and take its walk when it stands at the target no later than A*'s plan arrives
+        (or A* found none). Returns whether it was taken."""
+        if (self.goto is None or self.params.control != "hybrid" or job.pose is None
+                or job.target is None or not self.goto.in_reach(job.pose, job.target)):
+            return False
+        t0 = time.perf_counter()
+        walk = self.goto.walk(job.node, job.pose, job.target)
+        self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
+        if not walk.stands or (result is not None and result.reached
+                               and walk.arrive_time_s > result.arrive_time_s):
+            return False
+        self.playhead.queue = remaining + list(walk.edges)
+        self.complete = self.ends_standing = self.optimal = True
+        self.via = None
+        self.eta = job.eta_base + walk.arrive_time_s
+        return True
 
     def _stops_clear(self, walk: list[int]) -> bool:
         """Whether, after ``walk`` (queued from where the edge playing ends), the way into
