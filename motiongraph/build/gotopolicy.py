@@ -46,7 +46,7 @@ from motiongraph.core.errors import BuildError
 from motiongraph.core.graphschema import CLIP
 
 #: The graph file's array of the go-to policy's values, (N, D, A) float32, seconds.
-VALUE_ARRAY = "goto_value"
+VALUE_ARRAY = "policy_goto_value"
 #: Value of a state from which the solve found no way to stand at the target, seconds.
 UNREACHED_S = 1000.0
 #: Memory the fixed successor cells may take before they are recomputed each sweep, bytes.

@@ -154,7 +154,16 @@ def _main(argv: Sequence[str] | None) -> int:
     else:
         names = ", ".join(f"{k} ({v['bins']} heading bins, horizon {v['horizon_s']:g} s)"
                           for k, v in pol["steer"].items())
-        print(f"  policies: steering {names}; {pol['bytes'] / 1e6:.1f} MB")
+        print(f"  policies: steering {names}; {pol['bytes'] / 1e6:.1f} MB in all")
+        goto = pol.get("goto")
+        if not goto:
+            print("  go-to policy: none (baked before it existed); clicks plan by A*")
+        else:
+            grid = goto["grid"]
+            print(f"  go-to policy: to {grid['reach_m']:g} m, {grid['distance_bins']} distance "
+                  f"x {grid['angle_bins']} bearing bins, radius {goto['radius_m']:g} m; "
+                  f"{goto['sweeps']} sweeps (last change {goto['residual_s']:.4f} s); "
+                  f"{goto['bytes'] / 1e6:.1f} MB")
     return 0
 
 

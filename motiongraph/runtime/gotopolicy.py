@@ -27,7 +27,7 @@ from motiongraph.runtime.idle import TRACK_DT_S, IdleRoutes
 from motiongraph.runtime.planner import PlanWeights, plan_costs
 
 #: The graph file's array of go-to values (see :mod:`motiongraph.build.gotopolicy`).
-VALUE_ARRAY = "goto_value"
+VALUE_ARRAY = "policy_goto_value"
 #: A value at or above this is a state the solve found no way to stand from, seconds.
 UNREACHED_S = 999.0
 #: A walk of the policy that has not stood after this many edges has failed (a loop the
