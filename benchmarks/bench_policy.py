@@ -14,12 +14,18 @@ On one graph, in one run, for each control ("search", "policy", and "hybrid" wit
 4. turn time: seconds to face within 15° of a new wanted heading, 90° and 180°, walking
    and running, with the default turn assist;
 5. click-to-go: share of targets 2–15 m away reached, time to arrive and whether the
-   character ends standing.
+   character ends standing;
+6. go-to policy: the same targets within the table's reach (1–8 m) for "search" (A*),
+   "policy" (look-ups alone) and "hybrid" (the policy's walk where it stands no later
+   than A*'s plan): reached, ended standing within the radius, arrival (first within the
+   arrive radius) and standing times, the policy's arrival less A*'s per target, and the
+   time of one look-up (a choice at a node) and of a whole walk of the policy.
 
 If the graph has no policies, they are solved first (``mgbuild --policies`` does the same
 at build time) and the solve time and table size are reported. Run as ``python
 benchmarks/bench_policy.py GRAPH [--calls 200] [--optimum-calls 40] [--trials 20]
-[--clicks 20] [--seconds 30]``; it prints a markdown table.
+[--clicks 20] [--seconds 30] [--goto-clicks 40] [--only-goto]``; it prints a markdown
+table.
 """
 
 from __future__ import annotations
@@ -42,10 +48,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_controller import DT, graph_walk_speed, responsiveness
 
 from motiongraph.build.policy import SteerCosts, bake_policies
+from motiongraph.cli.policies import goto_problem
 from motiongraph.runtime.control.params import ControllerParams
 from motiongraph.runtime.control.steerpolicy import steering_weight_sets
 from motiongraph.runtime.controller import Command, Controller
+from motiongraph.runtime.gotopolicy import goto_table, has_goto
 from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.idle import idle_routes
 from motiongraph.runtime.policy import PolicySet
 from motiongraph.runtime.search import (
     SearchWeights,
@@ -69,6 +78,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--hybrid", action="store_true", help="also measure control=hybrid")
     p.add_argument("--skip-defaults", action="store_true",
                    help="skip the policy of the search's default weights (a second solve)")
+    p.add_argument("--goto-clicks", type=int, default=40,
+                   help="click targets within the go-to table's reach, per control")
+    p.add_argument("--only-goto", action="store_true",
+                   help="measure the go-to policy only (section 6)")
     p.add_argument("--seed", type=int, default=0)
     return p
 
@@ -78,11 +91,31 @@ def pct(values: Sequence[float], q: float) -> float:
     return float(np.percentile(v, q)) if len(v) else math.inf
 
 
+def with_goto(graph: MotionGraph) -> tuple[MotionGraph, str]:
+    """The graph with its go-to policy (solved now if it has none), and where it came
+    from."""
+    if has_goto(graph):
+        m = graph.meta["policies"]["goto"]
+        return graph, f"baked: {m['bytes'] / 1e6:.1f} MB, {m['sweeps']} sweeps"
+    problem = goto_problem(graph)
+    if problem is None:
+        return graph, "none (the graph cannot stand)"
+    arrays, meta = bake_policies(graph.arrays, graph.fps, {"goto": problem})
+    pol = dict(graph.meta.get("policies") or {"steer": {}, "bytes": 0})
+    pol["goto"] = meta["goto"]
+    g = MotionGraph.from_arrays({**graph.arrays, **arrays}, {**graph.meta, "policies": pol},
+                                graph.path)
+    m = meta["goto"]
+    return g, (f"solved here: {m['bytes'] / 1e6:.1f} MB, {m['sweeps']} sweeps, "
+               f"{m['seconds']:.1f} s")
+
+
 def with_policies(graph: MotionGraph, bins: int) -> tuple[MotionGraph, str]:
     """The graph with its policies (solved now if it has none), and where they came from."""
     if PolicySet.of(graph):
         m = graph.meta["policies"]
-        return graph, f"baked: {m['bytes'] / 1e6:.1f} MB, solved in {m['seconds']:.1f} s"
+        secs = f", solved in {m['seconds']:.1f} s" if "seconds" in m else ""
+        return graph, f"baked: {m['bytes'] / 1e6:.1f} MB{secs}"
     sets = {k: SteerCosts(w.transition_weight, w.label_cost, w.horizon_s, w.heading_weight, bins)
             for k, w in steering_weight_sets(graph).items()}
     arrays, meta = bake_policies(graph.arrays, graph.fps, sets)
@@ -198,6 +231,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     rng = np.random.default_rng(args.seed)
     graph, origin = with_policies(MotionGraph.load(args.graph), args.bins)
+    graph, goto_origin = with_goto(graph)
     sets = steering_weight_sets(graph)
     for w in sets.values():
         prepare(graph, w)
@@ -205,8 +239,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"python {platform.python_version()}, numpy {np.__version__}; cpus {os.cpu_count()}, "
           f"load average at start {os.getloadavg()[0]:.2f}")
     print(f"graph {args.graph}: {graph.num_nodes} nodes, {graph.num_edges} edges, "
-          f"{graph.fps:g} Hz; policies {origin}")
+          f"{graph.fps:g} Hz; policies {origin}; go-to policy {goto_origin}")
     rows: list[tuple[str, str]] = []
+    if args.only_goto:
+        rows += goto_rows(graph, args)
+        print("| measure | value |")
+        print("|---|---|")
+        for k, v in rows:
+            print(f"| {k} | {v} |")
+        return 0
     calls = starts(graph, args.calls, rng)
     for name, w in sets.items():
         rows += steering_quality(graph, f"steer ({name})", w, calls, args.optimum_calls)
@@ -214,6 +255,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.skip_defaults:
         rows += defaults_rows(graph, calls, args)
     rows += controller_rows(graph, args)
+    rows += goto_rows(graph, args)
     print("| measure | value |")
     print("|---|---|")
     for k, v in rows:
@@ -261,6 +303,93 @@ def controller_rows(graph: MotionGraph, args: argparse.Namespace) -> list[tuple[
                      f"{len(ok) / len(res):.0%} / {sum(r[2] for r in res) / len(res):.0%}"))
         rows.append((f"{control}: click-to-go arrival s p50 / p90",
                      f"{pct([r[1] for r in res], 50):.2f} / {pct([r[1] for r in res], 90):.2f}"))
+    return rows
+
+
+def goto_click(graph: MotionGraph, params: ControllerParams, target: tuple[float, float],
+               limit: float) -> dict:
+    """One click played until the goal is done and the character stands (or ``limit``
+    seconds): arrival (first "arrived"), standing time, end distance, whether the go-to
+    policy drove it."""
+    ctl = Controller(graph, params)
+    t, arrived, stood, drove = 0.0, math.inf, math.inf, False
+    while t < limit:
+        ctl.step(DT, Command(frozenset(), target if t == 0.0 else None, 0.0))
+        t += DT
+        drove |= ctl.scheduler.driving
+        if arrived == math.inf and any(e == "arrived" for _, e in ctl.events):
+            arrived = t
+        if ctl.mode.goal is None and ctl.standing:
+            stood = t
+            break
+    root = ctl.pose.root
+    return {"arrived": arrived, "stood": stood, "drove": drove,
+            "dist": math.hypot(root[0] - target[0], root[2] - target[1])}
+
+
+def goto_rows(graph: MotionGraph, args: argparse.Namespace) -> list[tuple[str, str]]:
+    """Section 6: the go-to policy against A*, same targets within reach, same run."""
+    rows: list[tuple[str, str]] = []
+    idle = idle_routes(graph, graph.labels)
+    table = goto_table(graph, idle)
+    if table is None:
+        return [("go-to policy", "none")]
+    rng = np.random.default_rng(args.seed + 15)
+    start = Controller(graph, ControllerParams())
+    node0, pose0 = start.playhead.end_state()
+    root0 = start.pose.root[[0, 2]]
+    targets = []
+    for _ in range(args.goto_clicks):
+        r, th = rng.uniform(1.0, table.reach_m), rng.uniform(-math.pi, math.pi)
+        targets.append((r, (float(root0[0] + r * math.sin(th)),
+                            float(root0[1] + r * math.cos(th)))))
+    # decision time: one look-up (a choice at a node), and a whole walk of the policy
+    choose_ms, walk_ms, walk_ok = [], [], 0
+    for _ in range(400):
+        n = int(rng.integers(graph.num_nodes))
+        r, th = rng.uniform(0.0, table.reach_m), rng.uniform(-math.pi, math.pi)
+        t0 = time.perf_counter()
+        table.choose(n, r * math.sin(th), r * math.cos(th))
+        choose_ms.append((time.perf_counter() - t0) * 1e3)
+    for _, target in targets:
+        t0 = time.perf_counter()
+        walk_ok += table.walk(node0, pose0, target).stands
+        walk_ms.append((time.perf_counter() - t0) * 1e3)
+    n_t = len(targets)
+    rows.append(("go-to: decision ms p50 / p99 / max, one look-up at a node (400 states)",
+                 f"{pct(choose_ms, 50):.4f} / {pct(choose_ms, 99):.4f} / {max(choose_ms):.4f}"))
+    rows.append((f"go-to: whole walk of the policy to standing, ms p50 / p99 ({n_t} targets; "
+                 f"{walk_ok} stand)", f"{pct(walk_ms, 50):.2f} / {pct(walk_ms, 99):.2f}"))
+    speed = graph_walk_speed(graph)
+    radius = ControllerParams().arrive_radius_m
+    results: dict[str, list[dict]] = {}
+    for control in ("search", "policy", "hybrid"):
+        params = ControllerParams(control=control)
+        results[control] = [goto_click(graph, params, target,
+                                       max(3 * (1.3 * r / speed + 1.5), 20.0))
+                            for r, target in targets]
+        res = results[control]
+        reached = sum(math.isfinite(x["arrived"]) for x in res)
+        standing = sum(math.isfinite(x["stood"]) and x["dist"] <= radius for x in res)
+        name = {"search": "A* (search)", "policy": "policy", "hybrid": "hybrid"}[control]
+        rows.append((f"go-to {name}: reached / ended standing within {radius:g} m "
+                     f"({n_t} targets 1–{table.reach_m:g} m)",
+                     f"{reached / n_t:.0%} / {standing / n_t:.0%}"))
+        rows.append((f"go-to {name}: arrival s p50 / p95; standing s p50 / p95",
+                     f"{pct([x['arrived'] for x in res], 50):.2f} / "
+                     f"{pct([x['arrived'] for x in res], 95):.2f}; "
+                     f"{pct([x['stood'] for x in res], 50):.2f} / "
+                     f"{pct([x['stood'] for x in res], 95):.2f}"))
+        if control != "search":
+            diff = [x["arrived"] - a["arrived"] for x, a in zip(res, results["search"],
+                                                                strict=True)]
+            later = sum(d > 1e-9 for d in diff)
+            rows.append((f"go-to {name}: arrival less A*'s per target, s p50 / p95 / max; "
+                         "targets later", f"{pct(diff, 50):+.2f} / {pct(diff, 95):+.2f} / "
+                                          f"{max(diff):+.2f}; {later} of {n_t}"))
+            if control == "policy":
+                rows.append(("go-to policy: clicks driven by look-ups alone",
+                             f"{sum(x['drove'] for x in res)} of {n_t}"))
     return rows
 
 

@@ -52,11 +52,13 @@ UNREACHED_S = 1000.0
 #: Memory the fixed successor cells may take before they are recomputed each sweep, bytes.
 CACHE_BYTES = 400_000_000
 #: Edges per block of a sweep (whole nodes: a block ends at a node's last out-edge).
-_BLOCK_EDGES = 64
+_BLOCK_EDGES = 16
 #: Nodes per chunk of :func:`stop_cost` (its temporaries are nodes × states × track steps).
 _STOP_CHUNK = 16
 #: Clip runs the solve adds as actions of its own, seconds (see :func:`clip_runs`).
 RUN_SECONDS = (1.0, 2.0)
+#: An edge shorter than this is also taken with its clip played on to this length, seconds.
+SHORT_S = 0.3
 
 
 @dataclass(frozen=True)
@@ -307,13 +309,15 @@ def _successors(grid: GotoGrid, px: np.ndarray, pz: np.ndarray, delta: np.ndarra
     return base, fd, fa, beyond
 
 
-def clip_runs(arrays: Mapping[str, np.ndarray], price: np.ndarray, seconds: float
+def clip_runs(arrays: Mapping[str, np.ndarray], price: np.ndarray, seconds: float,
+              first: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """From every node whose clip goes on, the walk that plays the clip on (clip edges
-    only) until it has lasted ``seconds``: a sequence of the graph's own edges, which the
-    solve takes as one more action so that a sweep carries values a second or two along
-    a clip instead of one edge (the fixed point is that of the single edges, up to the
-    interpolation the run skips).
+    """Walks that play a clip on (its clip edges only) until they have lasted ``seconds``:
+    from every node whose clip goes on, or, with ``first``, after each of those edges
+    that is shorter. They are sequences of the graph's own edges, which the solve takes
+    as more actions so that a sweep carries values a second or two along a clip, and
+    over a short transition and the clip after it, instead of one edge at a time (the
+    fixed point is that of the single edges, up to the interpolation a run skips).
 
     Parameters
     ----------
@@ -322,6 +326,8 @@ def clip_runs(arrays: Mapping[str, np.ndarray], price: np.ndarray, seconds: floa
     price : (E,) float
         Each edge's cost, seconds.
     seconds : float
+    first : (M,) int, optional
+        Edges to start with.
 
     Returns
     -------
@@ -341,11 +347,17 @@ def clip_runs(arrays: Mapping[str, np.ndarray], price: np.ndarray, seconds: floa
     src = np.repeat(np.arange(n_nodes), np.diff(ptr))
     on_clip = np.flatnonzero(kind == CLIP)
     clip_edge[src[on_clip[::-1]]] = on_clip[::-1]  # the first clip edge of each node
-    start = np.flatnonzero(clip_edge >= 0)
-    node = start.copy()
-    pose = np.zeros((len(start), 3))
-    t = np.zeros(len(start))
-    cost = np.zeros(len(start))
+    if first is None:
+        start = np.flatnonzero(clip_edge >= 0)
+        node = start.copy()
+        pose = np.zeros((len(start), 3))
+        t = np.zeros(len(start))
+        cost = np.zeros(len(start))
+    else:
+        first = np.asarray(first, dtype=np.int64)
+        first = first[duration[first] < seconds - 1e-9]
+        start, node = src[first], dst[first].copy()
+        pose, t, cost = delta[first].copy(), duration[first].copy(), price[first].copy()
     going = np.ones(len(start), dtype=bool)
     while going.any():
         e = clip_edge[node]
@@ -402,6 +414,7 @@ def solve_goto(arrays: Mapping[str, np.ndarray], problem: GotoProblem) -> GotoPo
     # the actions: each node's out-edges, then its clip runs, in that order
     src = np.repeat(np.arange(n_nodes), np.diff(ptr))
     parts = [(src, dst, delta, price)] + [clip_runs(arrays, price, t) for t in RUN_SECONDS]
+    parts.append(clip_runs(arrays, price, SHORT_S, first=np.arange(n_edges)))
     a_src = np.concatenate([p[0] for p in parts])
     order = np.argsort(a_src, kind="stable")
     dst = np.concatenate([p[1] for p in parts])[order]
