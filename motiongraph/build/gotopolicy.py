@@ -56,7 +56,7 @@ _BLOCK_EDGES = 16
 #: Nodes per chunk of :func:`stop_cost` (its temporaries are nodes × states × track steps).
 _STOP_CHUNK = 16
 #: Clip runs the solve adds as actions of its own, seconds (see :func:`clip_runs`).
-RUN_SECONDS = (1.0, 2.0)
+RUN_SECONDS = (1.0,)
 #: An edge shorter than this is also taken with its clip played on to this length, seconds.
 SHORT_S = 0.3
 
@@ -315,7 +315,7 @@ def clip_runs(arrays: Mapping[str, np.ndarray], price: np.ndarray, seconds: floa
     """Walks that play a clip on (its clip edges only) until they have lasted ``seconds``:
     from every node whose clip goes on, or, with ``first``, after each of those edges
     that is shorter. They are sequences of the graph's own edges, which the solve takes
-    as more actions so that a sweep carries values a second or two along a clip, and
+    as more actions so that a sweep carries values a second along a clip, and
     over a short transition and the clip after it, instead of one edge at a time (the
     fixed point is that of the single edges, up to the interpolation a run skips).
 

@@ -41,7 +41,9 @@ def graph_summary(path: str, graphml: str | None = None) -> dict:
         The counts and build metadata of the file, ``label_reachability`` (see
         :func:`motiongraph.cli.nx_graph.label_reachability`), ``label_seconds`` (see
         :func:`label_seconds`) and ``policies`` (the baked steering policies' weights, bins
-        and bytes, see :mod:`motiongraph.build.policy`; None: none).
+        and bytes, see :mod:`motiongraph.build.policy`, and under ``goto`` the go-to
+        policy's weights, grid, sweeps and bytes, see :mod:`motiongraph.build.gotopolicy`;
+        None: none).
     """
     from motiongraph.cli.nx_graph import label_reachability, to_networkx, write_graphml
     from motiongraph.runtime.graph import MotionGraph

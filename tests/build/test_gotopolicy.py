@@ -22,9 +22,9 @@ from motiongraph.build.gotopolicy import (
 from motiongraph.build.policy import bake_policies
 from motiongraph.cli.policies import goto_problem
 from motiongraph.core.errors import BuildError
+from motiongraph.runtime.gotopolicy import goto_table
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import idle_routes
-from motiongraph.runtime.gotopolicy import goto_table
 from tests.runtime.toygraph import toy_arrays_and_meta
 
 FPS, WINDOW = 32.0, 8  # every toy edge lasts 0.25 s
