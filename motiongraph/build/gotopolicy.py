@@ -147,7 +147,7 @@ class GotoCosts:
     grid: GotoGrid = field(default_factory=GotoGrid)
     beyond_s_per_m: float = 1.0
     max_sweeps: int = 150
-    tolerance_s: float = 2e-3
+    tolerance_s: float = 5e-3
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "label_cost", tuple(float(c) for c in self.label_cost))
