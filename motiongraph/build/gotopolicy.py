@@ -17,8 +17,11 @@ the successor state: the target seen from the edge's end, ``R(−Δθ)(p − Δx
     V(n, d, φ) = min( T(n, d, φ),  min_e  c_e + V(dst_e, d′, φ′) )
 
 with V interpolated bilinearly in (fractional distance index, bearing) at the successor.
-Sweeps run in place, block by block of nodes in graph order (Gauss-Seidel), until no
-value changes by more than the tolerance or the sweep limit is reached. The successor's
+Besides the out-edges, the actions include walks of the graph's own edges that play a
+clip on (:func:`clip_runs`), which carry values farther in a sweep. Sweeps run in place,
+block by block of nodes from the last to the first (Gauss-Seidel; a clip edge leads to
+the next node), a block skipped when nothing it reads has changed, until no value changes
+by more than the tolerance or the sweep limit is reached. The successor's
 cells and weights per (edge, state) are fixed for the solve and computed once (or, on a
 graph where they would not fit the memory cap, again in every sweep). Every operation is
 elementwise numpy in a fixed order (no BLAS, no threads), so the table is the same bytes

@@ -223,8 +223,8 @@ class GotoTable:
 
     def in_reach(self, pose: Sequence[float] | np.ndarray,
                  target: Sequence[float] | np.ndarray) -> bool:
-        """Whether ``target`` (x, z) is within the table's reach of ``pose`` (heading, x,
-        z) and its value there says it can be stood at."""
+        """Whether ``target`` (x, z, metres) is within the table's reach of ``pose``
+        (heading, x, z)."""
         return math.hypot(float(target[0]) - float(pose[1]),
                           float(target[1]) - float(pose[2])) <= self.reach_m
 
