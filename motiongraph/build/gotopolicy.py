@@ -18,10 +18,10 @@ the successor state: the target seen from the edge's end, ``R(−Δθ)(p − Δx
 
 with V interpolated bilinearly in (fractional distance index, bearing) at the successor.
 Besides the out-edges, the actions include walks of the graph's own edges that play a
-clip on (:func:`clip_runs`), which carry values farther in a sweep. Sweeps run in place,
-block by block of nodes from the last to the first (Gauss-Seidel; a clip edge leads to
-the next node), a block skipped when nothing it reads has changed, until no value changes
-by more than the tolerance or the sweep limit is reached. The successor's
+clip on (:mod:`motiongraph.build.clipruns`), which carry values farther in a sweep.
+Sweeps run in place, block by block of nodes from the last to the first (Gauss-Seidel; a
+clip edge leads to the next node), a block skipped when nothing it reads has changed,
+until no value changes by more than the tolerance or the sweep limit is reached. The successor's
 cells and weights per (edge, state) are fixed for the solve and computed once (or, on a
 graph where they would not fit the memory cap, again in every sweep). Every operation is
 elementwise numpy in a fixed order (no BLAS, no threads), so the table is the same bytes
@@ -44,9 +44,8 @@ from typing import Any
 
 import numpy as np
 
-from motiongraph.core import planar
+from motiongraph.build.clipruns import clip_runs
 from motiongraph.core.errors import BuildError
-from motiongraph.core.graphschema import CLIP
 
 #: The graph file's array of the go-to policy's values, (N, D, A) float32, seconds.
 VALUE_ARRAY = "policy_goto_value"
@@ -58,7 +57,8 @@ CACHE_BYTES = 400_000_000
 _BLOCK_EDGES = 16
 #: Nodes per chunk of :func:`stop_cost` (its temporaries are nodes × states × track steps).
 _STOP_CHUNK = 16
-#: Clip runs the solve adds as actions of its own, seconds (see :func:`clip_runs`).
+#: Clip runs the solve adds as actions of its own, seconds (see
+#: :func:`motiongraph.build.clipruns.clip_runs`).
 RUN_SECONDS = (1.0,)
 #: An edge shorter than this is also taken with its clip played on to this length, seconds.
 SHORT_S = 0.3
@@ -310,69 +310,6 @@ def _successors(grid: GotoGrid, px: np.ndarray, pz: np.ndarray, delta: np.ndarra
         base = base.astype(np.int32)
     beyond = (np.maximum(d1 - grid.reach_m, 0.0) * beyond_s_per_m).astype(np.float32)
     return base, fd, fa, beyond
-
-
-def clip_runs(arrays: Mapping[str, np.ndarray], price: np.ndarray, seconds: float,
-              first: np.ndarray | None = None
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Walks that play a clip on (its clip edges only) until they have lasted ``seconds``:
-    from every node whose clip goes on, or, with ``first``, after each of those edges
-    that is shorter. They are sequences of the graph's own edges, which the solve takes
-    as more actions so that a sweep carries values a second along a clip, and
-    over a short transition and the clip after it, instead of one edge at a time (the
-    fixed point is that of the single edges, up to the interpolation a run skips).
-
-    Parameters
-    ----------
-    arrays : mapping
-        ``node_edge_ptr``, ``edge_dst``, ``edge_kind``, ``edge_delta``, ``edge_duration``.
-    price : (E,) float
-        Each edge's cost, seconds.
-    seconds : float
-    first : (M,) int, optional
-        Edges to start with.
-
-    Returns
-    -------
-    src, dst : (R,) int64
-    delta : (R, 3) float64
-        The composed planar transforms.
-    cost : (R,) float64
-        Summed prices.
-    """
-    ptr = np.asarray(arrays["node_edge_ptr"], dtype=np.int64)
-    dst = np.asarray(arrays["edge_dst"], dtype=np.int64)
-    kind = np.asarray(arrays["edge_kind"])
-    delta = np.asarray(arrays["edge_delta"], dtype=np.float64)
-    duration = np.asarray(arrays["edge_duration"], dtype=np.float64)
-    n_nodes = len(ptr) - 1
-    clip_edge = np.full(n_nodes, -1, dtype=np.int64)
-    src = np.repeat(np.arange(n_nodes), np.diff(ptr))
-    on_clip = np.flatnonzero(kind == CLIP)
-    clip_edge[src[on_clip[::-1]]] = on_clip[::-1]  # the first clip edge of each node
-    if first is None:
-        start = np.flatnonzero(clip_edge >= 0)
-        node = start.copy()
-        pose = np.zeros((len(start), 3))
-        t = np.zeros(len(start))
-        cost = np.zeros(len(start))
-    else:
-        first = np.asarray(first, dtype=np.int64)
-        first = first[duration[first] < seconds - 1e-9]
-        start, node = src[first], dst[first].copy()
-        pose, t, cost = delta[first].copy(), duration[first].copy(), price[first].copy()
-    going = np.ones(len(start), dtype=bool)
-    while going.any():
-        e = clip_edge[node]
-        going &= (e >= 0) & (t < seconds - 1e-9)
-        i = np.flatnonzero(going)
-        e = e[i]
-        pose[i] = planar.compose(pose[i], delta[e])
-        t[i] += duration[e]
-        cost[i] += price[e]
-        node[i] = dst[e]
-    done = t >= seconds - 1e-9  # (a clip that ends sooner gives no run)
-    return start[done], node[done], pose[done], cost[done]
 
 
 def solve_goto(arrays: Mapping[str, np.ndarray], problem: GotoProblem) -> GotoPolicy:

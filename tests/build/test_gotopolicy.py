@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from motiongraph.build.clipruns import clip_runs
 from motiongraph.build.gotopolicy import (
     UNREACHED_S,
     VALUE_ARRAY,
@@ -21,6 +22,7 @@ from motiongraph.build.gotopolicy import (
 )
 from motiongraph.build.policy import bake_policies
 from motiongraph.cli.policies import goto_problem
+from motiongraph.core import planar
 from motiongraph.core.errors import BuildError
 from motiongraph.runtime.gotopolicy import goto_table
 from motiongraph.runtime.graph import MotionGraph
@@ -177,3 +179,30 @@ def test_bad_grids_and_weights_are_refused():
         GotoGrid(reach_m=1.0, distance_bins=32, first_step_m=0.1)
     with pytest.raises(BuildError, match="positive radius"):
         GotoCosts(1.0, (), radius_m=0.0)
+
+
+def test_a_clip_run_is_the_clip_played_on_composed():
+    # a clip of five 0.25 s edges walking 0.25 m and turning 0.1 rad each (nodes 0 … 5),
+    # and a 0.1 s transition from node 5 back to node 0
+    n = 5
+    arrays = {
+        "node_edge_ptr": np.arange(n + 2),
+        "edge_dst": np.array([1, 2, 3, 4, 5, 0]),
+        "edge_kind": np.array([0] * n + [1]),
+        "edge_delta": np.array([[0.1, 0.0, STEP]] * n + [[0.0, 0.0, 0.0]]),
+        "edge_duration": np.array([0.25] * n + [0.1]),
+    }
+    price = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 0.5])
+    src, dst, delta, cost = clip_runs(arrays, price, 1.0)
+    # four edges make 1 s: from nodes 0 and 1 only (the clip ends sooner from the others)
+    assert src.tolist() == [0, 1] and dst.tolist() == [4, 5]
+    assert cost.tolist() == [10.0, 14.0]
+    want = np.zeros(3)
+    for _ in range(4):
+        want = planar.compose(want, arrays["edge_delta"][0])
+    np.testing.assert_allclose(delta[0], want)
+    # every edge under 0.3 s with the clip after it played on to 0.3 s: one more clip edge
+    # after each of the clip's (none after its last), the clip's first after the transition
+    src, dst, _, cost = clip_runs(arrays, price, 0.3, first=np.arange(6))
+    assert src.tolist() == [0, 1, 2, 3, 5] and dst.tolist() == [2, 3, 4, 5, 1]
+    assert cost.tolist() == [3.0, 5.0, 7.0, 9.0, 1.5]
