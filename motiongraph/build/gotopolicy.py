@@ -60,8 +60,9 @@ _STOP_CHUNK = 16
 #: Clip runs the solve adds as actions of its own, seconds (see
 #: :func:`motiongraph.build.clipruns.clip_runs`).
 RUN_SECONDS = (1.0,)
-#: An edge shorter than this is also taken with its clip played on to this length, seconds.
-SHORT_S = 0.3
+#: An edge shorter than this is also taken with its clip played on to this length, seconds
+#: (0.2: 38 sweeps on the bundled graph, 0.3: 53, 0.25: 50 and a walk 4.6× dearer).
+SHORT_S = 0.2
 
 
 @dataclass(frozen=True)
@@ -150,7 +151,7 @@ class GotoCosts:
     grid: GotoGrid = field(default_factory=GotoGrid)
     beyond_s_per_m: float = 1.0
     max_sweeps: int = 150
-    tolerance_s: float = 5e-3
+    tolerance_s: float = 1e-2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "label_cost", tuple(float(c) for c in self.label_cost))
