@@ -3,7 +3,8 @@
 Steering searches by branch-and-bound (:func:`motiongraph.runtime.search.steer_search`)
 toward the wanted heading every ``replan_interval_s``; going to a point plans by A* (see
 :mod:`motiongraph.runtime.control.planning`) and, while A* has only partial plans, seeks
-along the ray to the target; a jump, a run, and walking again after a run follow a
+along the ray to the target, unless the baked go-to policy drives it (a look-up a node;
+:mod:`motiongraph.runtime.gotopolicy`); a jump, a run, and walking again after a run follow a
 precomputed route to their edges; an action key follows the quickest route to its action's
 edges and then steers among them while held (a tap plays the action to its end), and walking
 resumes by the quickest route when it is let go; stopping follows the way into the standing

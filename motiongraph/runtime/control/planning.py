@@ -3,9 +3,13 @@ while the character walks on.
 
 A click's job plans, from where the edge playing ends, a walk that ends standing at the
 target and the quickest walk through it; its budget is spread over the ticks left on that
-edge. A refinement job plans again from a few queued edges ahead, a slice a tick, and is
-adopted only when it improves the plan. Planning time is counted by a :class:`SliceClock`
-that stands still between slices, so that a budget counts the plan's own time.
+edge. With a baked go-to policy (:mod:`motiongraph.runtime.gotopolicy`), control="policy"
+walks a click within the table's reach by look-ups alone (:meth:`PlanScheduler.drives`,
+:meth:`PlanScheduler.goto_step`) and control="hybrid" takes the policy's walk where it
+stands no later than A*'s plan. A refinement job plans again from a few queued edges
+ahead, a slice a tick, and is adopted only when it improves the plan. Planning time is
+counted by a :class:`SliceClock` that stands still between slices, so that a budget counts
+the plan's own time.
 """
 
 from __future__ import annotations
