@@ -23,6 +23,24 @@ def default_graph_path(tmp_path_factory):
 
 
 @_pytest.fixture(scope="session")
+def goto_graph_path(tmp_path_factory):
+    """The bundled set built with ``mgbuild --goto-policy`` (the go-to policy baked too)."""
+    out = tmp_path_factory.mktemp("goto_graph") / "graph.bin"
+    r = _subprocess.run([_sys.executable, "-m", "motiongraph.cli.build", "-q", "--goto-policy",
+                         "-o", str(out)], capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+@_pytest.fixture(scope="session")
+def goto_graph(goto_graph_path):
+    """The bundled graph with the go-to policy, loaded."""
+    from motiongraph.runtime.graph import MotionGraph
+
+    return MotionGraph.load(goto_graph_path)
+
+
+@_pytest.fixture(scope="session")
 def default_graph(default_graph_path):
     """The bundled graph, loaded."""
     from motiongraph.runtime.graph import MotionGraph

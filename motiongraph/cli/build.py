@@ -120,6 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "(value iteration; mgplay's default --control policy looks its "
                         "choices up; default on, --no-policies for a smaller file and a "
                         "quicker build)")
+    p.add_argument("--goto-policy", action="store_true",
+                   help="also bake the go-to policy: a click within 8 m on an open floor is "
+                        "then walked by table look-ups (--control policy or hybrid) instead "
+                        "of A*; some 25 s more on the bundled set")
     p.add_argument("--policy-bins", type=bounded_int(4, 360), default=32, metavar="B",
                    help="heading bins of the steering policies (default 32)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
@@ -184,6 +188,9 @@ def _main(argv: Sequence[str] | None) -> int:
     target = _target(args)
     if args.workers is not None and args.dask is not None:
         raise BuildError("give --workers N (a local cluster) or --dask ADDRESS, not both")
+    if args.goto_policy and not args.policies:
+        raise BuildError("--goto-policy is baked with the steering policies: leave out "
+                         "--no-policies")
     from motiongraph.cli.policies import policy_request
 
     bars = ProgressBars(not args.quiet)
@@ -194,8 +201,8 @@ def _main(argv: Sequence[str] | None) -> int:
                          notify=lambda text: bars.write(f"mgbuild: {text}"))
         try:
             result = build(specs, params, out, progress=bars, target=target, run=run,
-                           policies=policy_request(args.policy_bins) if args.policies
-                           else None)
+                           policies=policy_request(args.policy_bins, args.goto_policy)
+                           if args.policies else None)
         finally:
             bars.close()
     total = time.perf_counter() - t0
@@ -270,6 +277,10 @@ def format_summary(result, out: Path, total: float) -> str:
                           for k, v in pol["steer"].items())
         lines.append(f"  policies: steering {names}; {pol['bytes'] / 1e6:.1f} MB, "
                      f"{pol['seconds']:.1f} s")
+        if "goto" in pol:
+            g = pol["goto"]
+            lines.append(f"  go-to policy: {g['sweeps']} sweeps, {g['bytes'] / 1e6:.1f} MB, "
+                         f"{g['seconds']:.1f} s")
     return "\n".join(lines)
 
 

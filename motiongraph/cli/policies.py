@@ -52,12 +52,13 @@ def goto_problem(graph: Any) -> GotoProblem | None:
     return GotoProblem(costs, stops)
 
 
-def policy_request(bins: int = DEFAULT_BINS, goto: bool = True
+def policy_request(bins: int = DEFAULT_BINS, goto: bool = False
                    ) -> Callable[[Mapping[str, np.ndarray], Mapping[str, Any]],
                                  dict[str, SteerCosts | GotoProblem]]:
     """The build's policy request (``build(policies=...)``): the steering weights of a
     controller with the default settings on the baked graph, solved with ``bins`` heading
-    bins, and (``goto``) its go-to policy."""
+    bins, and (``goto``) its go-to policy (off by default: it costs the bundled build
+    about 25 s more)."""
     from motiongraph.runtime.control.steerpolicy import steering_weight_sets
     from motiongraph.runtime.graph import MotionGraph
 
@@ -78,9 +79,11 @@ def policy_request(bins: int = DEFAULT_BINS, goto: bool = True
 
 def default_graph_with_policies(rebuild: bool = False,
                                 announce: Callable[[str], None] | None = None) -> Path:
-    """The cached default graph with the default steering and go-to policies baked in,
-    built first when needed (:func:`motiongraph.build.cache.default_graph`)."""
+    """The cached default graph with the default steering policies baked in, built first
+    when needed (:func:`motiongraph.build.cache.default_graph`). The go-to policy is left
+    out: its solve would make the first start some 30 s longer (``mgbuild --goto-policy``
+    bakes it)."""
     from motiongraph.build.cache import default_graph, source_digest
 
-    tag = f"bins {DEFAULT_BINS} goto " + source_digest(packages=POLICY_PACKAGES)
+    tag = f"bins {DEFAULT_BINS} " + source_digest(packages=POLICY_PACKAGES)
     return default_graph(rebuild, announce, policies=policy_request(), policy_tag=tag)

@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -41,21 +43,21 @@ def click_run(graph: MotionGraph, params: ControllerParams, r: float, bearing_de
     return ctl, frames, seen
 
 
-def test_the_bundled_graph_bakes_a_go_to_policy_for_the_default_planner(default_graph):
-    assert has_goto(default_graph)
-    meta = default_graph.meta["policies"]["goto"]
+def test_mgbuild_goto_policy_bakes_a_go_to_policy_for_the_default_planner(goto_graph):
+    assert has_goto(goto_graph)
+    meta = goto_graph.meta["policies"]["goto"]
     grid = meta["grid"]
-    assert default_graph.arrays[VALUE_ARRAY].shape == (
-        default_graph.num_nodes, grid["distance_bins"], grid["angle_bins"])
-    table = goto_table(default_graph, idle_routes(default_graph, default_graph.labels))
-    ctl = Controller(default_graph, ControllerParams(), clock=lambda: 0.0)
+    assert goto_graph.arrays[VALUE_ARRAY].shape == (
+        goto_graph.num_nodes, grid["distance_bins"], grid["angle_bins"])
+    table = goto_table(goto_graph, idle_routes(goto_graph, goto_graph.labels))
+    ctl = Controller(goto_graph, ControllerParams(), clock=lambda: 0.0)
     assert table is not None and ctl.scheduler.goto is table  # baked for these weights
 
 
 @pytest.mark.parametrize(("r", "bearing"), [(4.0, 0.0), (3.0, 120.0), (6.0, -70.0)])
 def test_a_click_in_reach_is_walked_by_look_ups_alone_and_ends_standing_there(
-        default_graph, r, bearing):
-    ctl, _, seen = click_run(default_graph, ControllerParams(control="policy"), r, bearing)
+        goto_graph, r, bearing):
+    ctl, _, seen = click_run(goto_graph, ControllerParams(control="policy"), r, bearing)
     assert seen["driving"] and not seen["astar"]  # no A* at all
     assert ctl.mode.goal is None and ctl.standing
     root = ctl.pose.root
@@ -64,11 +66,11 @@ def test_a_click_in_reach_is_walked_by_look_ups_alone_and_ends_standing_there(
     assert any(e == "arrived" for _, e in ctl.events)
 
 
-def test_the_policy_walk_ends_on_the_standing_loop_within_the_planner_radius(default_graph):
-    idle = idle_routes(default_graph, default_graph.labels)
-    table = goto_table(default_graph, idle)
-    a = default_graph.arrays
-    ctl = Controller(default_graph, ControllerParams(), clock=lambda: 0.0)
+def test_the_policy_walk_ends_on_the_standing_loop_within_the_planner_radius(goto_graph):
+    idle = idle_routes(goto_graph, goto_graph.labels)
+    table = goto_table(goto_graph, idle)
+    a = goto_graph.arrays
+    ctl = Controller(goto_graph, ControllerParams(), clock=lambda: 0.0)
     node, pose = ctl.playhead.end_state()
     rng = np.random.default_rng(4)
     for _ in range(8):
@@ -83,31 +85,31 @@ def test_the_policy_walk_ends_on_the_standing_loop_within_the_planner_radius(def
         assert math.hypot(end[1] - target[0], end[2] - target[1]) <= table.radius_m + 1e-9
 
 
-def test_a_replay_of_a_policy_click_is_the_same_motion(default_graph):
+def test_a_replay_of_a_policy_click_is_the_same_motion(goto_graph):
     params = ControllerParams(control="policy")
-    _, first, _ = click_run(default_graph, params, 5.0, 60.0)
-    _, again, _ = click_run(default_graph, params, 5.0, 60.0)
+    _, first, _ = click_run(goto_graph, params, 5.0, 60.0)
+    _, again, _ = click_run(goto_graph, params, 5.0, 60.0)
     assert len(first) == len(again)
     assert all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
 
 
-def test_a_far_click_is_planned_by_astar(default_graph):
-    ctl, _, seen = click_run(default_graph, ControllerParams(control="policy"), 11.0, 30.0)
+def test_a_far_click_is_planned_by_astar(goto_graph):
+    ctl, _, seen = click_run(goto_graph, ControllerParams(control="policy"), 11.0, 30.0)
     assert seen["astar"] and not seen["driving"]
     assert ctl.standing
 
 
-def test_a_hybrid_click_ends_standing_at_the_target(default_graph):
-    ctl, _, seen = click_run(default_graph, ControllerParams(control="hybrid"), 4.0, 150.0)
+def test_a_hybrid_click_ends_standing_at_the_target(goto_graph):
+    ctl, _, seen = click_run(goto_graph, ControllerParams(control="hybrid"), 4.0, 150.0)
     assert seen["astar"] and ctl.standing
     root, (tx, tz) = ctl.pose.root, seen["target"]
     assert math.hypot(root[0] - tx, root[2] - tz) <= ControllerParams().arrive_radius_m
 
 
-def test_a_graph_without_the_go_to_table_loads_and_clicks_by_astar(default_graph):
-    meta = dict(default_graph.meta)
+def test_a_graph_without_the_go_to_table_loads_and_clicks_by_astar(goto_graph):
+    meta = dict(goto_graph.meta)
     meta["policies"] = {k: v for k, v in meta["policies"].items() if k != "goto"}
-    arrays = {k: v for k, v in default_graph.arrays.items() if k != VALUE_ARRAY}
+    arrays = {k: v for k, v in goto_graph.arrays.items() if k != VALUE_ARRAY}
     old = MotionGraph.from_arrays(arrays, meta)
     assert not has_goto(old)
     assert goto_table(old, idle_routes(old, old.labels)) is None
@@ -116,6 +118,36 @@ def test_a_graph_without_the_go_to_table_loads_and_clicks_by_astar(default_graph
     assert seen["astar"] and not seen["driving"] and ctl.standing
 
 
-def test_the_search_control_never_reads_the_table(default_graph):
-    ctl, _, seen = click_run(default_graph, ControllerParams(control="search"), 4.0, 0.0)
+def test_the_search_control_never_reads_the_table(goto_graph):
+    ctl, _, seen = click_run(goto_graph, ControllerParams(control="search"), 4.0, 0.0)
     assert ctl.scheduler.goto is None and seen["astar"] and not seen["driving"]
+
+
+def test_mgbuild_leaves_the_go_to_policy_out_by_default_and_clicks_plan_by_astar(
+        default_graph):
+    assert "policy_walk_q" in default_graph.arrays and not has_goto(default_graph)
+    ctl, _, seen = click_run(default_graph, ControllerParams(control="policy"), 4.0, 0.0)
+    assert seen["astar"] and not seen["driving"]
+    assert ctl.standing
+
+
+def test_goto_policy_without_the_policies_is_refused_in_one_line(tmp_path):
+    out = tmp_path / "g.bin"
+    r = subprocess.run([sys.executable, "-m", "motiongraph.cli.build", "-q", "--goto-policy",
+                        "--no-policies", "-o", str(out)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and "--goto-policy" in r.stderr
+    assert "Traceback" not in r.stderr and not out.exists()
+
+
+def test_mginfo_names_the_go_to_policy_or_its_absence(goto_graph_path, default_graph_path):
+    def info(path):
+        r = subprocess.run([sys.executable, "-m", "motiongraph.cli.info", str(path)],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        return [line for line in r.stdout.splitlines() if "go-to" in line]
+
+    with_table, without = info(goto_graph_path), info(default_graph_path)
+    assert len(with_table) == 1 and "MB" in with_table[0]
+    assert len(without) == 1 and "A*" in without[0]
