@@ -228,7 +228,17 @@ def slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray, eps: float = 1e-6) -> np.
     eps : float
         Below this angle (radians, between the quaternions) fall back to normalised
         linear interpolation, where slerp's division is ill-conditioned.
+
+    Notes
+    -----
+    One pose ``(J, 4)`` at one float ``t`` (the controller's per-tick case) takes a path
+    with about a third of the NumPy calls and the same floating-point operations, so the
+    same bits.
     """
+    if (type(a) is np.ndarray and type(b) is np.ndarray and a.ndim == 2
+            and a.shape == b.shape and a.dtype == np.float64 and b.dtype == np.float64
+            and (type(t) is float or type(t) is np.float64)):
+        return _slerp_pose(a, b, t, eps)
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     t = np.asarray(t, dtype=float)[..., None]
@@ -241,6 +251,34 @@ def slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray, eps: float = 1e-6) -> np.
     wa = np.where(small, 1.0 - t, np.sin((1.0 - t) * theta) / sin_theta)
     wb = np.where(small, t, np.sin(t * theta) / sin_theta)
     return normalize(wa * a + wb * b)
+
+
+def _slerp_pose(a: np.ndarray, b: np.ndarray, t: float, eps: float) -> np.ndarray:
+    """:func:`slerp` of one pose (J, 4) float64 at a float ``t``: the same operations on
+    (J,) columns, with the fallbacks only where some joint needs them."""
+    d = np.add.reduce(a * b, axis=1)
+    neg = d < 0.0
+    if neg.any():
+        b = np.where(neg[:, None], -b, b)
+    d = np.absolute(d)
+    theta = np.arccos(np.minimum(d, 1.0))  # clip(d, -1, 1) of d ≥ 0 (NaN stays NaN)
+    small = theta < eps
+    if small.any():
+        sin_theta = np.where(small, 1.0, np.sin(theta))
+        wa = np.where(small, 1.0 - t, np.sin((1.0 - t) * theta) / sin_theta)
+        wb = np.where(small, t, np.sin(t * theta) / sin_theta)
+    else:
+        sin_theta = np.sin(theta)
+        wa = np.sin((1.0 - t) * theta) / sin_theta
+        wb = np.sin(t * theta) / sin_theta
+    q = wa[:, None] * a + wb[:, None] * b
+    # normalize(q): np.linalg.norm's sqrt(add.reduce(q * q)) along the last axis
+    n = np.sqrt(np.add.reduce(q * q, axis=1))
+    out = q / np.maximum(n, _EPS)[:, None]
+    bad = n < _EPS
+    if bad.any():
+        out[bad] = (1.0, 0.0, 0.0, 0.0)
+    return out
 
 
 def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:

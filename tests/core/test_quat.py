@@ -146,6 +146,23 @@ def test_slerp_of_nearly_equal_quaternions_is_finite_and_unit():
     assert abs(np.linalg.norm(out) - 1.0) < 1e-15
 
 
+def test_slerp_of_one_pose_has_the_bits_of_the_batched_code():
+    # one pose (J, 4) at a float t takes a fast path; the batched call ((1, J, 4)) does not
+    rng = np.random.default_rng(11)
+    a = random_quats(rng, 31)
+    b = random_quats(rng, 31)
+    b[:8] = a[:8]  # identical joints (zero angle: the lerp fallback)
+    b[8:12] = -a[8:12] * (1 + 1e-13)  # opposite signs, nearly the same rotation
+    b[12:16] *= -1.0
+    a[16] = 0.0  # a degenerate quaternion: normalises to the identity
+    b[16] = 0.0
+    for t in (0.0, 0.25, 0.5, 0.999, 1.0, np.float64(0.7)):
+        single = quat.slerp(a, b, t)
+        batched = quat.slerp(a[None], b[None], np.asarray(t)[None])[0]
+        assert single.tobytes() == batched.tobytes()
+    np.testing.assert_array_equal(quat.slerp(a, b, 0.5)[16], [1.0, 0.0, 0.0, 0.0])
+
+
 def test_matrix_round_trip():
     rng = np.random.default_rng(10)
     q = random_quats(rng, 25)
