@@ -1,0 +1,144 @@
+"""Controller tick time, this checkout against another, in alternating rounds of one run.
+
+Three scenarios on one graph, each a fresh controller warmed up for ``--warmup`` seconds
+and then timed tick by tick (``Controller.step`` wall clock) for ``--seconds`` of
+simulated time at 60 Hz:
+
+- ``walk``: arrow keys, forward with turns left and right every 4 s;
+- ``run``: the same with Shift held;
+- ``click``: a floor target 6 m away every 8 s, in a turning direction, and the walk to it.
+
+Each round runs the baseline checkout (``--code FOLDER``) and this one, each in its own
+process (so each imports its own ``motiongraph``), alternating which goes first. The table
+gives p50, p90, p99 and max tick time in ms per scenario and code, and new/old ratios;
+``own`` is the tick less the search and planning time the controller itself reports
+(``Controller.search_ms``), i.e. the time of the stages around steering.
+
+Usage::
+
+    python benchmarks/bench_tick.py --code ../tick_base [--graph PATH] [--rounds 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+DT = 1.0 / 60.0
+SCENARIOS = ("walk", "run", "click")
+TURNS = (frozenset(), frozenset({"left"}), frozenset({"right"}), frozenset())
+
+
+def _keys(scenario: str, t: float) -> frozenset[str]:
+    if scenario == "click":
+        return frozenset()
+    keys = frozenset({"up"}) | TURNS[int(t // 4.0) % 4]
+    return keys | {"shift"} if scenario == "run" else keys
+
+
+def time_scenario(graph, scenario: str, warmup_s: float, seconds: float
+                  ) -> tuple[list[float], list[float]]:
+    """(tick ms, tick less search ms) of each timed tick of one scenario."""
+    from motiongraph.runtime.control.intent import Command
+    from motiongraph.runtime.control.params import ControllerParams
+    from motiongraph.runtime.controller import Controller
+
+    ctl = Controller(graph, ControllerParams(), (0.0, 0.0), 0.0)
+    n_warm, n = round(warmup_s / DT), round(seconds / DT)
+    ticks, own = [], []
+    clicks = 0
+    for i in range(n_warm + n):
+        t = i * DT
+        click = None
+        if scenario == "click" and i % round(8.0 / DT) == 0:
+            root = ctl.pose.root
+            ang = 2.0 * clicks
+            click = (float(root[0]) + 6.0 * math.sin(ang), float(root[2]) + 6.0 * math.cos(ang))
+            clicks += 1
+        cmd = Command(keys=_keys(scenario, t), click=click, camera_heading=0.0)
+        t0 = time.perf_counter()
+        ctl.step(DT, cmd)
+        ms = (time.perf_counter() - t0) * 1e3
+        if i >= n_warm:
+            ticks.append(ms)
+            own.append(ms - ctl.search_ms)
+    return ticks, own
+
+
+def child(graph_path: str, warmup_s: float, seconds: float) -> None:
+    """Time every scenario under the importable ``motiongraph``; print JSON."""
+    from motiongraph.runtime.graph import MotionGraph
+
+    graph = MotionGraph.load(graph_path)
+    out = {s: time_scenario(graph, s, warmup_s, seconds) for s in SCENARIOS}
+    print(json.dumps(out))
+
+
+def run_child(code: Path, graph_path: str, warmup_s: float, seconds: float) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(code))
+    res = subprocess.run([sys.executable, __file__, "--child", "--graph", graph_path,
+                          "--warmup", str(warmup_s), "--seconds", str(seconds)],
+                         env=env, check=True, capture_output=True, text=True)
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def _stats(x: list[float]) -> tuple[float, float, float, float]:
+    a = np.asarray(x)
+    return (float(np.percentile(a, 50)), float(np.percentile(a, 90)),
+            float(np.percentile(a, 99)), float(a.max()))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--code", type=Path, help="the baseline checkout (repository root)")
+    ap.add_argument("--graph", help="graph file (default: the bundled default graph)")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--warmup", type=float, default=5.0, help="seconds before timing")
+    ap.add_argument("--seconds", type=float, default=20.0, help="timed seconds a scenario")
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.graph is None:
+        from motiongraph.build.cache import default_graph
+        args.graph = str(default_graph())
+    if args.child:
+        child(args.graph, args.warmup, args.seconds)
+        return
+    codes = {"new": REPO}
+    if args.code is not None:
+        codes = {"old": args.code.resolve(), "new": REPO}
+    got: dict[str, dict[str, tuple[list[float], list[float]]]] = {
+        c: {s: ([], []) for s in SCENARIOS} for c in codes}
+    for r in range(args.rounds):
+        order = list(codes) if r % 2 == 0 else list(codes)[::-1]
+        for c in order:
+            res = run_child(codes[c], args.graph, args.warmup, args.seconds)
+            for s in SCENARIOS:
+                got[c][s][0].extend(res[s][0])
+                got[c][s][1].extend(res[s][1])
+            print(f"round {r + 1}/{args.rounds}: {c} done", file=sys.stderr)
+    print(f"graph {args.graph}; {args.rounds} rounds x {args.seconds:g} s a scenario "
+          f"(after {args.warmup:g} s warm-up); ms")
+    print(f"{'scenario':9s} {'code':4s} {'what':5s} {'p50':>7s} {'p90':>7s} {'p99':>7s} "
+          f"{'max':>7s}")
+    for s in SCENARIOS:
+        for k, what in enumerate(("tick", "own")):
+            for c in codes:
+                st = _stats(got[c][s][k])
+                print(f"{s:9s} {c:4s} {what:5s} " + " ".join(f"{v:7.3f}" for v in st))
+            if "old" in codes:
+                old, new = _stats(got["old"][s][k]), _stats(got["new"][s][k])
+                print(f"{s:9s} {'new/old':>10s} " +
+                      " ".join(f"{n / o:7.2f}" for n, o in zip(new, old, strict=True)))
+
+
+if __name__ == "__main__":
+    main()
