@@ -35,7 +35,7 @@ from typing import NamedTuple
 import numpy as np
 
 from motiongraph.core import quat
-from motiongraph.core.mat3 import Mat3, flat, mul, mul_vec, tmul, to_quat
+from motiongraph.core.mat3 import Mat3, mul, mul_vec, tmul, to_quat
 from motiongraph.core.skeleton import Skeleton
 from motiongraph.runtime.ik import REACH_MARGIN_M, two_bone_ik_scalar
 
@@ -103,6 +103,9 @@ class _Leg(NamedTuple):
     pivot: int  # the joint kept still: toe or ankle
     ankle_sub: np.ndarray  # the ankle and everything under it (moves rigidly)
     others: list[int]  # other joints under the hip or knee (FK again; none in CMU legs)
+    chain: list[int]  # hip, knee, ankle
+    mats: list[int]  # the hip's parent, hip, knee, ankle
+    ankle_rows: slice | np.ndarray  # ankle_sub, as a slice when it is a run of joints
 
 
 class FootLocker:
@@ -189,7 +192,13 @@ class FootLocker:
         ankle_sub = np.array(sorted(sub[ankle]), dtype=np.int64)
         others = sorted(sub[hip] - sub[ankle] - {hip, knee})
         pivot = toe if self.pivot == "toe" else ankle
-        return _Leg(int(parents[hip]), hip, knee, ankle, pivot, ankle_sub, others)
+        par = int(parents[hip])
+        first, last = int(ankle_sub[0]), int(ankle_sub[-1])
+        rows: slice | np.ndarray = (
+            slice(first, last + 1) if last - first + 1 == len(ankle_sub) else ankle_sub
+        )
+        return _Leg(par, hip, knee, ankle, pivot, ankle_sub, others, [hip, knee, ankle],
+                    [par, hip, knee, ankle], rows)
 
     def reset(self) -> None:
         """Forget all locks and corrections (e.g. after a teleport)."""
@@ -277,10 +286,11 @@ class FootLocker:
     def _solve(self, side: int, positions: np.ndarray, world: np.ndarray,
                out_rot: np.ndarray, cx: float, cz: float) -> None:
         """IK leg ``side`` so its ankle moves by (cx, 0, cz); update rotations, positions."""
-        par, hip, knee, ankle, _, ankle_sub, others = self._legs[side]
-        a = positions[hip].tolist()
-        b = positions[knee].tolist()
-        c = positions[ankle].tolist()
+        leg = self._legs[side]
+        hip, knee = leg.hip, leg.knee
+        # one NumPy read each of the joints' positions, world matrices and rotations
+        a, b, c = positions[leg.chain].tolist()
+        wp, wh, wk, wa = world[leg.mats].reshape(4, 9).tolist()
         target = (c[0] + cx, c[1], c[2] + cz)
         # pole: the knee's current offset from the hip → ankle line keeps its swivel; a
         # straight leg bends toward the root's forward (+Z of its frame)
@@ -293,31 +303,26 @@ class FootLocker:
         swing, hinge = two_bone_ik_scalar(
             a, b, c, target, pole, reach_margin=self.reach_margin
         )
-        wp = flat(world[par])
-        wh = flat(world[hip])
-        wk = flat(world[knee])
-        wa = flat(world[ankle])
+        swing_hinge = mul(swing, hinge)
         wh1 = mul(swing, wh)
-        wk1 = mul(mul(swing, hinge), wk)
-        for joint, mat in (
-            (hip, tmul(wp, wh1)),
-            (knee, tmul(wh1, wk1)),
-            (ankle, tmul(wk1, wa)),
-        ):
+        wk1 = mul(swing_hinge, wk)
+        qs = []
+        for mat, old in zip((tmul(wp, wh1), tmul(wh1, wk1), tmul(wk1, wa)),
+                            out_rot[leg.chain].tolist(), strict=True):
             q = to_quat(mat)
-            old = out_rot[joint]
             if q[0] * old[0] + q[1] * old[1] + q[2] * old[2] + q[3] * old[3] < 0.0:
                 q = (-q[0], -q[1], -q[2], -q[3])
-            out_rot[joint] = q
+            qs.append(q)
+        out_rot[leg.chain] = qs
         knee1 = mul_vec(swing, (ux, uy, uz))
         vx, vy, vz = c[0] - b[0], c[1] - b[1], c[2] - b[2]
-        lower = mul_vec(mul(swing, hinge), (vx, vy, vz))
+        lower = mul_vec(swing_hinge, (vx, vy, vz))
         positions[knee] = (a[0] + knee1[0], a[1] + knee1[1], a[2] + knee1[2])
         shift = (a[0] + knee1[0] + lower[0] - c[0], a[1] + knee1[1] + lower[1] - c[1],
                  a[2] + knee1[2] + lower[2] - c[2])
-        positions[ankle_sub] += shift
-        if others:
-            self._refresh(others, positions, world, out_rot, {hip: wh1, knee: wk1})
+        positions[leg.ankle_rows] += shift
+        if leg.others:
+            self._refresh(leg.others, positions, world, out_rot, {hip: wh1, knee: wk1})
 
     def _refresh(self, joints: list[int], positions: np.ndarray, world: np.ndarray,
                  out_rot: np.ndarray, changed: dict[int, Mat3]) -> None:
