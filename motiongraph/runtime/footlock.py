@@ -80,17 +80,37 @@ def fk_pose(
     positions : (J, 3) metres, world
     world_rots : (J, 3, 3) world rotation matrices
     """
-    q = np.asarray(rotations, dtype=float)
-    j = q.shape[0]
-    norm2 = np.sum(q * q, axis=-1)
-    mats = ((q[:, :, None] * q[:, None, :]).reshape(j, 16) @ _QUAD) / norm2[:, None]
+    return _fk(_fk_template(skeleton), skeleton.ancestor_tables, root, rotations)
+
+
+def _fk_template(skeleton: Skeleton) -> np.ndarray:
+    """The constant part of :func:`fk_pose`'s transforms, to compute once per skeleton.
+
+    Returns
+    -------
+    (J + 1, 4, 4) float64
+        Row ``k < J``: zero rotation, the joint's offset as translation, 1 at ``[3, 3]``;
+        row ``J``: the identity (the ancestor tables' "no ancestor" sentinel).
+    """
+    j = skeleton.num_joints
     t = np.zeros((j + 1, 4, 4))
-    t[:j, :3, :3] = mats.reshape(j, 3, 3)
     t[:j, :3, 3] = skeleton.offsets
-    t[0, :3, 3] = root
     t[:, 3, 3] = 1.0
     t[j, :3, :3] = np.eye(3)
-    for anc in skeleton.ancestor_tables:
+    return t
+
+
+def _fk(template: np.ndarray, tables: tuple[np.ndarray, ...], root: np.ndarray,
+        rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`fk_pose` from a :func:`_fk_template` and the skeleton's ancestor tables."""
+    q = np.asarray(rotations, dtype=float)
+    j = q.shape[0]
+    norm2 = np.add.reduce(q * q, axis=-1)
+    mats = ((q[:, :, None] * q[:, None, :]).reshape(j, 16) @ _QUAD) / norm2[:, None]
+    t = template.copy()
+    t[:j, :3, :3] = mats.reshape(j, 3, 3)
+    t[0, :3, 3] = root
+    for anc in tables:
         t = t[anc] @ t
     return t[:j, :3, 3], t[:j, :3, :3]
 
@@ -177,6 +197,8 @@ class FootLocker:
         self.eps = float(eps)
         self._damping = 2.0 * math.log(2.0) / self.blend_halflife  # y of the decay
         self._legs = [self._leg_joints(leg) for leg in chains.tolist()]
+        self._fk_template = _fk_template(skeleton)
+        self._tables = skeleton.ancestor_tables
         self.reset()
 
     def _leg_joints(self, leg: list[int]) -> _Leg:
@@ -239,7 +261,7 @@ class FootLocker:
         positions : (J, 3) metres
             World joint positions of the corrected pose.
         """
-        positions, world = fk_pose(self.skeleton, root, rotations)
+        positions, world = _fk(self._fk_template, self._tables, root, rotations)
         out_rot = None
         for side in (0, 1):
             p = positions[self._legs[side].pivot]
