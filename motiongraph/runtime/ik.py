@@ -225,10 +225,10 @@ def two_bone_ik_scalar(
     swing, hinge : 9-tuples of floats
         The rotation matrices of :func:`two_bone_ik_deltas`, row-major.
     """
-    ax, ay, az = (float(x) for x in hip)
-    bx, by, bz = (float(x) for x in knee)
-    cx, cy, cz = (float(x) for x in ankle)
-    tx, ty, tz = (float(x) for x in target)
+    ax, ay, az = map(float, hip)
+    bx, by, bz = map(float, knee)
+    cx, cy, cz = map(float, ankle)
+    tx, ty, tz = map(float, target)
     ux, uy, uz = bx - ax, by - ay, bz - az
     vx, vy, vz = cx - bx, cy - by, cz - bz
     dx, dy, dz = cx - ax, cy - ay, cz - az
@@ -250,7 +250,7 @@ def two_bone_ik_scalar(
         nx = ny = nz = 0.0
         s_pole = 0.0
         if pole is not None:
-            px, py, pz = (float(x) for x in pole)
+            px, py, pz = map(float, pole)
             mx, my, mz = py * dz - pz * dy, pz * dx - px * dz, px * dy - py * dx
             k = (mx * ux + my * uy + mz * uz) / (l1 * l1)
             mx, my, mz = mx - k * ux, my - k * uy, mz - k * uz
@@ -289,7 +289,7 @@ def two_bone_ik_scalar(
                  kz + f * ky * kx, 1 + f * (ky * ky - kk), -kx + f * ky * kz,
                  -ky + f * kz * kx, kx + f * kz * ky, 1 + f * (kz * kz - kk))
     if pole is not None:
-        px, py, pz = (float(x) for x in pole)
+        px, py, pz = map(float, pole)
         s = swing
         k1x = s[0] * ux + s[1] * uy + s[2] * uz
         k1y = s[3] * ux + s[4] * uy + s[5] * uz
