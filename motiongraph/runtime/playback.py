@@ -70,7 +70,9 @@ def edge_transfer(graph: MotionGraph, edge: int) -> np.ndarray:
 def frame_transform(graph: MotionGraph, frame: int) -> np.ndarray:
     """(3,) the local frame (facing, x, z) of a stored frame, in its clip's coordinates."""
     a = graph.arrays
-    return planar.from_pose(a["frame_root"][frame, [0, 2]], a["frame_heading"][frame])
+    root = a["frame_root"][frame]
+    # planar.from_pose(root[[0, 2]], heading) for one frame, without its array calls
+    return np.array([float(a["frame_heading"][frame]), float(root[0]), float(root[2])])
 
 
 def start_transform(
