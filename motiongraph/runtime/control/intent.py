@@ -139,14 +139,15 @@ class Intent:
             self._changed_t = now
             self.pending = True
         self._last_keys = keys
-        vec = np.zeros(2)
+        vx = vz = 0.0  # the held arrows' directions summed, in floats
         for k, deg in _ARROWS.items():
             if k in keys:
                 h = command.camera_heading + math.radians(deg)
-                vec += (math.sin(h), math.cos(h))
-        steering = bool(np.hypot(*vec) > 1e-9)
+                vx += math.sin(h)
+                vz += math.cos(h)
+        steering = math.hypot(vx, vz) > 1e-9
         if steering:
-            self.hold_heading = math.atan2(vec[0], vec[1])
+            self.hold_heading = math.atan2(vx, vz)
         released = self.steering and not steering
         self.steering = steering
         self.running = "shift" in keys and self.has_run
