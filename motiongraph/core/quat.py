@@ -255,29 +255,25 @@ def slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray, eps: float = 1e-6) -> np.
 
 def _slerp_pose(a: np.ndarray, b: np.ndarray, t: float, eps: float) -> np.ndarray:
     """:func:`slerp` of one pose (J, 4) float64 at a float ``t``: the same operations on
-    (J,) columns, with the fallbacks only where some joint needs them."""
+    (J,) columns, with both sines in one call and the shorter arc's sign flip folded into
+    ``b``'s weight (``w · (−b)`` and ``(−w) · b`` are the same bits)."""
     d = np.add.reduce(a * b, axis=1)
     neg = d < 0.0
-    if neg.any():
-        b = np.where(neg[:, None], -b, b)
-    d = np.absolute(d)
-    theta = np.arccos(np.minimum(d, 1.0))  # clip(d, -1, 1) of d ≥ 0 (NaN stays NaN)
+    theta = np.arccos(np.minimum(np.absolute(d), 1.0))  # clip(|d|, -1, 1); NaN stays NaN
     small = theta < eps
+    ts = np.array([[1.0 - t], [t]])
     if small.any():
         sin_theta = np.where(small, 1.0, np.sin(theta))
-        wa = np.where(small, 1.0 - t, np.sin((1.0 - t) * theta) / sin_theta)
-        wb = np.where(small, t, np.sin(t * theta) / sin_theta)
+        w = np.where(small, ts, np.sin(ts * theta) / sin_theta)
     else:
-        sin_theta = np.sin(theta)
-        wa = np.sin((1.0 - t) * theta) / sin_theta
-        wb = np.sin(t * theta) / sin_theta
-    q = wa[:, None] * a + wb[:, None] * b
+        w = np.sin(ts * theta) / np.sin(theta)
+    wb = np.where(neg, -w[1], w[1])
+    q = w[0][:, None] * a + wb[:, None] * b
     # normalize(q): np.linalg.norm's sqrt(add.reduce(q * q)) along the last axis
     n = np.sqrt(np.add.reduce(q * q, axis=1))
     out = q / np.maximum(n, _EPS)[:, None]
-    bad = n < _EPS
-    if bad.any():
-        out[bad] = (1.0, 0.0, 0.0, 0.0)
+    if n.min() < _EPS:
+        out[n < _EPS] = (1.0, 0.0, 0.0, 0.0)
     return out
 
 
