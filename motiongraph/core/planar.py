@@ -4,9 +4,9 @@ A transform is a ``(..., 3)`` array ``(theta, tx, tz)`` (radians, metres) acting
 T: ``(x, z) -> (x cos θ + z sin θ + tx, −x sin θ + z cos θ + tz)``, i.e. a rotation by θ
 about +Y (θ = +90° turns +Z into +X, like heading) followed by the translation.
 
-:func:`apply_xz`, :func:`compose` and :func:`wrap` take a fast path for a single transform
-(a float64 or float32 ``(3,)`` array, a float angle), the controller's per-tick case: plain
-float arithmetic in the same order as the array code, so the results are the same bits
+:func:`apply`, :func:`apply_xz`, :func:`compose` and :func:`wrap` take a fast path for a
+single transform (a float64 or float32 ``(3,)`` array, a float angle), the controller's
+per-tick case: float arithmetic in the same order as the array code, so the same bits
 (``math.sin``/``math.cos`` agree with NumPy's float64 ``sin``/``cos`` to the bit here;
 ``tests/core/test_planar.py`` checks it), at a fraction of the per-call cost.
 """
@@ -27,6 +27,16 @@ def _single(x: object, n: int) -> bool:
 
 def apply(t: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Transform points ``(..., 3)`` (x, y, z; y untouched) by ``t (..., 3)``."""
+    if _single(t, 3):
+        th, tx, tz = t.tolist()
+        c, s = math.cos(th), math.sin(th)
+        p = np.asarray(points, dtype=float)
+        x, y, z = p[..., 0], p[..., 1], p[..., 2]
+        out = np.empty(p.shape)
+        out[..., 0] = x * c + z * s + tx
+        out[..., 1] = y
+        out[..., 2] = -x * s + z * c + tz
+        return out
     t = np.asarray(t, dtype=float)
     p = np.asarray(points, dtype=float)
     c, s = np.cos(t[..., 0:1]), np.sin(t[..., 0:1])

@@ -45,15 +45,24 @@ def mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     b = np.asarray(b)
     aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=-1,
+    return _stack4(
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
     )
+
+
+def _stack4(w: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``np.stack([w, x, y, z], axis=-1)`` of four arrays of one shape and dtype, written
+    into one new array (np.stack's per-call cost is large on small arrays)."""
+    w = np.asarray(w)
+    out = np.empty((*w.shape, 4), dtype=np.result_type(w, x, y, z))
+    out[..., 0] = w
+    out[..., 1] = x
+    out[..., 2] = y
+    out[..., 3] = z
+    return out
 
 
 def inv_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -153,7 +162,7 @@ def from_yaw(yaw: np.ndarray) -> np.ndarray:
     """Rotations by ``yaw`` radians about +Y, ``(..., 4)``. Yaw +90° turns +Z into +X."""
     half = 0.5 * np.asarray(yaw, dtype=float)
     z = np.zeros_like(half)
-    return np.stack([np.cos(half), z, np.sin(half), z], axis=-1)
+    return _stack4(np.cos(half), z, np.sin(half), z)
 
 
 def from_euler(angles: np.ndarray, order: str, degrees: bool = False) -> np.ndarray:

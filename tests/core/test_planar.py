@@ -70,3 +70,15 @@ def test_single_wrap_has_the_bits_of_the_array_code_and_its_range() -> None:
 
 def test_wrap_of_a_float32_scalar_stays_float32() -> None:
     assert planar.wrap(np.float32(4.0)).dtype == np.float32
+
+
+def test_apply_of_one_transform_has_the_bits_of_the_array_code() -> None:
+    t = _random_transforms(500, 6)
+    pts = np.random.default_rng(7).uniform(-20.0, 20.0, (500, 9, 3))
+    for i in range(len(t)):
+        single = planar.apply(t[i], pts[i])  # (3,) transform: the fast path
+        batched = planar.apply(t[i][None], pts[i][None])[0]  # (1, 3): the array code
+        assert single.tobytes() == batched.tobytes()
+    one_point = planar.apply(t[7], pts[7, 0])
+    assert one_point.shape == (3,)
+    assert one_point.tobytes() == planar.apply(t[7][None], pts[7, :1])[0].tobytes()

@@ -208,3 +208,16 @@ def test_from_matrix_round_trips_every_shepperd_branch():
     np.testing.assert_allclose(np.abs(np.sum(back * q, axis=1)), 1.0, atol=1e-12)
     assert np.all(back[:, 0] >= 0.0)
     np.testing.assert_allclose(np.linalg.norm(back, axis=1), 1.0, atol=1e-15)
+
+
+def test_mul_and_from_yaw_keep_shapes_and_dtypes():
+    rng = np.random.default_rng(12)
+    a, b = random_quats(rng, 2)
+    assert quat.mul(a, b).shape == (4,)
+    assert quat.mul(a[None, None], b).shape == (1, 1, 4)
+    f32 = quat.mul(a.astype(np.float32), b.astype(np.float32))
+    assert f32.dtype == np.float32
+    np.testing.assert_array_equal(quat.from_yaw(0.0), [1.0, 0.0, 0.0, 0.0])
+    assert quat.from_yaw(np.zeros((2, 3))).shape == (2, 3, 4)
+    # the Hamilton product against scipy's composition
+    assert_same_rotation(quat.mul(a, b), from_scipy(to_scipy(a) * to_scipy(b)))
