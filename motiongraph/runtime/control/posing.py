@@ -109,9 +109,12 @@ class Posing:
         the foot lock advance by it)."""
         seg = playhead.segment
         i0, u = playhead.frame_point()
-        root = seg.roots[i0] * (1 - u) + seg.roots[i0 + 1] * u
+        # the lerps in floats: the same operations as on the (3,) rows, fewer NumPy calls
+        r0, r1 = seg.roots[i0 : i0 + 2].tolist()
+        root = np.array([r0[k] * (1 - u) + r1[k] * u for k in range(3)])
         rot = quat.slerp(seg.rots[i0], seg.rots[i0 + 1], u)
-        heading = seg.headings[i0] * (1 - u) + seg.headings[i0 + 1] * u
+        h0, h1 = seg.headings[i0 : i0 + 2].tolist()
+        heading = h0 * (1 - u) + h1 * u
         adj = playhead.adjust
         if adj.any():
             rot = rot.copy()
