@@ -11,6 +11,7 @@ runs make the same decisions whatever the machine's load.
 Usage::
 
     python benchmarks/check_tick.py --code ../tick_base [--graph PATH] [--seconds 60]
+        [--blend crossfade|inertialize]
 
 Prints the first differing tick and field with the largest absolute difference, or
 ``identical``; exits 1 on a difference.
@@ -50,7 +51,7 @@ def script_keys(t: float) -> frozenset[str]:
     return frozenset()
 
 
-def record(graph_path: str, seconds: float, out: str) -> None:
+def record(graph_path: str, seconds: float, out: str, blend: str) -> None:
     """Run the session under the importable ``motiongraph`` and save every tick to ``out``."""
     import motiongraph
     from motiongraph.runtime.control.intent import Command
@@ -66,7 +67,7 @@ def record(graph_path: str, seconds: float, out: str) -> None:
         calls[0] += 1
         return calls[0] * 1e-5
 
-    ctl = Controller(graph, ControllerParams(), (0.0, 0.0), 0.0, clock=clock)
+    ctl = Controller(graph, ControllerParams(blend=blend), (0.0, 0.0), 0.0, clock=clock)
     n = round(seconds / DT)
     click_tick = round(min(36.0, 0.6 * seconds) / DT)
     arrays: dict[str, list] = {f: [] for f in FIELDS}
@@ -90,11 +91,11 @@ def record(graph_path: str, seconds: float, out: str) -> None:
              logs=np.array(logs), code=np.array(str(Path(motiongraph.__file__).parent)))
 
 
-def run(code: Path, graph_path: str, seconds: float, out: str) -> None:
+def run(code: Path, graph_path: str, seconds: float, out: str, blend: str) -> None:
     """Record the session in a child process importing ``motiongraph`` from ``code``."""
     env = dict(os.environ, PYTHONPATH=str(code))
     subprocess.run([sys.executable, __file__, "--record", out, "--graph", graph_path,
-                    "--seconds", str(seconds)], env=env, check=True)
+                    "--seconds", str(seconds), "--blend", blend], env=env, check=True)
 
 
 def compare(old: str, new: str) -> bool:
@@ -131,20 +132,22 @@ def main() -> None:
     ap.add_argument("--code", type=Path, help="the baseline checkout (repository root)")
     ap.add_argument("--graph", help="graph file (default: the bundled default graph)")
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--blend", default="crossfade",
+                    help="ControllerParams.blend: crossfade (default) or inertialize")
     ap.add_argument("--record", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.graph is None:
         from motiongraph.build.cache import default_graph
         args.graph = str(default_graph())
     if args.record:
-        record(args.graph, args.seconds, args.record)
+        record(args.graph, args.seconds, args.record, args.blend)
         return
     if args.code is None:
         ap.error("--code FOLDER is required")
     with tempfile.TemporaryDirectory() as tmp:
         old, new = f"{tmp}/old.npz", f"{tmp}/new.npz"
-        run(args.code.resolve(), args.graph, args.seconds, old)
-        run(REPO, args.graph, args.seconds, new)
+        run(args.code.resolve(), args.graph, args.seconds, old, args.blend)
+        run(REPO, args.graph, args.seconds, new, args.blend)
         sys.exit(0 if compare(old, new) else 1)
 
 
