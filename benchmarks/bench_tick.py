@@ -14,9 +14,14 @@ gives p50, p90, p99 and max tick time in ms per scenario and code, and new/old r
 ``own`` is the tick less the search and planning time the controller itself reports
 (``Controller.search_ms``), i.e. the time of the stages around steering.
 
+With ``--stages`` each child also reports, for the walk, the mean and p50 per tick of the
+controller's stages (its stage objects' methods wrapped in a timer on that one controller:
+``intent.read``, ``navigate.decide``, ``playhead.advance``, ``posing.pose`` and the foot
+locker inside it, …), to see where a tick goes.
+
 Usage::
 
-    python benchmarks/bench_tick.py --code ../tick_base [--graph PATH] [--rounds 3]
+    python benchmarks/bench_tick.py --code ../tick_base [--graph PATH] [--rounds 3] [--stages]
 """
 
 from __future__ import annotations
@@ -45,14 +50,42 @@ def _keys(scenario: str, t: float) -> frozenset[str]:
     return keys | {"shift"} if scenario == "run" else keys
 
 
-def time_scenario(graph, scenario: str, warmup_s: float, seconds: float
-                  ) -> tuple[list[float], list[float]]:
-    """(tick ms, tick less search ms) of each timed tick of one scenario."""
+def _time_stages(ctl) -> dict[str, list[float]]:
+    """Wrap the controller's stage methods in timers; returns {stage: [ms per call]}."""
+    spent: dict[str, list[float]] = {}
+    targets = [
+        (ctl.intent, "read", "intent.read"), (ctl.intent, "smooth", "intent.smooth"),
+        (ctl.mode, "on_input", "mode.on_input"), (ctl.navigator, "decide", "navigate.decide"),
+        (ctl.takeoff, "step", "takeoff.step"), (ctl.playhead, "advance", "playhead.advance"),
+        (ctl.posing, "assist", "posing.assist"), (ctl.posing, "pose", "posing.pose"),
+        (ctl.playhead, "prefetch", "playhead.prefetch"),
+    ]
+    if ctl.posing.locker is not None:
+        targets.append((ctl.posing.locker, "apply", "posing.pose: footlock.apply"))
+    for obj, name, label in targets:
+        f = getattr(obj, name)
+        times = spent.setdefault(label, [])
+
+        def timed(*args, _f=f, _times=times, **kwargs):
+            t0 = time.perf_counter()
+            out = _f(*args, **kwargs)
+            _times.append((time.perf_counter() - t0) * 1e3)
+            return out
+
+        setattr(obj, name, timed)
+    return spent
+
+
+def time_scenario(graph, scenario: str, warmup_s: float, seconds: float,
+                  stages: bool = False) -> tuple[list[float], list[float], dict]:
+    """(tick ms, tick less search ms, {stage: (mean, p50) ms a tick}) of each timed tick of
+    one scenario (stages only when ``stages``)."""
     from motiongraph.runtime.control.intent import Command
     from motiongraph.runtime.control.params import ControllerParams
     from motiongraph.runtime.controller import Controller
 
     ctl = Controller(graph, ControllerParams(), (0.0, 0.0), 0.0)
+    spent = _time_stages(ctl) if stages else {}
     n_warm, n = round(warmup_s / DT), round(seconds / DT)
     ticks, own = [], []
     clicks = 0
@@ -68,25 +101,33 @@ def time_scenario(graph, scenario: str, warmup_s: float, seconds: float
         t0 = time.perf_counter()
         ctl.step(DT, cmd)
         ms = (time.perf_counter() - t0) * 1e3
+        if i == n_warm - 1:
+            for v in spent.values():
+                v.clear()
         if i >= n_warm:
             ticks.append(ms)
             own.append(ms - ctl.search_ms)
-    return ticks, own
+    per_tick = {k: (sum(v) / n, float(np.median(v)) if v else 0.0) for k, v in spent.items()}
+    return ticks, own, per_tick
 
 
-def child(graph_path: str, warmup_s: float, seconds: float) -> None:
+def child(graph_path: str, warmup_s: float, seconds: float, stages: bool) -> None:
     """Time every scenario under the importable ``motiongraph``; print JSON."""
     from motiongraph.runtime.graph import MotionGraph
 
     graph = MotionGraph.load(graph_path)
     out = {s: time_scenario(graph, s, warmup_s, seconds) for s in SCENARIOS}
+    if stages:
+        out["stages"] = time_scenario(graph, "walk", warmup_s, seconds, stages=True)[2]
     print(json.dumps(out))
 
 
-def run_child(code: Path, graph_path: str, warmup_s: float, seconds: float) -> dict:
+def run_child(code: Path, graph_path: str, warmup_s: float, seconds: float,
+              stages: bool) -> dict:
     env = dict(os.environ, PYTHONPATH=str(code))
     res = subprocess.run([sys.executable, __file__, "--child", "--graph", graph_path,
-                          "--warmup", str(warmup_s), "--seconds", str(seconds)],
+                          "--warmup", str(warmup_s), "--seconds", str(seconds)]
+                         + (["--stages"] if stages else []),
                          env=env, check=True, capture_output=True, text=True)
     return json.loads(res.stdout.strip().splitlines()[-1])
 
@@ -104,23 +145,28 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--warmup", type=float, default=5.0, help="seconds before timing")
     ap.add_argument("--seconds", type=float, default=20.0, help="timed seconds a scenario")
+    ap.add_argument("--stages", action="store_true",
+                    help="also time the controller's stages (walk; a separate run)")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.graph is None:
         from motiongraph.build.cache import default_graph
         args.graph = str(default_graph())
     if args.child:
-        child(args.graph, args.warmup, args.seconds)
+        child(args.graph, args.warmup, args.seconds, args.stages)
         return
     codes = {"new": REPO}
     if args.code is not None:
         codes = {"old": args.code.resolve(), "new": REPO}
     got: dict[str, dict[str, tuple[list[float], list[float]]]] = {
         c: {s: ([], []) for s in SCENARIOS} for c in codes}
+    stage_runs: dict[str, list[dict]] = {c: [] for c in codes}
     for r in range(args.rounds):
         order = list(codes) if r % 2 == 0 else list(codes)[::-1]
         for c in order:
-            res = run_child(codes[c], args.graph, args.warmup, args.seconds)
+            res = run_child(codes[c], args.graph, args.warmup, args.seconds, args.stages)
+            if args.stages:
+                stage_runs[c].append(res["stages"])
             for s in SCENARIOS:
                 got[c][s][0].extend(res[s][0])
                 got[c][s][1].extend(res[s][1])
@@ -138,6 +184,16 @@ def main() -> None:
                 old, new = _stats(got["old"][s][k]), _stats(got["new"][s][k])
                 print(f"{s:9s} {'new/old':>10s} " +
                       " ".join(f"{n / o:7.2f}" for n, o in zip(new, old, strict=True)))
+    if args.stages:
+        print("\nstages of the walk, ms a tick (mean over rounds of: mean, p50 a call)")
+        print(f"{'stage':30s} " + " ".join(f"{c + ' mean':>9s} {c + ' p50':>9s}" for c in codes))
+        for label in stage_runs["new"][0]:
+            cells = []
+            for c in codes:
+                runs = [run[label] for run in stage_runs[c] if label in run]
+                cells.append(f"{np.mean([m for m, _ in runs]):9.3f} "
+                             f"{np.mean([p for _, p in runs]):9.3f}")
+            print(f"{label:30s} " + " ".join(cells))
 
 
 if __name__ == "__main__":
