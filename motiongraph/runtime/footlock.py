@@ -115,6 +115,14 @@ def _fk(template: np.ndarray, tables: tuple[np.ndarray, ...], root: np.ndarray,
     return t[:j, :3, 3], t[:j, :3, :3]
 
 
+def _rows(joints: list[int]) -> slice | np.ndarray:
+    """Index rows ``joints``: a slice when they are consecutive (a view, no gather)."""
+    first = joints[0]
+    if joints == list(range(first, first + len(joints))):
+        return slice(first, first + len(joints))
+    return np.array(joints, dtype=np.intp)
+
+
 class _Leg(NamedTuple):
     parent: int  # the hip's parent
     hip: int
@@ -123,9 +131,10 @@ class _Leg(NamedTuple):
     pivot: int  # the joint kept still: toe or ankle
     ankle_sub: np.ndarray  # the ankle and everything under it (moves rigidly)
     others: list[int]  # other joints under the hip or knee (FK again; none in CMU legs)
-    chain: list[int]  # hip, knee, ankle
-    mats: list[int]  # the hip's parent, hip, knee, ankle
-    ankle_rows: slice | np.ndarray  # ankle_sub, as a slice when it is a run of joints
+    # row indices for one NumPy read or write each (slices when the joints are a run)
+    chain: slice | np.ndarray  # hip, knee, ankle
+    mats: slice | np.ndarray  # the hip's parent, hip, knee, ankle
+    ankle_rows: slice | np.ndarray  # ankle_sub
 
 
 class FootLocker:
@@ -215,12 +224,8 @@ class FootLocker:
         others = sorted(sub[hip] - sub[ankle] - {hip, knee})
         pivot = toe if self.pivot == "toe" else ankle
         par = int(parents[hip])
-        first, last = int(ankle_sub[0]), int(ankle_sub[-1])
-        rows: slice | np.ndarray = (
-            slice(first, last + 1) if last - first + 1 == len(ankle_sub) else ankle_sub
-        )
-        return _Leg(par, hip, knee, ankle, pivot, ankle_sub, others, [hip, knee, ankle],
-                    [par, hip, knee, ankle], rows)
+        return _Leg(par, hip, knee, ankle, pivot, ankle_sub, others, _rows([hip, knee, ankle]),
+                    _rows([par, hip, knee, ankle]), _rows(ankle_sub.tolist()))
 
     def reset(self) -> None:
         """Forget all locks and corrections (e.g. after a teleport)."""
