@@ -240,14 +240,9 @@ class _AmcReader:
         else:
             self._slow(text, first)
         if self.frames + len(self.rows) > self.max_frames:
-            raise self._too_many(self.frames + len(self.rows))
-
-    def _too_many(self, frames: int) -> FormatError:
-        joints = self.asf.skeleton.num_joints
-        return self.err(None, f"at most {MAX_JOINT_FRAMES} frames × joints",
-                        f"{frames} frames × {joints} joints"
-                        if frames * joints > MAX_JOINT_FRAMES else
-                        f"over {self.max_frames} frames × {joints} joints")
+            raise self.err(None, f"at most {MAX_JOINT_FRAMES} frames × joints",
+                           f"{self.frames + len(self.rows)} frames × "
+                           f"{self.asf.skeleton.num_joints} joints")
 
     def _add(self, values: np.ndarray) -> None:
         self._flush_rows()
@@ -368,10 +363,7 @@ class _AmcReader:
         asf = self.asf
         sk = asf.skeleton
         unit = asf.length_unit_m
-        frames = values.shape[0]
-        if frames * sk.num_joints > MAX_JOINT_FRAMES:
-            raise self.err(None, f"at most {MAX_JOINT_FRAMES} frames × joints",
-                           f"{frames} frames × {sk.num_joints} joints")
+        frames = values.shape[0]  # (bounded while reading: see _piece)
         rotations = np.zeros((frames, sk.num_joints, 4))
         rotations[..., 0] = 1.0
         root_pos = np.tile(sk.offsets[0], (frames, 1))

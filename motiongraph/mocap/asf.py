@@ -38,7 +38,7 @@ from motiongraph.core import conventions, quat
 from motiongraph.core.errors import FormatError
 from motiongraph.core.skeleton import Skeleton
 from motiongraph.mocap.limits import MAX_DEPTH, MAX_UNIT_M, MIN_UNIT_M
-from motiongraph.mocap.textio import check_range, parse_float, parse_int, quote, text_blocks
+from motiongraph.mocap.textio import check_range, parse_float, parse_int, quote, read_text
 
 _DOFS = ("rx", "ry", "rz", "tx", "ty", "tz", "l")
 #: Most characters in an ASF file: a skeleton of some 200,000 bones, far beyond any rig, and
@@ -106,15 +106,8 @@ def read_asf(path: str | os.PathLike[str], length_unit_m: float | None = None) -
     FormatError
         On any malformed content, naming the file, line, expected and found.
     """
-    parts: list[str] = []
-    held = 0
-    for first, block in text_blocks(path, "an ASF skeleton"):
-        held += len(block)
-        if held > MAX_ASF_CHARS:
-            raise FormatError(path, first, f"an ASF skeleton of at most {MAX_ASF_CHARS} "
-                              "characters", "more text")
-        parts.append(block)
-    return _Parser(str(path), "".join(parts), length_unit_m).parse()
+    text = read_text(path, "an ASF skeleton", MAX_ASF_CHARS)
+    return _Parser(str(path), text, length_unit_m).parse()
 
 
 class _Parser:

@@ -166,7 +166,7 @@ def text_blocks(
             line += block.count("\n")
 
 
-def read_text(path: str | os.PathLike[str], what: str) -> str:
+def read_text(path: str | os.PathLike[str], what: str, max_chars: int | None = None) -> str:
     """The file's text with CRLF/CR turned into LF.
 
     Parameters
@@ -174,6 +174,8 @@ def read_text(path: str | os.PathLike[str], what: str) -> str:
     path : path-like
     what : str
         What the file should be, for messages (e.g. ``"an ASF skeleton"``).
+    max_chars : int, optional
+        Refuse a file of more characters, as soon as a block takes it over.
 
     Returns
     -------
@@ -185,9 +187,17 @@ def read_text(path: str | os.PathLike[str], what: str) -> str:
     Raises
     ------
     FormatError
-        Missing, unreadable, empty, binary or non-text files.
+        Missing, unreadable, empty, binary or non-text files, and files over ``max_chars``.
     """
-    return "".join(text for _, text in text_blocks(path, what))
+    parts: list[str] = []
+    held = 0
+    for first, block in text_blocks(path, what):
+        held += len(block)
+        if max_chars is not None and held > max_chars:
+            raise FormatError(path, first, f"{what} of at most {max_chars} characters",
+                              "more text")
+        parts.append(block)
+    return "".join(parts)
 
 
 def quote(text: str, limit: int = QUOTE_CHARS) -> str:
