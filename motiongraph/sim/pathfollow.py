@@ -321,11 +321,17 @@ def lookahead_distance(points: np.ndarray, arc: np.ndarray, q: np.ndarray, trave
 
 def has_walking_policy(graph: MotionGraph) -> bool:
     """Whether ``graph`` holds a baked policy for the weights a controller walks with."""
+    return _walking_table(graph)[0] is not None
+
+
+def _walking_table(graph: MotionGraph) -> tuple[SteerTable | None, PolicySet]:
+    """The graph's baked table for the weights a controller walks with (None: not baked),
+    and its policy set."""
     from motiongraph.runtime.control.steerpolicy import steering_weight_sets
 
     policies = PolicySet.of(graph)
-    return bool(policies) and policies.for_weights(
-        steering_weight_sets(graph)["walk"]) is not None
+    table = policies.for_weights(steering_weight_sets(graph)["walk"]) if policies else None
+    return table, policies
 
 
 def _walking_policy(graph: MotionGraph) -> tuple[SteerTable, PolicySet]:
@@ -337,10 +343,7 @@ def _walking_policy(graph: MotionGraph) -> tuple[SteerTable, PolicySet]:
     BuildError
         The graph has no such table (built with ``--no-policies``, or before policies).
     """
-    from motiongraph.runtime.control.steerpolicy import steering_weight_sets
-
-    policies = PolicySet.of(graph)
-    table = policies.for_weights(steering_weight_sets(graph)["walk"]) if policies else None
+    table, policies = _walking_table(graph)
     if table is None:
         raise BuildError("the graph has no baked walking policy (built with --no-policies "
                          "or by an older mgbuild); rebuild it with mgbuild, or use "
