@@ -242,11 +242,7 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{graph.fps:g} Hz; policies {origin}; go-to policy {goto_origin}")
     rows: list[tuple[str, str]] = []
     if args.only_goto:
-        rows += goto_rows(graph, args)
-        print("| measure | value |")
-        print("|---|---|")
-        for k, v in rows:
-            print(f"| {k} | {v} |")
+        print_rows(goto_rows(graph, args))
         return 0
     calls = starts(graph, args.calls, rng)
     for name, w in sets.items():
@@ -256,11 +252,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         rows += defaults_rows(graph, calls, args)
     rows += controller_rows(graph, args)
     rows += goto_rows(graph, args)
+    print_rows(rows)
+    return 0
+
+
+def print_rows(rows: list[tuple[str, str]]) -> None:
+    """The measures as a Markdown table."""
     print("| measure | value |")
     print("|---|---|")
     for k, v in rows:
         print(f"| {k} | {v} |")
-    return 0
 
 
 def defaults_rows(graph: MotionGraph, calls, args: argparse.Namespace) -> list[tuple[str, str]]:
