@@ -189,7 +189,9 @@ class DaskExecutor:
             "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
         cluster = distributed.LocalCluster(
             n_workers=n_workers, threads_per_worker=1, processes=True,
-            dashboard_address=None, silence_logs=logging.CRITICAL, env=env,
+            # a port of its own for the scheduler's HTTP server: with None it still takes
+            # 8787, and warns on stderr when another cluster or program holds that port
+            dashboard_address=":0", silence_logs=logging.CRITICAL, env=env,
         )
         try:
             client = distributed.Client(cluster, timeout=f"{CONNECT_TIMEOUT_S}s")

@@ -109,6 +109,20 @@ def scheduler(tmp_path):
         _stop(proc)
 
 
+def test_mgbuild_workers_says_nothing_of_dask_when_its_default_port_is_taken(tmp_path):
+    with socket.socket() as held:
+        held.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            held.bind(("0.0.0.0", 8787))  # dask's default HTTP port, as a running cluster
+        except OSError:
+            pass  # taken already: the condition under test holds anyway
+        else:
+            held.listen()
+        r = _mgbuild(tmp_path / "g.bin", "--workers", "1", cache=tmp_path / "cache")
+    assert r.returncode == 0, r.stderr
+    assert r.stderr == ""
+
+
 def test_mgbuild_workers_2_writes_the_single_process_bytes(tmp_path, single_process_graph):
     out = tmp_path / "g.bin"
     r = _mgbuild(out, "--workers", "2", cache=tmp_path / "cache")
