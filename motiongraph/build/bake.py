@@ -112,6 +112,7 @@ def bake(
         "trans_dst": remap[transitions.dst[trans_used]],
         "trans_cost": transitions.cost[trans_used],
         "trans_align": transitions.align[trans_used],
+        "trans_switch": transitions.switches[trans_used],
     }
     meta = {
         "kind": KIND,

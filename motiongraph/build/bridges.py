@@ -69,6 +69,15 @@ TAKEOFF_SPACING_S = 1.0 / 3.0
 #: A takeoff bridge arrives at most this long before the flight starts, seconds (the
 #: blend itself lasts a window, 1/3 s).
 TAKEOFF_S = 1.0
+#: A takeoff switch (:mod:`motiongraph.build.takeoffs`) goes on in a jump's crouch at least
+#: this long before the flight starts, seconds ...
+LATE_MIN_S = 0.15
+#: ... and at most this long, seconds (about a window: the switch's edge plays the end of
+#: the crouch, and the flight starts in it or right after it).
+LATE_MAX_S = 0.3
+#: A segment of :data:`TAKEOFF_FROM` has a takeoff switch in every stretch of this many
+#: seconds, where a candidate exists, seconds.
+LATE_SPACING_S = 1.0 / 6.0
 #: A blend slides when its root moves faster than this many times the faster of the two
 #: windows it joins ...
 SLIDE_RATIO = 1.1
@@ -140,11 +149,14 @@ def blend_speed(clips: ClipSet, candidates: Transitions, window: int) -> np.ndar
 def slides(clips: ClipSet, candidates: Transitions, window: int) -> np.ndarray:
     """(T,) bool: candidates whose blend moves the root faster than both windows it joins
     (by :data:`SLIDE_RATIO` and :data:`SLIDE_SLACK_M_S`): the root is dragged across a
-    misalignment."""
+    misalignment. A switch (:attr:`Transitions.switch`) has no blend and never slides: its
+    root goes on along the destination's, and the offset at the switch decays at run time
+    (its cost, under the bridge limit, bounds it)."""
     # the source window is A_i … A_{i+k-1}; the destination's runs on to the arrival B_{j+k}
     own = np.maximum(window_speed(clips, candidates.src, window - 1),
                      window_speed(clips, candidates.dst, window))
-    return blend_speed(clips, candidates, window) > SLIDE_RATIO * own + SLIDE_SLACK_M_S
+    fast = blend_speed(clips, candidates, window) > SLIDE_RATIO * own + SLIDE_SLACK_M_S
+    return fast & ~candidates.switches
 
 
 def flight_starts(clips: ClipSet, label: int) -> np.ndarray:
@@ -194,8 +206,10 @@ def join_clips(
     keep = np.asarray(kept, dtype=bool).copy()
     if per_clip <= 0 or not len(candidates):
         return keep
+    switch = candidates.switches
     usable = ~slides(clips, candidates, window)
-    keep = _join_lost(clips, candidates, keep, usable, window, per_clip)
+    # a lost label is joined by blends (a takeoff switch is only a way into a jump)
+    keep = _join_lost(clips, candidates, keep, usable & ~switch, window, per_clip)
     return quick_ways(clips, candidates, keep, usable, window)
 
 
@@ -318,12 +332,14 @@ def quick_ways(
     # run for half a second and force walking again with Shift held)
     graph, _ = prune(build_structure(clips, candidates.take(keep), window))
     played = played_frames(graph, clips.num_frames)
-    ok = usable & played[leave] & played[arrive]
+    switch = candidates.switches
+    ok_switch = usable & switch & played[leave] & played[arrive]
+    ok = usable & ~switch & played[leave] & played[arrive]
     seg = _segments(clips)
     seg_start = np.zeros(int(seg.max()) + 1, dtype=np.int64)
     seg_start[seg[::-1]] = np.arange(clips.num_frames)[::-1]  # each segment's first frame
     src_label, dst_label = labels[leave], labels[arrive]
-    before = _before_flight(clips, jump) if jump >= 0 else None
+    before = before_flight(clips, jump) if jump >= 0 else None
     ways = {
         "out into walking": (ok & (src_label != hub) & (src_label != jump)
                              & (dst_label == hub), EXIT_SPACING_S, None),
@@ -335,6 +351,8 @@ def quick_ways(
         ways["into a takeoff"] = (ok & np.isin(src_label, takeoff_from)
                                   & (before[arrive] <= TAKEOFF_S - window / clips.fps),
                                   TAKEOFF_SPACING_S, None)
+        # the local minima arrive at a jump's stance: the switches go on at its push off
+        ways["switching into a takeoff"] = (ok_switch, LATE_SPACING_S, None)
     for what, (mask, spacing_s, kind) in ways.items():
         chosen = _cheapest_per_stretch(candidates.cost, leave, mask, seg, seg_start,
                                        max(1, round(spacing_s * clips.fps)), kind)
@@ -346,7 +364,7 @@ def quick_ways(
     return keep
 
 
-def _before_flight(clips: ClipSet, jump: int) -> np.ndarray:
+def before_flight(clips: ClipSet, jump: int) -> np.ndarray:
     """(F,) seconds from each frame to the next flight start of a jump in its clip (inf:
     none)."""
     starts = flight_starts(clips, jump)

@@ -31,6 +31,7 @@ from motiongraph.build.gotopolicy import GotoProblem
 from motiongraph.build.manifest import ClipSpec
 from motiongraph.build.policy import SteerCosts, bake_policies
 from motiongraph.build.structure import GraphStructure, build_structure, prune, strongly_connected
+from motiongraph.build.takeoffs import with_takeoffs
 from motiongraph.build.target import claim_target
 from motiongraph.build.transitions import (
     ScanRun,
@@ -270,6 +271,8 @@ def _build_graph(
     timings["transitions"] = time.perf_counter() - t0 - search.seconds
 
     t0 = time.perf_counter()
+    if params.transitions.bridges_per_pair > 0:
+        search = with_takeoffs(clips, search, params.transitions)
     keep = join_clips(clips, search.candidates, search.kept, search.window,
                       params.transitions.bridges_per_pair)
     search = dataclasses.replace(search, transitions=search.candidates.take(keep), kept=keep)

@@ -52,20 +52,43 @@ class Transitions:
         Weighted RMS point distance of the aligned windows, metres.
     align : (T, 3) float64
         (θ, x0, z0): the planar transform that moves B's coordinates onto A's.
+    switch : (T,) bool or None
+        Transitions that switch to their destination at once (the pose difference decays
+        by inertialization at run time) instead of crossfading over the window: a
+        takeoff's (:mod:`motiongraph.build.takeoffs`), whose destination frames hold a
+        jump's push off the floor. None: none do.
     """
 
     src: np.ndarray
     dst: np.ndarray
     cost: np.ndarray
     align: np.ndarray
+    switch: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.src.shape[0])
 
+    @property
+    def switches(self) -> np.ndarray:
+        """(T,) bool: :attr:`switch`, all False when None."""
+        if self.switch is None:
+            return np.zeros(len(self), dtype=bool)
+        return np.asarray(self.switch, dtype=bool)
+
     def take(self, which: np.ndarray) -> Transitions:
         """The transitions selected by ``which`` (a (T,) bool mask or indices), in order."""
         return Transitions(self.src[which], self.dst[which], self.cost[which],
-                           self.align[which])
+                           self.align[which],
+                           None if self.switch is None else self.switch[which])
+
+    def concat(self, other: Transitions) -> Transitions:
+        """These transitions, then ``other``'s."""
+        switch = (None if self.switch is None and other.switch is None
+                  else np.concatenate([self.switches, other.switches]))
+        return Transitions(np.concatenate([self.src, other.src]),
+                           np.concatenate([self.dst, other.dst]),
+                           np.concatenate([self.cost, other.cost]),
+                           np.concatenate([self.align, other.align]), switch)
 
 
 @dataclass(frozen=True, eq=False)
@@ -287,8 +310,10 @@ def edge_search_data(
     i0 = np.clip(np.floor(ts).astype(np.int64), 0, n[:, None])
     i1 = np.clip(i0 + 1, 0, n[:, None])
     frac = (ts - i0)[..., None]
-    pts = (_path_points(root_xz, f0, n, is_clip, align, b0, i0, last) * (1 - frac)
-           + _path_points(root_xz, f0, n, is_clip, align, b0, i1, last) * frac)
+    # a switching transition plays its destination's frames from the start
+    crossfade = is_clip | ~(transitions.switches[tr] if len(transitions) else False)
+    pts = (_path_points(root_xz, f0, n, crossfade, is_clip, align, b0, i0, last) * (1 - frac)
+           + _path_points(root_xz, f0, n, crossfade, is_clip, align, b0, i1, last) * frac)
     inv0 = planar.inverse(poses[f0])
     end = np.where(is_clip[:, None], poses[np.minimum(f0 + n, last)],
                    planar.compose(align, poses[np.minimum(b0 + n, last)]))
@@ -299,14 +324,16 @@ def edge_search_data(
     }
 
 
-def _path_points(root_xz: np.ndarray, f0: np.ndarray, n: np.ndarray, is_clip: np.ndarray,
-                 align: np.ndarray, b0: np.ndarray, i: np.ndarray, last: int) -> np.ndarray:
+def _path_points(root_xz: np.ndarray, f0: np.ndarray, n: np.ndarray, crossfade: np.ndarray,
+                 is_clip: np.ndarray, align: np.ndarray, b0: np.ndarray, i: np.ndarray,
+                 last: int) -> np.ndarray:
     """(E, S, 2) root floor positions at integer steps ``i`` (E, S) along each edge's path:
     a clip edge's own frames; a transition's blend of its source frames with its aligned
-    destination frames (Kovar's weights), then the destination frame it arrives at."""
+    destination frames (Kovar's weights; for a switch, where ``crossfade`` is False, the
+    destination's alone), then the destination frame it arrives at."""
     a_xz = root_xz[np.minimum(f0[:, None] + i, last)]
     b_xz = planar.apply_xz(align[:, None, :], root_xz[np.minimum(b0[:, None] + i, last)])
-    w = blend_weight(i, n[:, None])[..., None]
+    w = np.where(crossfade[:, None], blend_weight(i, n[:, None]), 0.0)[..., None]
     blended = np.where((i < n[:, None])[..., None], w * a_xz + (1 - w) * b_xz, b_xz)
     return np.where(is_clip[:, None, None], a_xz, blended)
 

@@ -74,6 +74,9 @@ ARRAYS: dict[str, tuple[str, tuple[str | int, ...]]] = {
     "trans_dst": ("<i8", ("T",)),
     "trans_cost": ("<f8", ("T",)),
     "trans_align": ("<f8", ("T", 3)),
+    # True: the transition switches to its destination at once (a takeoff), the pose
+    # difference decaying by inertialization; False: Kovar's crossfade over the window
+    "trans_switch": ("|b1", ("T",)),
 }
 
 #: Which array's first axes fix each size (checked in this order; the rest must agree).
@@ -104,7 +107,7 @@ META_CLIP = ("name", "label", "source", "sha256")
 LABELS_FROM = ("manifest", "motion")
 
 #: Arrays that files written before them lack, and how :func:`upgrade_arrays` makes them.
-ADDED_ARRAYS = ("frame_label",)
+ADDED_ARRAYS = ("frame_label", "trans_switch")
 #: Keys of ``meta["stats"]`` that ``mginfo`` reports.
 META_STATS = ("frames", "frames_kept", "clips", "transitions", "labels", "strongly_connected",
               "every_node_has_exit", "threshold_m")
@@ -173,7 +176,8 @@ def check_graph(
 def upgrade_arrays(arrays: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     """The arrays of a graph written before :data:`ADDED_ARRAYS` existed, completed.
 
-    ``frame_label`` of such a graph is its clip's label (labels were per clip then).
+    ``frame_label`` of such a graph is its clip's label (labels were per clip then), and
+    ``trans_switch`` all False (every transition crossfaded then).
     Arrays already present are kept; ones that cannot be derived (their sources missing
     or of the wrong rank, which :func:`check_graph` then reports) stay missing.
 
@@ -195,6 +199,8 @@ def upgrade_arrays(arrays: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
             # an out-of-range frame_clip is clipped here and reported by check_graph
             index = np.clip(frame_clip, 0, len(clip_label) - 1)
             out["frame_label"] = clip_label[index].astype("<i2")
+    if "trans_switch" not in out and "trans_src" in out and np.ndim(out["trans_src"]) == 1:
+        out["trans_switch"] = np.zeros(len(out["trans_src"]), dtype=bool)
     return out
 
 

@@ -20,6 +20,11 @@ from motiongraph.core.blend import blend_weights
 from motiongraph.core.graphschema import CLIP
 from motiongraph.core.motion import Motion
 from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.inertialize import Inertializer
+
+#: Half-life of the decay at a switching transition in :func:`play_walk`, seconds (the
+#: controller's default, ``ControllerParams.inertia_halflife_s``).
+SWITCH_HALFLIFE_S = 0.1
 
 
 def edge_poses(
@@ -53,6 +58,8 @@ def edge_poses(
     root_b = planar.apply(align, a["frame_root"][b0 + p])
     rot_b = a["frame_rot"][b0 + p].astype(np.float64)
     rot_b[:, 0] = quat.mul(quat.from_yaw(align[0]), rot_b[:, 0])
+    if a["trans_switch"][t]:
+        return root_b, rot_b  # a switch plays its destination (the run time decays the jump)
     alpha = blend_weights(n)[p]
     root = alpha[:, None] * root_a + (1 - alpha[:, None]) * root_b
     rot = quat.slerp(rot_a, rot_b, (1 - alpha)[:, None])
@@ -130,6 +137,10 @@ def play_walk(
 ) -> tuple[Motion, np.ndarray]:
     """The motion of a walk (consecutive edges), starting at ``position`` facing ``heading``.
 
+    A switching transition (``trans_switch``, a takeoff) is inertialized as the controller
+    does it (:class:`motiongraph.runtime.inertialize.Inertializer`, ``halflife``
+    :data:`SWITCH_HALFLIFE_S`): the pose difference at the switch decays.
+
     Returns
     -------
     motion : Motion
@@ -143,9 +154,16 @@ def play_walk(
             raise ValueError(f"edges {e0} and {e1} are not consecutive")
     world = start_transform(graph, int(edges[0]), position, heading)
     roots, rots, tags = [], [], []
+    inertia = Inertializer(SWITCH_HALFLIFE_S)
+    dt = 1.0 / graph.fps
     for e in edges:
         root, rot = edge_poses(graph, int(e))
         rw, qw = to_world(world, root, rot)
+        if roots and _switches(graph, int(e)):
+            inertia.transition(roots[-1][-1], rots[-1][-1], None, None, rw[0], qw[0], None, None)
+        if inertia.active:
+            for i in range(len(rw)):
+                rw[i], qw[i] = inertia.apply(rw[i], qw[i], dt)
         roots.append(rw)
         rots.append(qw)
         tags.append(np.stack([np.full(len(root), e), np.arange(len(root))], axis=1))
@@ -158,6 +176,12 @@ def play_walk(
         name=name,
     )
     return motion, np.concatenate(tags).astype(np.int64)
+
+
+def _switches(graph: MotionGraph, edge: int) -> bool:
+    """Whether ``edge`` is a switching transition."""
+    a = graph.arrays
+    return bool(a["edge_kind"][edge] != CLIP and a["trans_switch"][a["edge_transition"][edge]])
 
 
 def random_walk(
@@ -196,7 +220,8 @@ def edge_segment(graph: MotionGraph, edge: int, switch: bool = False) -> EdgeSeg
     A transition blends its source and destination frames (Kovar's crossfade) and its
     contacts switch to the destination's halfway through the blend. With ``switch`` a
     transition plays its aligned destination frames at once instead (for
-    inertialization, which hides the switch).
+    inertialization, which hides the switch); a switching transition (``trans_switch``, a
+    takeoff) always does, with the destination's facings and contacts.
     """
     a = graph.arrays
     n = int(a["edge_length"][edge])
@@ -220,7 +245,7 @@ def edge_segment(graph: MotionGraph, edge: int, switch: bool = False) -> EdgeSeg
         b0 = int(a["trans_dst"][t])
         ha = a["frame_heading"][f0 : f0 + n]
         hb = a["frame_heading"][b0 : b0 + n] + a["trans_align"][t][0]
-        w = blend_weights(n)
+        w = np.zeros(n) if a["trans_switch"][t] else blend_weights(n)
         heading = ha + (1 - w) * planar.wrap(hb - ha)
         ca = np.array(a["frame_contact"][f0 : f0 + n])
         cb = np.array(a["frame_contact"][b0 : b0 + n])

@@ -11,7 +11,7 @@ from scipy.sparse.csgraph import dijkstra
 
 def quickest_routes(
     src: np.ndarray, dst: np.ndarray, price: np.ndarray, goal: np.ndarray,
-    goal_hop: np.ndarray | None = None,
+    goal_hop: np.ndarray | None = None, goal_cost: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Each node's cheapest way to a goal node: one reverse Dijkstra over the edges
     (:func:`scipy.sparse.csgraph.dijkstra` from all goal nodes at once).
@@ -26,6 +26,10 @@ def quickest_routes(
         Goal nodes (cost 0).
     goal_hop : (N,) int, optional
         The first edge to report at goal nodes (default -1: none).
+    goal_cost : (N,) float, optional
+        What finishing at each goal node costs (non-negative; default 0). A goal node
+        whose way on to another goal is cheaper than its own finish routes on, and its
+        hop is that way's first edge.
 
     Returns
     -------
@@ -54,10 +58,22 @@ def quickest_routes(
     first = np.ones(len(edge), dtype=bool)
     first[1:] = key[1:] != key[:-1]
     edge, key = edge[first], key[first]
-    reverse = csr_matrix((price[edge], (dst[edge], src[edge])), shape=(n, n))
-    cost, pred = dijkstra(reverse, directed=True, indices=goals, min_only=True,
-                          return_predecessors=True)[:2]
-    routed = (pred >= 0) & ~np.asarray(goal, dtype=bool)
+    if goal_cost is None:
+        reverse = csr_matrix((price[edge], (dst[edge], src[edge])), shape=(n, n))
+        cost, pred = dijkstra(reverse, directed=True, indices=goals, min_only=True,
+                              return_predecessors=True)[:2]
+        routed = (pred >= 0) & ~np.asarray(goal, dtype=bool)
+    else:
+        # one source node n with an edge to each goal priced by its finish (shifted by 1:
+        # a sparse matrix drops explicit zeros)
+        finish = np.asarray(goal_cost, dtype=np.float64)[goals] + 1.0
+        rows = np.concatenate([dst[edge], np.full(len(goals), n)])
+        cols = np.concatenate([src[edge], goals])
+        reverse = csr_matrix((np.concatenate([price[edge], finish]), (rows, cols)),
+                             shape=(n + 1, n + 1))
+        cost, pred = dijkstra(reverse, directed=True, indices=n, return_predecessors=True)
+        cost, pred = cost[:n] - 1.0, pred[:n]
+        routed = (pred >= 0) & (pred != n)
     u = np.flatnonzero(routed)
     hop[u] = edge[np.searchsorted(key, u * n + pred[u])]
     finite = np.flatnonzero(np.isfinite(cost))
@@ -106,4 +122,49 @@ def flight_edges(arrays: Mapping[str, np.ndarray], min_frames: int = 3,
     moved = kind != 0  # a transition: its destination frames play too
     b0 = np.asarray(arrays["trans_dst"], dtype=np.int64)[trans[moved]]
     out[moved] |= holds_flight(b0, n[moved])
+    return out
+
+
+def flight_leads(arrays: Mapping[str, np.ndarray], fps: float, min_frames: int = 3,
+                 label: int | None = None) -> np.ndarray:
+    """(E,) seconds from the start of each edge of a baked graph to the first frame of its
+    flight (as :func:`flight_edges` finds flights: both feet off the ground for at least
+    ``min_frames`` frames, of label index ``label`` if given; for a crossfade, in either
+    side's frames, for a switch in its destination's), at the graph's own rate; inf for an
+    edge without a flight.
+
+    A route to a jump is as quick as its takeoff, not as the start of the edge that holds
+    the flight: a jump clip's edge from its quiet stance holds the whole crouch too.
+    """
+    air = ~np.asarray(arrays["frame_contact"]).any(axis=1)
+    if label is not None:
+        air &= np.asarray(arrays["frame_label"]) == label
+    flying = air.copy()
+    for k in range(1, min_frames):
+        flying[k:] &= air[:-k]
+        flying[:k] = False
+    f_count = len(flying)
+    # next_fly[i]: the least f >= i with flying[f] (f_count: none)
+    idx = np.where(flying, np.arange(f_count), f_count)
+    next_fly = np.append(np.minimum.accumulate(idx[::-1])[::-1], f_count)
+    n = np.asarray(arrays["edge_length"], dtype=np.int64)
+
+    def lead(start: np.ndarray) -> np.ndarray:
+        first = next_fly[np.minimum(start + min_frames - 1, f_count)]
+        out = np.maximum(first - (min_frames - 1) - start, 0).astype(np.float64) / float(fps)
+        out[first >= start + n] = np.inf
+        return out
+
+    out = lead(np.asarray(arrays["edge_frame"], dtype=np.int64))
+    moved = np.asarray(arrays["edge_kind"]) != 0
+    if moved.any():
+        trans = np.asarray(arrays["edge_transition"])
+        b0 = np.asarray(arrays["edge_frame"], dtype=np.int64).copy()
+        b0[moved] = np.asarray(arrays["trans_dst"], dtype=np.int64)[trans[moved]]
+        into = lead(b0)
+        # a crossfade plays both sides (as flight_edges reads it); a switch its destination
+        switch = np.zeros(len(n), dtype=bool)
+        switch[moved] = np.asarray(arrays["trans_switch"], dtype=bool)[trans[moved]]
+        out = np.where(moved, np.minimum(out, into), out)
+        out[switch] = into[switch]
     return out

@@ -96,18 +96,22 @@ def test_edge_deltas_compose_to_the_played_root_path(default_graph):
     g = default_graph
     edges = random_walk(g, 120.0, seed=3)
     motion, _ = play_walk(g, edges)
+    a = g.arrays
     pose = np.zeros(3)
     index = 0
     checked = 0
+    since_switch = np.inf  # seconds since a takeoff switch started (its offset decays)
     for e in edges:
         # a clip edge starts exactly on its node's frame (a transition's first frame is
-        # already blended a little, α(0) < 1)
-        if g.arrays["edge_kind"][e] == CLIP:
+        # already blended a little, α(0) < 1), once a switch's decaying offset is gone
+        if a["edge_kind"][e] == CLIP and since_switch > 2.0:
             root = motion.root_positions[index]
             assert np.hypot(root[0] - pose[1], root[2] - pose[2]) < 1e-9
             checked += 1
-        pose = planar.compose(pose, g.arrays["edge_delta"][e])
-        index += int(g.arrays["edge_length"][e])
+        switch = a["edge_kind"][e] != CLIP and a["trans_switch"][a["edge_transition"][e]]
+        since_switch = 0.0 if switch else since_switch + a["edge_duration"][e]
+        pose = planar.compose(pose, a["edge_delta"][e])
+        index += int(a["edge_length"][e])
     assert checked > 100
 
 

@@ -204,13 +204,18 @@ def test_refinements_run_a_slice_a_tick_and_the_click_still_ends_standing(defaul
     target = (float(start[0]) - 1.5, float(start[2]) + 7.0)
     before = clock.t
     ctl.step(DT, Command(frozenset(), target, 0.0))
-    click = [clock.t - before]  # the click's own plan: spread over the edge playing
+    # each click plan's own time (a plan that ends unfinished is followed by another),
+    # spread over the edge playing
+    click = {id(ctl.scheduler.job): clock.t - before}
     refine, spanning = [], 0
     for _ in range(round(20.0 / DT)):
-        kind = ctl.scheduler.job.kind if ctl.scheduler.job is not None else None
+        job = ctl.scheduler.job
         before = clock.t
         ctl.step(DT, Command())
-        (click if kind == "click" else refine).append(clock.t - before)
+        if job is not None and job.kind == "click":
+            click[id(job)] = click.get(id(job), 0.0) + clock.t - before
+        else:
+            refine.append(clock.t - before)
         spanning += ctl.scheduler.job is not None and ctl.scheduler.job.kind == "refine"
         if ctl.standing:
             break
@@ -220,7 +225,7 @@ def test_refinements_run_a_slice_a_tick_and_the_click_still_ends_standing(defaul
     # no refinement tick planned for much longer than a slice (a few clock reads over),
     # and the click's plan kept to its budget however it was spread
     assert max(refine) < 0.008 + 0.004
-    assert sum(click) < 0.045 + 0.01
+    assert max(click.values()) < 0.045 + 0.01
 
 
 

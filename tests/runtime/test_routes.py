@@ -10,7 +10,7 @@ import pytest
 
 from motiongraph.core import planar
 from motiongraph.runtime.idle import TRACK_DT_S, idle_routes, standing_edges
-from motiongraph.runtime.routes import flight_edges, quickest_routes
+from motiongraph.runtime.routes import flight_edges, flight_leads, quickest_routes
 
 
 def _bellman_ford(src, dst, price, goal):
@@ -54,6 +54,60 @@ def test_quickest_routes_report_the_given_first_edge_at_goal_nodes():
     goal = np.array([False, False, True])
     cost, hop, _ = quickest_routes(src, dst, np.ones(3), goal, goal_hop=np.array([-1, -1, 2]))
     assert cost.tolist() == [2.0, 1.0, 0.0] and hop.tolist() == [0, 1, 2]
+
+
+def _bellman_ford_finish(src, dst, price, finish):
+    """Each node's least cost to finish at a goal node (``finish``: inf at other nodes)."""
+    n = len(finish)
+    cost = np.asarray(finish, dtype=float).copy()
+    for _ in range(n):
+        cost = np.minimum(cost, np.array([
+            min([price[e] + cost[dst[e]] for e in range(len(src)) if src[e] == u],
+                default=np.inf) for u in range(n)]))
+    return cost
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_quickest_routes_with_goal_costs_match_brute_force_and_route_past_dear_goals(seed):
+    rng = np.random.default_rng(seed)
+    n, e_count = 12, 36
+    src = rng.integers(0, n, e_count)
+    dst = rng.integers(0, n, e_count)
+    price = rng.uniform(0.1, 2.0, e_count)
+    goal = np.zeros(n, bool)
+    goal[rng.choice(n, 3, replace=False)] = True
+    finish = np.where(goal, rng.uniform(0.0, 3.0, n), np.inf)
+    finish[np.flatnonzero(goal)[0]] = 0.0  # a free finish too (a sparse matrix drops zeros)
+    hop_at_goal = np.where(goal, 100 + np.arange(n), -1)
+    cost, hop, _ = quickest_routes(src, dst, price, goal, hop_at_goal, np.where(goal, finish, 0))
+    np.testing.assert_allclose(cost, _bellman_ford_finish(src, dst, price, finish))
+    for u in range(n):
+        if not np.isfinite(cost[u]):
+            continue
+        if goal[u] and cost[u] == pytest.approx(finish[u]):
+            assert hop[u] == hop_at_goal[u]  # its own finish is (one of) the cheapest
+        else:  # on to a cheaper finish, by a cheapest first edge
+            e = hop[u]
+            assert src[e] == u and cost[u] == pytest.approx(price[e] + cost[dst[e]])
+
+
+def test_flight_leads_are_the_seconds_to_the_first_flying_frame(default_graph):
+    a = default_graph.arrays
+    jump = default_graph.label_index("jump")
+    flies = flight_edges(a, label=jump)
+    lead = flight_leads(a, default_graph.fps, label=jump)
+    assert np.isfinite(lead[flies]).all() and np.isinf(lead[~flies]).all()
+    air = ~np.asarray(a["frame_contact"]).any(axis=1) & (np.asarray(a["frame_label"]) == jump)
+    switch = np.asarray(a["trans_switch"])
+    for e in np.flatnonzero(flies)[::3]:
+        sides = [int(a["edge_frame"][e])]
+        if a["edge_kind"][e] != 0:  # a switch plays its destination, a crossfade both
+            t = a["edge_transition"][e]
+            sides = [int(a["trans_dst"][t])] + ([] if switch[t] else sides)
+        k = round(lead[e] * default_graph.fps)
+        # three frames in the air from the lead on, on a side, and on no side one frame sooner
+        assert any(air[f0 + k:f0 + k + 3].all() for f0 in sides)
+        assert k == 0 or not any(air[f0 + k - 1:f0 + k + 2].all() for f0 in sides)
 
 
 def test_quickest_routes_without_goals_reach_nothing():

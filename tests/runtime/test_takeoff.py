@@ -69,7 +69,8 @@ def test_a_hurried_takeoff_leaves_the_ground_sooner_than_the_data_timing(default
     plain, _ = _takeoff_after_space(default_graph, 1.0, keys, 2.0)
     hurried, _ = _takeoff_after_space(default_graph, 1.5, keys, 2.0)
     assert np.isfinite(plain) and np.isfinite(hurried)
-    assert hurried < plain - 0.1
+    # a takeoff switch plays the last 0.15-0.3 s of a crouch: a third of it is saved
+    assert hurried < plain - 0.05
 
 
 def test_the_hurry_plays_only_a_wanted_jumps_crouch_and_eases_back(default_graph):
@@ -117,3 +118,65 @@ def test_takeoff_hurry_outside_one_to_three_is_refused():
     for bad in (0.5, 3.5, float("nan")):
         with pytest.raises(ValueError, match="takeoff_hurry"):
             ControllerParams(takeoff_hurry=bad)
+
+
+def _switch_edges(graph) -> np.ndarray:
+    """(E,) bool: the graph's takeoff switches (transitions with ``trans_switch``)."""
+    a = graph.arrays
+    moved = a["edge_kind"] != 0
+    out = np.zeros(len(moved), dtype=bool)
+    out[moved] = a["trans_switch"][a["edge_transition"][moved]]
+    return out
+
+
+def test_space_while_walking_leaves_the_ground_within_a_few_tenths(default_graph):
+    """Takeoff switches go from walking straight into a jump's push off: over presses at
+    eight phases of the gait the first flying frame comes 0.6 s after Space at the median
+    (1.1 s before the switches) and within 1 s at worst, in the simulation's time."""
+    took = []
+    for k in range(8):
+        took.append(_takeoff_after_space(default_graph, 1.5, frozenset({"up"}), 2.5 + k / 8)[0])
+    assert np.median(took) <= 0.6 and max(took) <= 1.0, took
+
+
+def test_a_takeoff_switch_decays_the_pose_difference_instead_of_cutting(default_graph):
+    """At a switch the destination's first pose can be far from the pose shown; the shown
+    joints still move no more in that tick than walking moves them (inertialization)."""
+    switch = _switch_edges(default_graph)
+    at_switch, worst_walk, gaps = [], 0.0, []
+    for k in range(6):
+        ctl = Controller(default_graph, ControllerParams(), prepare=False)
+        press = int((2.5 + k / 6) / DT)
+        prev = prev_root = None
+        for i in range(press + int(2.0 / DT)):
+            keys = {"up"} | ({"space"} if press <= i < press + 6 else set())
+            edge_before = ctl.playhead.segment.edge
+            pose = ctl.step(DT, Command(frozenset(keys), None, 0.0))
+            e = ctl.playhead.segment.edge
+            if prev is not None:
+                step = float(np.linalg.norm(pose.positions - prev, axis=1).max())
+                if e != edge_before and switch[e]:
+                    at_switch.append(step)
+                    # the destination's own root where the switch went on, against the last
+                    # root shown
+                    gaps.append(float(np.linalg.norm(ctl.playhead.segment.roots[0]
+                                                     - prev_root)))
+                elif i < press:
+                    worst_walk = max(worst_walk, step)
+            prev, prev_root = pose.positions.copy(), pose.root.copy()
+    assert at_switch, "no takeoff switch was played"
+    assert max(at_switch) <= worst_walk
+    assert max(gaps) > 0.02  # there was a difference to hide
+
+
+def test_a_takeoff_switch_plays_its_crouch_hurried(default_graph):
+    """A switch plays its destination's frames alone, so a wanted jump hurries them."""
+    switch = _switch_edges(default_graph)
+    seen = []
+    ctl = Controller(default_graph, ControllerParams(takeoff_hurry=1.5), prepare=False)
+    for i in range(int(5.0 / DT)):
+        keys = {"up"} | ({"space"} if 150 <= i < 156 else set())
+        ctl.step(DT, Command(frozenset(keys), None, 0.0))
+        if switch[ctl.playhead.segment.edge]:
+            seen.append(ctl.takeoff.rate)
+    assert seen and max(seen) == pytest.approx(1.5, abs=0.01)

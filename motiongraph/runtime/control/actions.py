@@ -18,7 +18,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from motiongraph.runtime.graph import MotionGraph
-from motiongraph.runtime.routes import flight_edges, quickest_routes
+from motiongraph.runtime.routes import flight_edges, flight_leads, quickest_routes
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,8 @@ def _compute(graph: MotionGraph) -> ActionRoutes:
     jump, run, walk = (graph.label_index(k) for k in ("jump", "run", "walk"))
     label = np.asarray(a["edge_label"])
     jump_edges = (label == jump) & flight_edges(a, label=jump) if jump is not None else None
-    jump_hops = (label_routes(graph, jump_edges, detours(graph, jump_edges, None))
+    jump_hops = (label_routes(graph, jump_edges, detours(graph, jump_edges, None),
+                              flight_leads(a, graph.fps, label=jump))
                  if jump is not None else None)
     run_hops = (label_routes(graph, label_core(graph, run), detours(graph, jump_edges, run))
                 if run is not None else None)
@@ -133,23 +134,33 @@ def label_core(graph: MotionGraph, label: int) -> np.ndarray:
 DETOUR_PRICE = 5.0
 
 
-def label_routes(graph: MotionGraph, goal: np.ndarray, detours: np.ndarray | None = None
-                 ) -> np.ndarray:
+def label_routes(graph: MotionGraph, goal: np.ndarray, detours: np.ndarray | None = None,
+                 lead: np.ndarray | None = None) -> np.ndarray:
     """(N,) for each node, the first edge of the quickest route to an edge in ``goal``
     ((E,) bool; -1: none), by edge durations, with the ``detours`` edges ((E,) bool)
-    priced by :data:`DETOUR_PRICE`: at a goal edge's source, that edge."""
+    priced by :data:`DETOUR_PRICE`: at a goal edge's source, that edge.
+
+    ``lead`` ((E,) seconds, optional) is how long into each goal edge the goal itself
+    starts (a jump's flight, :func:`~motiongraph.runtime.routes.flight_leads`): a route is
+    then as quick as its arrival there, and a node with several goal edges takes the one
+    with the least lead (of equal leads the lowest edge)."""
     a = graph.arrays
     src = np.asarray(a["edge_src"], dtype=np.int64)
     nodes = np.zeros(graph.num_nodes, dtype=bool)
     first = np.full(graph.num_nodes, -1, dtype=np.int64)
+    finish = None if lead is None else np.full(graph.num_nodes, np.inf)
     for e in np.flatnonzero(goal)[::-1]:  # the lowest goal edge of a node wins
+        if finish is not None:
+            if lead[e] > finish[src[e]]:
+                continue
+            finish[src[e]] = lead[e]
         nodes[src[e]] = True
         first[src[e]] = e
     price = np.asarray(a["edge_duration"], dtype=np.float64)
     if detours is not None:
         price = price * np.where(detours, 1.0 + DETOUR_PRICE, 1.0)
     _, hop, _ = quickest_routes(src, np.asarray(a["edge_dst"], dtype=np.int64), price,
-                                nodes, first)
+                                nodes, first, finish)
     return hop
 
 

@@ -103,10 +103,15 @@ class Playhead:
         return i0, q - i0
 
     def frame_index(self) -> int:
-        """The stored frame playing (for logs)."""
+        """The stored frame playing (for logs): a crossfade's source frame, a switch's
+        destination frame (the one shown)."""
+        a = self._a
         e = self.segment.edge
-        p = min(int(self.edge_time * self._fps), int(self._a["edge_length"][e]) - 1)
-        return int(self._a["edge_frame"][e]) + p
+        p = min(int(self.edge_time * self._fps), int(a["edge_length"][e]) - 1)
+        t = int(a["edge_transition"][e])
+        if t >= 0 and a["trans_switch"][t]:
+            return int(a["trans_dst"][t]) + p
+        return int(a["edge_frame"][e]) + p
 
     def end_state(self, assisted: bool = True) -> tuple[int, np.ndarray]:
         """(node, world floor pose (3,)) where the segment's edge ends: where new edges

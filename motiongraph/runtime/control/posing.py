@@ -65,19 +65,23 @@ class Posing:
             params.heading_assist_deg_s, params.heading_assist_halflife_s,
             params.assist_full_speed_m_s,
         )
-        #: the inertializer of ``blend="inertialize"`` (None: crossfades)
-        self.inertia = (
-            Inertializer(params.inertia_halflife_s) if params.blend == "inertialize" else None
-        )
+        #: the inertializer: of every transition with ``blend="inertialize"``, else of the
+        #: switching ones (``trans_switch``, a takeoff) alone
+        self.inertia = Inertializer(params.inertia_halflife_s)
+        self._switch_all = params.blend == "inertialize"
+        self._switch = np.asarray(self._a["trans_switch"], dtype=bool)
         # all-zero leg chains: a skeleton without legs (toy graphs), no feet to lock
         has_legs = bool(np.any(chains))
         self.locker = (FootLocker(graph.skeleton, chains) if params.foot_lock and has_legs
                        else None)
 
     def switch(self, segment: PlacedEdge, shown: Pose) -> None:
-        """A segment starts: with inertialization, a transition edge switches from the pose
-        ``shown`` to its first frame and the offset decays from there."""
-        if self.inertia is not None and self._a["edge_kind"][segment.edge] != CLIP:
+        """A segment starts: a transition edge that switches (every one with
+        inertialization, a takeoff always) switches from the pose ``shown`` to its first
+        frame and the offset decays from there."""
+        e = segment.edge
+        if self._a["edge_kind"][e] != CLIP and (
+                self._switch_all or self._switch[self._a["edge_transition"][e]]):
             self.inertia.transition(
                 shown.root, shown.rotations, None, None,
                 segment.roots[0], segment.rots[0], None, None,
@@ -121,7 +125,7 @@ class Posing:
             root, rot[0] = apply_to_pose(adj, root, rot[0])
             heading += float(adj[0])
         heading = float(planar.wrap(heading))
-        if self.inertia is not None and self.inertia.active:
+        if self.inertia.active:
             root, rot = self.inertia.apply(root, rot, dt)
         contacts = seg.contacts[i0] if u < 0.5 else seg.contacts[i0 + 1]
         if self.locker is not None:

@@ -150,6 +150,9 @@ class TakeoffHurry:
         self._hurried = hurried
         self._blend_ok = ((self._kind != 0) & (count[f0 + n] - count[f0] == n)
                           & (count[d0 + n] - count[d0] == n))
+        #: (E,) switching transitions: they play their destination's frames alone
+        self._switch = (moved & np.asarray(a["trans_switch"])[which]
+                        if len(trans_dst) else np.zeros(len(self._kind), dtype=bool))
         self._target = float(rate)
         #: a jump is wanted and has not left the ground yet
         self.armed = False
@@ -178,7 +181,8 @@ class TakeoffHurry:
             self.armed = True
         if self._flying[frame] or not (jump_wanted or self._anticipation[frame]):
             self.armed = False
-        quick = self._hurried[frame] if clip_edge else self._blend_ok[edge]
+        own = clip_edge or self._switch[edge]  # the frames played are the stored ones
+        quick = self._hurried[frame] if own else self._blend_ok[edge]
         want = self._target if self.armed and quick else 1.0
         self.rate = want + (self.rate - want) * math.exp(-dt / EASE_S)
         if abs(self.rate - want) < 1e-4:
