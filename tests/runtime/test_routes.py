@@ -13,10 +13,11 @@ from motiongraph.runtime.idle import TRACK_DT_S, idle_routes, standing_edges
 from motiongraph.runtime.routes import flight_edges, flight_leads, quickest_routes
 
 
-def _bellman_ford(src, dst, price, goal):
-    """Each node's least cost to a goal node, by relaxing every edge N times."""
-    n = len(goal)
-    cost = np.where(goal, 0.0, np.inf)
+def _bellman_ford_finish(src, dst, price, finish):
+    """Each node's least cost to finish at a goal node (``finish``: inf at other nodes), by
+    relaxing every edge N times."""
+    n = len(finish)
+    cost = np.asarray(finish, dtype=float).copy()
     for _ in range(n):
         cost = np.minimum(cost, np.array([
             min([price[e] + cost[dst[e]] for e in range(len(src)) if src[e] == u],
@@ -24,17 +25,28 @@ def _bellman_ford(src, dst, price, goal):
     return cost
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_quickest_routes_match_brute_force_costs_and_follow_cheapest_first_edges(seed):
-    rng = np.random.default_rng(seed)
-    n, e_count = 12, 30
-    src = rng.integers(0, n, e_count)
-    dst = rng.integers(0, n, e_count)
-    src = np.concatenate([src, src[:4]])  # parallel edges: a sparse matrix would sum them
+def _random_graph(rng, edges: int, goals: int, n: int = 12):
+    """(n, src, dst, price, goal): ``edges`` random edges over ``n`` nodes plus 4 parallel
+    copies (a sparse matrix would sum them), and ``goals`` goal nodes."""
+    src = rng.integers(0, n, edges)
+    dst = rng.integers(0, n, edges)
+    src = np.concatenate([src, src[:4]])
     dst = np.concatenate([dst, dst[:4]])
     price = rng.uniform(0.1, 2.0, len(src))
     goal = np.zeros(n, bool)
-    goal[rng.choice(n, 2, replace=False)] = True
+    goal[rng.choice(n, goals, replace=False)] = True
+    return n, src, dst, price, goal
+
+
+def _bellman_ford(src, dst, price, goal):
+    """Each node's least cost to a goal node, by relaxing every edge N times."""
+    return _bellman_ford_finish(src, dst, price, np.where(goal, 0.0, np.inf))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_quickest_routes_match_brute_force_costs_and_follow_cheapest_first_edges(seed):
+    rng = np.random.default_rng(seed)
+    n, src, dst, price, goal = _random_graph(rng, 30, 2)
     cost, hop, order = quickest_routes(src, dst, price, goal)
     np.testing.assert_allclose(cost, _bellman_ford(src, dst, price, goal))
     for u in range(n):
@@ -56,26 +68,10 @@ def test_quickest_routes_report_the_given_first_edge_at_goal_nodes():
     assert cost.tolist() == [2.0, 1.0, 0.0] and hop.tolist() == [0, 1, 2]
 
 
-def _bellman_ford_finish(src, dst, price, finish):
-    """Each node's least cost to finish at a goal node (``finish``: inf at other nodes)."""
-    n = len(finish)
-    cost = np.asarray(finish, dtype=float).copy()
-    for _ in range(n):
-        cost = np.minimum(cost, np.array([
-            min([price[e] + cost[dst[e]] for e in range(len(src)) if src[e] == u],
-                default=np.inf) for u in range(n)]))
-    return cost
-
-
 @pytest.mark.parametrize("seed", range(4))
 def test_quickest_routes_with_goal_costs_match_brute_force_and_route_past_dear_goals(seed):
     rng = np.random.default_rng(seed)
-    n, e_count = 12, 36
-    src = rng.integers(0, n, e_count)
-    dst = rng.integers(0, n, e_count)
-    price = rng.uniform(0.1, 2.0, e_count)
-    goal = np.zeros(n, bool)
-    goal[rng.choice(n, 3, replace=False)] = True
+    n, src, dst, price, goal = _random_graph(rng, 36, 3)
     finish = np.where(goal, rng.uniform(0.0, 3.0, n), np.inf)
     finish[np.flatnonzero(goal)[0]] = 0.0  # a free finish too (a sparse matrix drops zeros)
     hop_at_goal = np.where(goal, 100 + np.arange(n), -1)

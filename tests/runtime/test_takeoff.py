@@ -5,6 +5,7 @@ import pytest
 
 from motiongraph.runtime.control.takeoff import LEAD_S, anticipation_frames, hurried_frames
 from motiongraph.runtime.controller import Command, Controller, ControllerParams
+from motiongraph.sim.quality import foot_skate
 
 DT = 1.0 / 60.0
 
@@ -180,3 +181,25 @@ def test_a_takeoff_switch_plays_its_crouch_hurried(default_graph):
         if switch[ctl.playhead.segment.edge]:
             seen.append(ctl.takeoff.rate)
     assert seen and max(seen) == pytest.approx(1.5, abs=0.01)
+
+
+def test_planted_feet_stay_put_through_a_takeoff_switch(default_graph):
+    """A foot planted at the switch stays locked while the body crouches over it, and a
+    foot in the air lands before it plants: over presses at six phases of the gait the
+    planted toes slide under 1.5 cm/s on average in the 2 s after Space (a switch whose
+    feet plant at once, where they were, and unlock at the usual 20 cm slid up to 10 cm/s;
+    walking alone is about 0.2 cm/s)."""
+    toes = default_graph.arrays["leg_chains"][:, 3]
+    skate = []
+    for k in range(6):
+        ctl = Controller(default_graph, ControllerParams(), prepare=False)
+        press = int((2.5 + k / 6) / DT)
+        positions, contacts = [], []
+        for i in range(press + int(2.0 / DT)):
+            keys = {"up"} | ({"space"} if press <= i < press + 6 else set())
+            pose = ctl.step(DT, Command(frozenset(keys), None, 0.0))
+            if i >= press:
+                positions.append(pose.positions.copy())
+                contacts.append(pose.contacts.copy())
+        skate.append(foot_skate(np.array(positions), 1 / DT, toes, np.array(contacts)))
+    assert max(skate) < 1.5, skate

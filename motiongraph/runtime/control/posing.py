@@ -43,6 +43,14 @@ class Pose:
     contacts: np.ndarray | None = None
 
 
+#: A foot in the air when a takeoff switch starts plants no sooner than this into it, seconds
+#: (the switch's pose difference has fallen to about a third by then).
+SWING_S = 0.15
+#: A planted foot's lock holds up to this far from the animation's foot during a takeoff
+#: switch, metres (``FootLocker.unlock_radius`` is 0.2 m otherwise).
+SWITCH_UNLOCK_M = 0.45
+
+
 class Posing:
     """Turns the playhead's frame into the pose shown.
 
@@ -74,12 +82,21 @@ class Posing:
         has_legs = bool(np.any(chains))
         self.locker = (FootLocker(graph.skeleton, chains) if params.foot_lock and has_legs
                        else None)
+        self._unlock_m = self.locker.unlock_radius if self.locker is not None else 0.0
+        moved = np.asarray(self._a["edge_kind"]) != CLIP
+        #: (E,) the switching transitions (takeoffs)
+        self._switch_edge = np.zeros(len(moved), dtype=bool)
+        self._switch_edge[moved] = self._switch[np.asarray(self._a["edge_transition"])[moved]]
+        self._swinging: np.ndarray | None = None
 
     def switch(self, segment: PlacedEdge, shown: Pose) -> None:
         """A segment starts: a transition edge that switches (every one with
         inertialization, a takeoff always) switches from the pose ``shown`` to its first
         frame and the offset decays from there."""
         e = segment.edge
+        #: feet in the air when a takeoff switch started: they land before they plant
+        self._swinging = (~np.asarray(shown.contacts, dtype=bool) if self._switch_edge[e]
+                          else None)
         if self._a["edge_kind"][e] != CLIP and (
                 self._switch_all or self._switch[self._a["edge_transition"][e]]):
             self.inertia.transition(
@@ -128,7 +145,16 @@ class Posing:
         if self.inertia.active:
             root, rot = self.inertia.apply(root, rot, dt)
         contacts = seg.contacts[i0] if u < 0.5 else seg.contacts[i0 + 1]
+        if (self._swinging is not None and self._switch_edge[seg.edge]
+                and playhead.edge_time < SWING_S):
+            # a foot that was in the air at the switch plants only once the pose difference
+            # has mostly decayed, where the crouch puts it, rather than where it was
+            contacts = contacts & ~self._swinging
         if self.locker is not None:
+            # through a takeoff switch a planted foot stays where it was while the body
+            # crouches over it, though the crouch's own foot is further off than a walk's
+            self.locker.unlock_radius = (SWITCH_UNLOCK_M if self._switch_edge[seg.edge]
+                                         else self._unlock_m)
             rot, positions = self.locker.apply(root, rot, contacts, dt)
         else:
             positions = fk_pose(self.graph.skeleton, root, rot)[0]
