@@ -18,8 +18,6 @@ from array import array
 from bisect import bisect_right
 from collections.abc import Callable, Generator, Sequence
 
-import numpy as np
-
 from motiongraph.runtime.edgetables import EdgeTables
 from motiongraph.runtime.obstacles import ObstacleGrid
 from motiongraph.runtime.reachbound import ReachBounds
@@ -105,7 +103,11 @@ def astar_iter(
     finish : (cost, x, z, time, track, track_dt), optional
         Per node, a fixed finishing route: its price (seconds), where it ends in the
         node's frame (x, z, metres), its duration (seconds), and the root's path along it
-        ((N, K, 2) metres at ``track_dt · (1 … K)`` seconds). The goal is then that a walk
+        (``track[n]``: ``(xs, zs, reach)``, the K points' x and z in metres at
+        ``track_dt · (1 … K)`` seconds as Python floats and their largest distance from
+        the node, as :class:`motiongraph.runtime.obstacles.StopTracks` holds them; the
+        collision test is then one look-up where the node keeps that reach from the
+        obstacles, as for an edge). The goal is then that a walk
         *plus its finishing route* ends within the radius, not that the root passes
         through it. An arrival costs the walk, plus the route's time until the root is
         first within the radius, plus :data:`FINISH_REST_WEIGHT` of the rest of the route:
@@ -166,13 +168,16 @@ def astar_iter(
             (0 if it is at the node already; else to the track's step)."""
             if (x - gx) ** 2 + (z - gz) ** 2 <= r2:
                 return 0.0
-            tr = f_track[n]
+            txs, tzs, _ = f_track[n]
             ch, sh = cos(th), sin(th)
-            wx = ch * tr[:, 0] + sh * tr[:, 1] + (x - gx)
-            wz = ch * tr[:, 1] - sh * tr[:, 0] + (z - gz)
-            inside = np.flatnonzero(wx * wx + wz * wz <= r2)
-            t = (int(inside[0]) + 1) * f_dt if len(inside) else f_time[n]
-            return min(t, f_time[n])
+            dx, dz = x - gx, z - gz
+            for k in range(len(txs)):
+                px, pz = txs[k], tzs[k]
+                wx = ch * px + sh * pz + dx
+                wz = ch * pz - sh * px + dz
+                if wx * wx + wz * wz <= r2:
+                    return min((k + 1) * f_dt, f_time[n])
+            return f_time[n]
 
         c0, s0 = cos(th0), sin(th0)
         fx, fz = f_x[start_node], f_z[start_node]
@@ -282,14 +287,16 @@ def astar_iter(
             z1 = c * kz - s * kx + z
             th1 = th + turns[e]
             n1 = dst[e]
+            if finish is not None or turn:
+                ch, sh = cos(th1), sin(th1)  # (the finishing route's and the turn term's)
             if finish is not None:
-                ch, sh = cos(th1), sin(th1)
                 fx, fz = f_x[n1], f_z[n1]
                 wx = ch * fx + sh * fz + x1 - gx
                 wz = ch * fz - sh * fx + z1 - gz
                 if wx * wx + wz * wz <= r2 and (
                         obstacles is None
-                        or not obstacles.track_hits(f_track[n1], ch, sh, x1, z1)):
+                        or not obstacles.edge_hits(f_track[n1][0], f_track[n1][1], ch, sh,
+                                                   x1, z1, f_track[n1][2])):
                     t_in = first_inside(n1, th1, x1, z1)
                     gk = g1 + t_in + FINISH_REST_WEIGHT * (f_time[n1] - t_in)
                     if gk < cost_bound:
@@ -342,7 +349,6 @@ def astar_iter(
             if turn and d1 > radius:
                 # bearing of the target (or of the way round the walls) in the new local
                 # frame (R^T of the world offset)
-                ch, sh = cos(th1), sin(th1)
                 f1 += turn * abs(math.atan2(bx * ch - bz * sh, bx * sh + bz * ch))
             best_g[ckey] = g1
             if dh < near_key:

@@ -41,7 +41,7 @@ from motiongraph.runtime.edgetables import edge_tables
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import TRACK_DT_S
 from motiongraph.runtime.macroedges import MacroTables, macro_tables
-from motiongraph.runtime.obstacles import ObstacleGrid
+from motiongraph.runtime.obstacles import ObstacleGrid, StopTracks
 from motiongraph.runtime.reachbound import reach_bounds
 from motiongraph.runtime.search import gc_paused
 from motiongraph.runtime.walkingbound import WalkingBound
@@ -198,12 +198,14 @@ def _from_macros(macros: MacroTables, walk: list[int], k: int, t_arr: float, cos
 def finish_lists(graph: MotionGraph, finish: Any) -> tuple:
     """The kernel's ``finish`` argument (:func:`motiongraph.runtime.astar.astar_iter`) for
     the routes ``finish`` (an :class:`motiongraph.runtime.idle.IdleRoutes`): plain lists,
-    made once per routes object and kept with the graph."""
+    and the tracks as Python floats made on first use of each node
+    (:class:`motiongraph.runtime.obstacles.StopTracks`), made once per routes object and
+    kept with the graph."""
     # the cached value holds the routes object, so its id is not reused while the graph
     # keeps the lists
     _, lists = graph.derived(("finish_lists", id(finish)), lambda g: (finish, (
         finish.cost_s.tolist(), finish.end[:, 1].tolist(), finish.end[:, 2].tolist(),
-        finish.time_s.tolist(), finish.track, TRACK_DT_S)))
+        finish.time_s.tolist(), StopTracks(finish), TRACK_DT_S)))
     return lists
 
 
