@@ -20,7 +20,10 @@ the walk edges' arc length over duration.
 Usage::
 
     python benchmarks/bench_room.py [graph.bin] [--scene default] [--clicks 100]
-        [--poses 20] [--seconds 10] [--seed 0]
+        [--poses 20] [--seconds 10] [--seed 0] [--only 11,23]
+
+``--only`` replays the listed clicks of the same seed (their indices as the full run prints
+them for the misses and the late arrivals) with a trace of each every half second.
 """
 
 from __future__ import annotations
@@ -89,22 +92,38 @@ def controller(graph: MotionGraph, floor: FloorMap, start: np.ndarray, heading: 
     return ctl, clock
 
 
-def run_click(graph, floor, rng, speed, region, max_s: float) -> dict:
-    """One click from a random start; see the module docstring."""
+def click_setup(floor: FloorMap, rng: np.random.Generator, region: int
+                ) -> tuple[np.ndarray, np.ndarray, float]:
+    """One click's random start, target (the start can walk to it, 1 m or more away) and
+    start heading (degrees); the draws of :func:`run_click`, so that ``--only`` replays a
+    click without running the ones before it."""
     start = random_free(floor, rng, region)
     while True:
         target = random_free(floor, rng, region)
         if np.linalg.norm(target - start) >= 1.0 and floor.connected(start, target):
             break
+    return start, target, float(rng.uniform(-180, 180))
+
+
+def run_click(graph, floor, setup, speed, max_s: float, trace: bool = False) -> dict:
+    """One click from a random start (:func:`click_setup`); see the module docstring.
+    ``trace``: print the character's state every half second."""
+    start, target, heading = setup
     pd = floor.path_distance(target)
     iz, ix, _ = pd.grid.field.cell_of(start[None])
     length = float(pd.grid_length[iz[0], ix[0]])
-    ctl, clock = controller(graph, floor, start, float(rng.uniform(-180, 180)))
+    ctl, clock = controller(graph, floor, start, heading)
     allowed = 1.3 * length / speed + 1.5
     least = math.inf
     plan_ms = None
     t_click = None
     arrived = None
+    labels = graph.labels
+    edge_label = np.asarray(graph.arrays["edge_label"])
+    if trace:
+        print(f"  start ({start[0]:.2f}, {start[1]:.2f}) heading {heading:.0f}, target "
+              f"({target[0]:.2f}, {target[1]:.2f}), path {length:.2f} m, allowed "
+              f"{allowed:.1f} s")
     for i in range(round(max_s / DT)):
         clock.tick()
         cmd = Command(click=(float(target[0]), float(target[1]))) if i == 0 else Command()
@@ -113,7 +132,16 @@ def run_click(graph, floor, rng, speed, region, max_s: float) -> dict:
             t_click = ctl.time - DT
         if plan_ms is None and ctl.last_plan_ms > 0:
             plan_ms = ctl.last_plan_ms
-        least = min(least, float(floor.clearance(ctl.pose.root[[0, 2]])))
+        root = ctl.pose.root[[0, 2]]
+        least = min(least, float(floor.clearance(root)))
+        if trace and i % 30 == 0:
+            sched, seg = ctl.scheduler, ctl.playhead.segment
+            lab = labels[int(edge_label[seg.edge])]
+            state = (f" complete {int(sched.complete)} stand {int(sched.ends_standing)} "
+                     f"via {sched.via is not None} job {sched.job is not None}")
+            print(f"  t {ctl.time - t_click:5.1f} root ({root[0]:5.2f}, {root[1]:5.2f}) "
+                  f"to go {float(np.linalg.norm(root - target)):4.1f} m, clearance "
+                  f"{float(floor.clearance(root)):.2f}, {lab}{state}")
         hits = [t for t, name in ctl.events if name == "arrived"]
         if hits:
             arrived = hits[0] - t_click
@@ -150,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--poses", type=int, default=20)
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--only", type=lambda v: [int(x) for x in v.split(",")],
+                    help="run only these clicks (indices, comma-separated) and trace them")
     args = ap.parse_args(argv)
     graph = MotionGraph.load(graph_path(args.graph))
     floor = FloorMap(load_scene(args.scene))
@@ -160,8 +190,16 @@ def main(argv: list[str] | None = None) -> int:
     print(f"scene {args.scene}: radius {floor.radius} m, walking speed {speed:.2f} m/s; "
           f"load {os.getloadavg()[0]:.1f}")
 
+    setups = [click_setup(floor, rng, region) for _ in range(args.clicks)]
+    if args.only is not None:
+        for i in args.only:
+            c = run_click(graph, floor, setups[i], speed, 60.0, trace=True)
+            print(f"click {i}: reached {c['reached']}, time {c['time_s']}, allowed "
+                  f"{c['allowed_s']:.1f} s, least clearance {c['min_clearance_m']:.3f} m, "
+                  f"first A* job {c['plan_ms']} ms")
+        return 0
     t0 = time.perf_counter()
-    clicks = [run_click(graph, floor, rng, speed, region, 60.0) for _ in range(args.clicks)]
+    clicks = [run_click(graph, floor, setup, speed, 60.0) for setup in setups]
     reached = [c for c in clicks if c["reached"]]
     excess = [c["time_s"] - c["allowed_s"] for c in reached]
     ratio = [c["time_s"] / c["allowed_s"] for c in reached]
@@ -178,10 +216,16 @@ def main(argv: list[str] | None = None) -> int:
           f"{sum(x < 0 for x in least)}")
     print(f"first A* job per click (ms, wall): p50 {pct(plans, 50):.1f}, p95 {pct(plans, 95):.1f},"
           f" max {max(plans) if plans else math.nan:.1f}")
-    missed = [c for c in clicks if not c["reached"]]
-    for c in missed[:10]:
-        print(f"  not reached: path {c['length_m']:.1f} m (straight {c['straight_m']:.1f} m)")
+    for i, c in enumerate(clicks):
+        if not c["reached"]:
+            print(f"  click {i} not reached: path {c['length_m']:.1f} m "
+                  f"(straight {c['straight_m']:.1f} m)")
+        elif c["time_s"] > c["allowed_s"]:
+            print(f"  click {i} late: {c['time_s']:.1f} s against {c['allowed_s']:.1f} s "
+                  f"(path {c['length_m']:.1f} m, straight {c['straight_m']:.1f} m)")
 
+    if not args.poses:
+        return 0
     t0 = time.perf_counter()
     runs = [run_steer(graph, floor, rng, region, key, args.seconds)
             for _ in range(args.poses) for key in ARROWS]
