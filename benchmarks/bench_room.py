@@ -33,6 +33,7 @@ import math
 import os
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -84,9 +85,15 @@ def random_free(floor: FloorMap, rng: np.random.Generator, region: int | None = 
         return p
 
 
+#: A*'s expansions per click job (None: the deterministic runs' own, 3,000); ``--plan-expansions``.
+PLAN_EXPANSIONS: list[int | None] = [None]
+
+
 def controller(graph: MotionGraph, floor: FloorMap, start: np.ndarray, heading: float):
     """A deterministic controller in the room (budgets by expansions), and its clock."""
     params, clock = deterministic_setup(ControllerParams())
+    if PLAN_EXPANSIONS[0] is not None:
+        params = replace(params, plan_expansions=PLAN_EXPANSIONS[0])
     ctl = Controller(graph, params, (float(start[0]), float(start[1])), heading,
                      clock=clock, scene=floor)
     return ctl, clock
@@ -178,9 +185,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--poses", type=int, default=20)
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--plan-expansions", type=int, default=None,
+                    help="A*'s expansions per click job (default: the deterministic 3,000)")
     ap.add_argument("--only", type=lambda v: [int(x) for x in v.split(",")],
                     help="run only these clicks (indices, comma-separated) and trace them")
     args = ap.parse_args(argv)
+    PLAN_EXPANSIONS[0] = args.plan_expansions
     graph = MotionGraph.load(graph_path(args.graph))
     floor = FloorMap(load_scene(args.scene))
     rng = np.random.default_rng(args.seed)
