@@ -18,15 +18,21 @@ the successor state: the target seen from the edge's end, ``R(−Δθ)(p − Δx
 
 with V interpolated bilinearly in (fractional distance index, bearing) at the successor.
 Besides the out-edges, the actions include walks of the graph's own edges that play a
-clip on (:mod:`motiongraph.build.clipruns`), which carry values farther in a sweep.
-Sweeps run in place, block by block of nodes from the last to the first (Gauss-Seidel; a
-clip edge leads to the next node), a block skipped when nothing it reads has changed,
-until no value changes by more than the tolerance or the sweep limit is reached. The successor's
-cells and weights per (edge, state) are fixed for the solve and computed once (or, on a
-graph where they would not fit the memory cap, again in every sweep). Every operation is
-elementwise numpy in a fixed order (no BLAS, no threads), so the table is the same bytes
-on any machine. Successors beyond the reach read the value at the reach plus the rest of
-the distance at :attr:`GotoCosts.beyond_s_per_m`. States the solve never reaches stay at
+clip on (:mod:`motiongraph.build.clipruns`): they skip the interpolation along the way,
+which lowers the values where single short edges would blur them.
+
+The bilinear reads are fixed for the solve: each (action, state) reads four cells with
+four weights, a sparse row (``scipy.sparse`` CSR, float32), computed once. A sweep updates
+one node at a time, from the last node to the first (Gauss-Seidel: a clip edge leads to the
+next node, so a sweep carries values back along a whole clip, and every node reads the
+values its successors got earlier in the same sweep), until no value changes by more than
+the tolerance or the sweep limit is reached. A node's update is one sparse product over its
+actions' rows and a minimum; nodes are not grouped, since a node updated from the values
+of a sweep before converges about three times slower (38 sweeps on the bundled graph
+where one at a time takes 13). Every operation is in a fixed order (no BLAS, no threads),
+so the table is the same bytes on every run on a machine, whatever the thread settings.
+Successors beyond the reach read the value at the reach plus the rest of the distance at
+:attr:`GotoCosts.beyond_s_per_m`. States the solve never reaches stay at
 :data:`UNREACHED_S`.
 
 This module needs nothing of the runtime: the weights and the routes into the standing
@@ -47,21 +53,31 @@ import numpy as np
 from motiongraph.build.clipruns import clip_runs
 from motiongraph.core.errors import BuildError
 
+try:  # scipy's own CSR product, y += A x, called on slices without a matrix object
+    from scipy.sparse._sparsetools import csr_matvec as _csr_matvec
+except ImportError:  # pragma: no cover - (a scipy that moved it: the public class)
+    _csr_matvec = None
+
 #: The graph file's array of the go-to policy's values, (N, D, A) float32, seconds.
 VALUE_ARRAY = "policy_goto_value"
 #: Value of a state from which the solve found no way to stand at the target, seconds.
 UNREACHED_S = 1000.0
-#: Memory the fixed successor cells may take before they are recomputed each sweep, bytes.
-CACHE_BYTES = 400_000_000
-#: Edges per block of a sweep (whole nodes: a block ends at a node's last out-edge).
-_BLOCK_EDGES = 16
-#: Nodes per chunk of :func:`stop_cost` (its temporaries are nodes × states × track steps).
-_STOP_CHUNK = 16
+#: Memory the fixed successor reads may take before they are recomputed each sweep, bytes
+#: (36 bytes per (action, state): four cells, four weights and the action's price; the
+#: bundled graph's take 340 MB).
+CACHE_BYTES = 1_000_000_000
+#: (Node, point) pairs per chunk of :func:`stop_cost` (its temporaries are pairs × track
+#: steps).
+_STOP_CHUNK = 2048
+#: Actions per chunk of the successor geometry (its float32 temporaries, actions × states
+#: each, then stay in the core's cache).
+_CHUNK_ACTIONS = 32
 #: Clip runs the solve adds as actions of its own, seconds (see
 #: :func:`motiongraph.build.clipruns.clip_runs`).
 RUN_SECONDS = (1.0,)
 #: An edge shorter than this is also taken with its clip played on to this length, seconds
-#: (0.2: 38 sweeps on the bundled graph, 0.3: 53, 0.25: 50 and a walk 4.6× dearer).
+#: (without these runs, or without the 1 s ones, values on the bundled graph come out
+#: 0.07 and 0.03 s dearer on average and up to 1.7 and 1.1 s).
 SHORT_S = 0.2
 
 
@@ -244,73 +260,224 @@ def stop_cost(stops: StopRoutes, nodes: np.ndarray, px: np.ndarray, pz: np.ndarr
     (M, S) float64
         ``t_in + rest_weight (T − t_in)`` where the route ends within ``radius``, else
         :data:`UNREACHED_S`.
+
+    Notes
+    -----
+    Only the (node, point) pairs whose route ends within the radius are looked at along
+    the route's track: a few dozen points per node of a grid's thousand.
     """
     nodes = np.asarray(nodes, dtype=np.int64)
+    px, pz = np.asarray(px, dtype=np.float64), np.asarray(pz, dtype=np.float64)
     out = np.full((len(nodes), len(px)), UNREACHED_S)
     r2 = radius * radius
-    here = (px * px + pz * pz <= r2)[None, :]
-    for lo in range(0, len(nodes), _STOP_CHUNK):
-        n = nodes[lo: lo + _STOP_CHUNK]
-        end = stops.end_xz[n]
-        t_all = stops.time_s[n][:, None]
-        inside = ((px[None, :] - end[:, :1]) ** 2 + (pz[None, :] - end[:, 1:]) ** 2 <= r2)
-        inside &= np.isfinite(t_all)
-        tr = stops.track[n]  # (m, K, 2)
-        near = ((tr[:, None, :, 0] - px[None, :, None]) ** 2
-                + (tr[:, None, :, 1] - pz[None, :, None]) ** 2 <= r2)  # (m, S, K)
-        first = np.argmax(near, axis=2)
-        t_in = np.where(near.any(axis=2), (first + 1) * stops.track_dt_s, t_all)
-        t_in = np.where(here, 0.0, np.minimum(t_in, t_all))
-        with np.errstate(invalid="ignore"):  # (inf − inf where there is no route)
-            cost = t_in + rest_weight * (t_all - t_in)
-        out[lo: lo + _STOP_CHUNK] = np.where(inside, cost, UNREACHED_S)
+    end = stops.end_xz[nodes]
+    t_all = stops.time_s[nodes]
+    inside = ((px[None, :] - end[:, :1]) ** 2 + (pz[None, :] - end[:, 1:]) ** 2 <= r2)
+    inside &= np.isfinite(t_all)[:, None]
+    row, col = np.nonzero(inside)
+    t_all = t_all[row]
+    t_in = t_all.copy()
+    for lo in range(0, len(row), _STOP_CHUNK):  # (pairs × track steps temporaries)
+        i = slice(lo, lo + _STOP_CHUNK)
+        tr = stops.track[nodes[row[i]]]  # (P, K, 2)
+        near = (tr[:, :, 0] - px[col[i], None]) ** 2
+        near += (tr[:, :, 1] - pz[col[i], None]) ** 2
+        near = near <= r2
+        found = near.any(axis=1)
+        t_in[i][found] = (np.argmax(near[found], axis=1) + 1) * stops.track_dt_s
+    here = px[col] ** 2 + pz[col] ** 2 <= r2
+    t_in = np.where(here, 0.0, np.minimum(t_in, t_all))
+    out[row, col] = t_in + rest_weight * (t_all - t_in)
     return out
 
 
 def _successors(grid: GotoGrid, px: np.ndarray, pz: np.ndarray, delta: np.ndarray,
-                dst: np.ndarray, beyond_s_per_m: float
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Where each edge's successor state is read, for every grid state.
+                dst: np.ndarray, cells: np.ndarray | None = None,
+                weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where each action's successor state is read, for every grid state: the four cells
+    of the bilinear read and their weights.
 
     Parameters
     ----------
     grid : GotoGrid
-    px, pz : (S,) float64
+    px, pz : (S,) float32
         The states' target points in the node's frame, metres.
     delta : (M, 3) float64
-        The edges' planar transforms (turn, dx, dz).
+        The actions' planar transforms (turn, dx, dz).
     dst : (M,) int
-        The edges' end nodes.
-    beyond_s_per_m : float
+        The actions' end nodes.
+    cells, weights : ndarray, optional
+        Where to write the cells and weights, of their shapes below.
 
     Returns
     -------
-    base : (M, S) int32 (int64 for a table of 2³¹ cells or more)
-        Flat index of the lower-left cell in the padded (N, D, A + 1) value table.
-    fd, fa : (M, S) float32
-        Weights of the upper distance and angle cells.
+    cells : (M, S, 4) int32
+        Flat indices into the (N, D, A) value table: (k0, a0), (k0, a0 + 1), (k0 + 1,
+        a0), (k0 + 1, a0 + 1) of the end node, bearings modulo A.
+    weights : (M, S, 4) float32
+        Their bilinear weights (summing to 1).
     beyond : (M, S) float32
-        Seconds added for a successor beyond the reach.
+        Metres by which the successor lies beyond the reach (0 within it).
+
+    Notes
+    -----
+    The target seen from the action's end is ``R(−Δθ)(p − Δxz)``: at the distance
+    ``|p − Δxz|`` and the bearing of ``p − Δxz`` less Δθ, so no rotation is computed.
     """
-    bins_a, bins_d = grid.angle_bins, grid.distance_bins
-    c, s = np.cos(delta[:, :1]), np.sin(delta[:, :1])
-    qx = px[None, :] - delta[:, 1:2]
-    qz = pz[None, :] - delta[:, 2:3]
-    x1 = qx * c - qz * s  # R(−Δθ) q
-    z1 = qx * s + qz * c
-    d1 = np.hypot(x1, z1)
-    kf = grid.distance_index(d1)
-    k0 = np.minimum(np.floor(kf).astype(np.int64), bins_d - 2)
-    fd = (kf - k0).astype(np.float32)
-    af = np.mod(np.arctan2(x1, z1), 2.0 * np.pi) * (bins_a / (2.0 * np.pi))
-    a0 = np.floor(af)
-    fa = (af - a0).astype(np.float32)
-    a0 = a0.astype(np.int64) % bins_a
-    base = (dst[:, None] * bins_d + k0) * (bins_a + 1) + a0
-    if base.size and int(base.max()) < 2**31 - bins_a - 2:
-        base = base.astype(np.int32)
-    beyond = (np.maximum(d1 - grid.reach_m, 0.0) * beyond_s_per_m).astype(np.float32)
-    return base, fd, fa, beyond
+    bins_d, bins_a = grid.distance_bins, grid.angle_bins
+    qx = px[None, :] - delta[:, 1:2].astype(np.float32)
+    qz = pz[None, :] - delta[:, 2:3].astype(np.float32)
+    dist = qx * qx
+    dist += qz * qz
+    np.sqrt(dist, out=dist)
+    h, c = np.float32(grid.first_step_m), np.float32(grid.curvature)
+    kf = np.minimum(dist, np.float32(grid.reach_m))
+    if c > 0:  # d = h k + c k² solved for k
+        kf *= 4 * c
+        kf += h * h
+        np.sqrt(kf, out=kf)
+        kf -= h
+        kf /= 2 * c
+    else:
+        kf /= h
+    np.clip(kf, 0, bins_d - 1, out=kf)
+    k0 = np.minimum(kf.astype(np.int32), bins_d - 2)
+    fd = kf
+    fd -= k0
+    # the bearing in bins, in [0, A): the bearing of q in (−A/2, A/2], less the turn
+    # (taken into [−π, π)), plus A
+    per_bin = bins_a / (2.0 * np.pi)
+    turn = np.mod(delta[:, :1] + np.pi, 2.0 * np.pi) - np.pi
+    af = np.arctan2(qx, qz)
+    af *= np.float32(per_bin)
+    af += (bins_a - turn * per_bin).astype(np.float32)
+    np.subtract(af, bins_a, out=af, where=af >= bins_a)
+    np.clip(af, 0, bins_a, out=af)
+    a0 = af.astype(np.int32)  # (af >= 0: truncation is the floor)
+    fa = af
+    fa -= a0
+    a0[a0 == bins_a] = 0  # (fa is 0 there)
+    a1 = a0 + 1
+    a1[a1 == bins_a] = 0
+    if cells is None:
+        cells = np.empty((*qx.shape, 4), dtype=np.int32)
+    k0 += dst[:, None].astype(np.int32) * bins_d
+    k0 *= bins_a
+    cells[..., 0] = k0 + a0
+    cells[..., 1] = k0 + a1
+    k0 += bins_a
+    cells[..., 2] = k0 + a0
+    cells[..., 3] = k0 + a1
+    if weights is None:
+        weights = np.empty((*qx.shape, 4), dtype=np.float32)
+    gd, ga = 1 - fd, 1 - fa
+    np.multiply(gd, ga, out=weights[..., 0])
+    np.multiply(gd, fa, out=weights[..., 1])
+    np.multiply(fd, ga, out=weights[..., 2])
+    np.multiply(fd, fa, out=weights[..., 3])
+    dist -= np.float32(grid.reach_m)
+    np.maximum(dist, 0, out=dist)
+    return cells, weights, dist
+
+
+def _actions(arrays: Mapping[str, np.ndarray], costs: GotoCosts
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The solve's actions, sorted by the node they start from (stably: a node's
+    out-edges, then its clip runs): (src (R,) int64, dst (R,) int64, delta (R, 3) float64,
+    price (R,) float64 seconds)."""
+    ptr = np.asarray(arrays["node_edge_ptr"], dtype=np.int64)
+    dst = np.asarray(arrays["edge_dst"], dtype=np.int64)
+    duration = np.asarray(arrays["edge_duration"], dtype=np.float64)
+    label = np.asarray(arrays["edge_label"], dtype=np.int64)
+    n_nodes, n_edges = len(ptr) - 1, len(dst)
+    lc = np.zeros(max(int(label.max(initial=0)) + 1, len(costs.label_cost)))
+    lc[: len(costs.label_cost)] = costs.label_cost
+    price = (duration * (1.0 + lc[label])
+             + costs.transition_weight * np.asarray(arrays["edge_cost"], np.float64))
+    src = np.repeat(np.arange(n_nodes), np.diff(ptr))
+    parts = [(src, dst, np.asarray(arrays["edge_delta"], dtype=np.float64), price)]
+    parts += [clip_runs(arrays, price, t) for t in RUN_SECONDS]
+    parts.append(clip_runs(arrays, price, SHORT_S, first=np.arange(n_edges)))
+    a_src = np.concatenate([p[0] for p in parts])
+    order = np.argsort(a_src, kind="stable")
+    return (a_src[order], np.concatenate([p[1] for p in parts])[order],
+            np.concatenate([p[2] for p in parts])[order],
+            np.concatenate([p[3] for p in parts])[order])
+
+
+class _NodeRows:
+    """Each node's sparse successor reads, as CSR rows (four cells and weights a row) over
+    the flat (N · S) value table: (its actions × S states) rows, and the rows' own costs
+    (the action's price plus the seconds beyond the reach). They are made once for the
+    solve while they fit :data:`CACHE_BYTES`, else again each time a node is updated.
+
+    Parameters
+    ----------
+    grid : GotoGrid
+    costs : GotoCosts
+    ptr : (N + 1,) int
+        Actions of node n are ``ptr[n]:ptr[n + 1]``.
+    dst, delta, price : the actions' (see :func:`_actions`)
+    """
+
+    def __init__(self, grid: GotoGrid, costs: GotoCosts, ptr: np.ndarray, dst: np.ndarray,
+                 delta: np.ndarray, price: np.ndarray) -> None:
+        self.grid, self.ptr, self.dst, self.delta = grid, ptr, dst, delta
+        self.price = price.astype(np.float32)
+        self.beyond = np.float32(costs.beyond_s_per_m)
+        dist = grid.distances()
+        ang = 2.0 * np.pi * np.arange(grid.angle_bins) / grid.angle_bins
+        self.px = (dist[:, None] * np.sin(ang)[None, :]).ravel()  # (S,), states d-major
+        self.pz = (dist[:, None] * np.cos(ang)[None, :]).ravel()
+        self._px32, self._pz32 = self.px.astype(np.float32), self.pz.astype(np.float32)
+        self.n_states = s = grid.distance_bins * grid.angle_bins
+        self.n_nodes = len(ptr) - 1
+        most = int(np.diff(ptr).max(initial=1)) * s
+        self.indptr = np.arange(0, 4 * most + 1, 4, dtype=np.int32)  # four cells a row
+        self.cached = len(dst) * s * 36 <= CACHE_BYTES
+        if self.cached:  # one allocation each (numpy asks for huge pages)
+            self.cells = np.empty((len(dst), s, 4), dtype=np.int32)
+            self.weights = np.empty((len(dst), s, 4), dtype=np.float32)
+            self.own = np.empty((len(dst), s), dtype=np.float32)
+            for a0 in range(0, len(dst), _CHUNK_ACTIONS):
+                a1 = min(a0 + _CHUNK_ACTIONS, len(dst))
+                self._make(a0, a1, self.cells[a0:a1], self.weights[a0:a1], self.own[a0:a1])
+
+    def _make(self, a0: int, a1: int, cells: np.ndarray | None = None,
+              weights: np.ndarray | None = None, own: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cells, weights and own costs of the rows of actions a0 … a1 − 1."""
+        cells, weights, beyond = _successors(self.grid, self._px32, self._pz32,
+                                             self.delta[a0:a1], self.dst[a0:a1], cells,
+                                             weights)
+        beyond *= self.beyond
+        beyond += self.price[a0:a1, None]
+        if own is None:
+            return cells, weights, beyond
+        own[...] = beyond
+        return cells, weights, own
+
+    def product(self, n: int, values: np.ndarray) -> np.ndarray:
+        """Node n's rows applied to the flat (N · S) float32 values: (m · S,) float32, the
+        cost of each of its m actions from each state, ``Σ w · V(cell) + own``."""
+        a0, a1 = int(self.ptr[n]), int(self.ptr[n + 1])
+        if self.cached:
+            cells, weights, own = self.cells[a0:a1], self.weights[a0:a1], self.own[a0:a1]
+        else:
+            cells, weights, own = self._make(a0, a1)
+        rows = (a1 - a0) * self.n_states
+        q = np.zeros(rows, dtype=np.float32)
+        indptr = self.indptr[: rows + 1]
+        if _csr_matvec is not None:  # q += A · values in place, no matrix object
+            _csr_matvec(rows, len(values), indptr, cells.reshape(-1), weights.reshape(-1),
+                        values, q)
+        else:
+            from scipy.sparse import csr_matrix
+
+            q += csr_matrix((weights.reshape(-1), cells.reshape(-1), indptr),
+                            shape=(rows, len(values))) @ values
+        q += own.reshape(-1)
+        return q
 
 
 def solve_goto(arrays: Mapping[str, np.ndarray], problem: GotoProblem) -> GotoPolicy:
@@ -320,7 +487,7 @@ def solve_goto(arrays: Mapping[str, np.ndarray], problem: GotoProblem) -> GotoPo
     ----------
     arrays : mapping of str to ndarray
         The graph's arrays (``node_edge_ptr``, ``edge_dst``, ``edge_delta``,
-        ``edge_duration``, ``edge_cost``, ``edge_label``).
+        ``edge_duration``, ``edge_cost``, ``edge_label``, ``edge_kind``).
     problem : GotoProblem
 
     Returns
@@ -329,129 +496,50 @@ def solve_goto(arrays: Mapping[str, np.ndarray], problem: GotoProblem) -> GotoPo
 
     Notes
     -----
-    Time: sweeps × E × D × A bilinear reads (four gathers each). Memory: the value table
-    (N × D × (A + 1) float32) and, while the solve runs, the fixed successor cells, 16
-    bytes per (edge, state) when they fit :data:`CACHE_BYTES`.
+    Time: sweeps × R × D × A sparse rows of four reads (R actions: the edges and the clip
+    runs, about 1.5 E). On the bundled graph (2,163 nodes, 9,192 actions, 32 × 32 states)
+    13 sweeps to the default tolerance, about 0.11 s of CPU each, after about 0.9 s to set
+    up the rows and the stop costs: about 2 s in all. Memory: the value table (N · D · A
+    float32) and the rows, 36 bytes per (action, state) while they fit
+    :data:`CACHE_BYTES` (else made again for each node in each sweep, several times
+    slower).
     """
     t_begin = time.perf_counter()
     costs = problem.costs
     grid = costs.grid
     stops = problem.stops
-    ptr = np.asarray(arrays["node_edge_ptr"], dtype=np.int64)
-    dst = np.asarray(arrays["edge_dst"], dtype=np.int64)
-    delta = np.asarray(arrays["edge_delta"], dtype=np.float64)
-    duration = np.asarray(arrays["edge_duration"], dtype=np.float64)
-    label = np.asarray(arrays["edge_label"], dtype=np.int64)
-    n_nodes, n_edges = len(ptr) - 1, len(dst)
+    n_nodes = len(arrays["node_edge_ptr"]) - 1
     if stops.end_xz.shape != (n_nodes, 2) or stops.time_s.shape != (n_nodes,) or (
             stops.track.ndim != 3 or stops.track.shape[0] != n_nodes):
         raise BuildError(f"the stop routes do not fit the graph's {n_nodes} nodes")
-    if np.any(np.diff(ptr) < 1):
+    if np.any(np.diff(np.asarray(arrays["node_edge_ptr"])) < 1):
         raise BuildError("a go-to policy needs an out-edge at every node")
-    lc = np.zeros(max(int(label.max(initial=0)) + 1, len(costs.label_cost)))
-    lc[: len(costs.label_cost)] = costs.label_cost
-    price = (duration * (1.0 + lc[label])
-             + costs.transition_weight * np.asarray(arrays["edge_cost"], np.float64))
-    # the actions: each node's out-edges, then its clip runs, in that order
-    src = np.repeat(np.arange(n_nodes), np.diff(ptr))
-    parts = [(src, dst, delta, price)] + [clip_runs(arrays, price, t) for t in RUN_SECONDS]
-    parts.append(clip_runs(arrays, price, SHORT_S, first=np.arange(n_edges)))
-    a_src = np.concatenate([p[0] for p in parts])
-    order = np.argsort(a_src, kind="stable")
-    dst = np.concatenate([p[1] for p in parts])[order]
-    delta = np.concatenate([p[2] for p in parts])[order]
-    edge_price = np.concatenate([p[3] for p in parts])[order].astype(np.float32)
-    ptr = np.concatenate([[0], np.cumsum(np.bincount(a_src, minlength=n_nodes))])
-    n_edges = len(dst)
-
-    bins_d, bins_a = grid.distance_bins, grid.angle_bins
-    dist = grid.distances()
-    ang = 2.0 * np.pi * np.arange(bins_a) / bins_a
-    px = (dist[:, None] * np.sin(ang)[None, :]).ravel()  # (S,), states d-major
-    pz = (dist[:, None] * np.cos(ang)[None, :]).ravel()
-    n_states = bins_d * bins_a
-
-    # blocks of whole nodes, about _BLOCK_EDGES edges each
-    blocks: list[tuple[int, int]] = []
-    n0 = 0
-    while n0 < n_nodes:
-        n1 = int(np.searchsorted(ptr, ptr[n0] + _BLOCK_EDGES, side="right")) - 1
-        n1 = min(max(n1, n0 + 1), n_nodes)
-        blocks.append((n0, n1))
-        n0 = n1
-    cache = n_edges * n_states * 16 <= CACHE_BYTES
-
-    def geometry(n0: int, n1: int) -> tuple[np.ndarray, ...]:
-        e = slice(int(ptr[n0]), int(ptr[n1]))
-        base, fd, fa, beyond = _successors(grid, px, pz, delta[e], dst[e],
-                                           costs.beyond_s_per_m)
-        return base, fd, fa, beyond + edge_price[e][:, None]
-
-    cells = [geometry(*b) for b in blocks] if cache else None
-    terminal = [stop_cost(stops, np.arange(n0, n1), px, pz, costs.radius_m,
-                          costs.rest_weight).astype(np.float32) for n0, n1 in blocks]
-
-    # the value table, padded with a copy of angle bin 0 after bin A − 1 so that the four
-    # cells of a bilinear read are base, base + 1, base + A + 1 and base + A + 2
-    table = np.full((n_nodes, bins_d, bins_a + 1), UNREACHED_S, dtype=np.float32)
-    for (n0, n1), t in zip(blocks, terminal, strict=True):
-        table[n0:n1, :, :bins_a] = t.reshape(n1 - n0, bins_d, bins_a)
-    table[:, :, bins_a] = table[:, :, 0]
+    n_states = grid.distance_bins * grid.angle_bins
+    if n_nodes * n_states >= 2**31:
+        raise BuildError(f"a go-to table of {n_nodes} nodes × {n_states} states is more "
+                         f"cells than 32-bit indices reach")
+    src, dst, delta, price = _actions(arrays, costs)
+    ptr = np.concatenate([[0], np.cumsum(np.bincount(src, minlength=n_nodes))])
+    rows = _NodeRows(grid, costs, ptr, dst, delta, price)
+    terminal = np.minimum(stop_cost(stops, np.arange(n_nodes), rows.px, rows.pz,
+                                    costs.radius_m, costs.rest_weight),
+                          UNREACHED_S).astype(np.float32)
+    table = terminal.copy()  # (N, S), states d-major
     flat = table.reshape(-1)
-    row = bins_a + 1
-    cells_per_node = bins_d * row
-    # each cell with the next one beside it, so that one 8-byte read gives both angle
-    # cells of a row (the last cell's partner is never read)
-    pair_view = np.zeros((len(flat), 2), dtype=np.float32)
-    pair_view[:, 0] = flat
-    pair_view[:-1, 1] = flat[1:]
-    pairs = pair_view.view(np.complex64).reshape(-1)
-    # A block is computed again only when a node its actions lead to has changed since
-    # it was last computed (else it would give the same values): the same table as full
-    # sweeps, at a fraction of the work once most values have settled.
-    reads = [np.unique(dst[ptr[n0]:ptr[n1]]) for n0, n1 in blocks]
-    changed = np.zeros(n_nodes, dtype=np.int64)  # the step at which each node last changed
-    computed = np.full(len(blocks), -1, dtype=np.int64)
-    step = 0
+    last = table.copy()
+    several = np.diff(ptr) > 1
     sweeps, residual = 0, math.inf
     while sweeps < costs.max_sweeps and residual > costs.tolerance_s:
-        residual = 0.0
-        for i in range(len(blocks) - 1, -1, -1):  # (clip edges lead to the next node)
-            if changed[reads[i]].max() < computed[i]:
-                continue
-            step += 1
-            computed[i] = step
-            n0, n1 = blocks[i]
-            base, fd, fa, add = cells[i] if cells is not None else geometry(n0, n1)
-            lo = pairs.take(base)  # (cell, next cell) of the lower distance row
-            hi = pairs.take(base + row)
-            v00 = lo.real.copy()
-            v10 = hi.real.copy()
-            v01 = lo.imag - v00
-            v01 *= fa
-            v00 += v01  # the lower distance row, interpolated in angle
-            v11 = hi.imag - v10
-            v11 *= fa
-            v10 += v11  # the upper one
-            v10 -= v00
-            v10 *= fd
-            v00 += v10
-            v00 += add  # q of every edge of the block, (M, S)
-            best = np.minimum.reduceat(v00, ptr[n0:n1] - ptr[n0], axis=0)
-            np.minimum(best, terminal[i], out=best)
-            np.minimum(best, np.float32(UNREACHED_S), out=best)
-            new = best.reshape(n1 - n0, bins_d, bins_a)
-            old = table[n0:n1, :, :bins_a]
-            moved = np.abs(old - new).max(axis=(1, 2))
-            changed[n0:n1][moved > 0] = step
-            residual = max(residual, float(moved.max()))
-            table[n0:n1, :, :bins_a] = new
-            table[n0:n1, :, bins_a] = new[:, :, 0]
-            c0, c1 = n0 * cells_per_node, n1 * cells_per_node
-            pair_view[c0:c1, 0] = flat[c0:c1]
-            pair_view[max(c0 - 1, 0):c1 - 1, 1] = flat[max(c0, 1):c1]
+        for n in range(n_nodes - 1, -1, -1):  # (clip edges lead to the next node)
+            q = rows.product(n, flat)
+            if several[n]:
+                q = q.reshape(-1, n_states).min(axis=0)
+            np.minimum(q, terminal[n], out=table[n])
         sweeps += 1
-    value = np.ascontiguousarray(table[:, :, :bins_a])
+        np.subtract(last, table, out=last)
+        residual = float(np.abs(last, out=last).max())
+        last[...] = table
+    value = table.reshape(n_nodes, grid.distance_bins, grid.angle_bins)
     return GotoPolicy(value, costs, sweeps, residual, time.perf_counter() - t_begin)
 
 

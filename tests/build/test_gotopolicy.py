@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from motiongraph.build import gotopolicy
 from motiongraph.build.clipruns import clip_runs
 from motiongraph.build.gotopolicy import (
     UNREACHED_S,
@@ -134,6 +135,52 @@ def test_the_solve_is_the_same_bytes_every_time():
     a, _ = goto_arrays(solve_goto(arrays, problem))
     b, _ = goto_arrays(solve_goto(arrays, problem))
     assert a[VALUE_ARRAY].tobytes() == b[VALUE_ARRAY].tobytes()
+
+
+def walk_chain(m: int) -> tuple[dict[str, np.ndarray], dict]:
+    """Node 0 stands and starts walking (to node 1); nodes 1 … m walk on to the next node
+    (node m onto itself) or stop (back to node 0, 5 cm further on)."""
+    edges = [(0, 0, move(0.0, 0.0)), (0, 1, move(0.0, STEP))]
+    for i in range(1, m + 1):
+        edges += [(i, 0, move(0.0, STOP)), (i, min(i + 1, m), move(0.0, STEP))]
+    return toy(edges)
+
+
+def stop_routes_of_walk_chain(m: int) -> StopRoutes:
+    """Node 0 is the standing loop; every walking node's route is its stopping edge."""
+    one = stop_routes_of_walk_loop()
+    return StopRoutes(np.array([[0.0, 0.0]] + [[0.0, STOP]] * m),
+                      np.array([0.0] + [0.25] * m),
+                      np.concatenate([one.track[:1]] + [one.track[1:]] * m), one.track_dt_s)
+
+
+def test_one_sweep_carries_the_values_back_along_a_whole_chain_of_edges():
+    # nodes are updated one at a time from the last to the first, each reading the values
+    # its successor got earlier in the same sweep: after one sweep, node 1 already knows
+    # the walks of up to 11 edges down the chain (updating all nodes from the values of
+    # the sweep before would know one edge more per sweep)
+    m = 12
+    arrays, _ = walk_chain(m)
+    first = solve_goto(arrays, GotoProblem(dataclasses.replace(costs(), max_sweeps=1),
+                                           stop_routes_of_walk_chain(m)))
+    assert first.sweeps == 1
+    dist = GRID.distances()
+    ahead = (dist >= 0.2) & (dist <= STOP + STEP * (m - 1))
+    want = [best_time(d, STOP, 0.0) for d in dist[ahead]]
+    np.testing.assert_allclose(first.value[1, ahead, 0], want, atol=1e-4)
+
+
+@pytest.mark.parametrize("where", ["_csr_matvec", "CACHE_BYTES"])
+def test_the_public_sparse_product_and_rows_made_per_node_give_the_same_bytes(
+        monkeypatch, where):
+    # without scipy's in-place kernel (the public CSR class instead), or with the rows
+    # made again for each node in each sweep (a graph too big to keep them), the same table
+    arrays, _ = fork()
+    problem = GotoProblem(costs(), stop_routes_of_walk_chain(2))  # (the same routes)
+    want = solve_goto(arrays, problem)
+    monkeypatch.setattr(gotopolicy, where, None if where == "_csr_matvec" else 0)
+    got = solve_goto(arrays, problem)
+    assert got.value.tobytes() == want.value.tobytes() and got.sweeps == want.sweeps
 
 
 def baked_fork() -> MotionGraph:
