@@ -157,7 +157,10 @@ class GotoCosts:
         Seconds per metre a successor beyond the reach adds to the value at the reach.
     max_sweeps : int
     tolerance_s : float
-        The solve stops when no value changed by more than this in a sweep, seconds.
+        The solve stops when no value changed by more than this in a sweep, seconds. The
+        changes about halve from one sweep to the next, so the table is then within about
+        the last change of the converged one (on the bundled graph: 12 sweeps, last change
+        0.021 s, every value within 0.016 s of a solve run to 1e-5 s; 13 sweeps for 1e-2 s).
     """
 
     transition_weight: float
@@ -167,7 +170,7 @@ class GotoCosts:
     grid: GotoGrid = field(default_factory=GotoGrid)
     beyond_s_per_m: float = 1.0
     max_sweeps: int = 150
-    tolerance_s: float = 1e-2
+    tolerance_s: float = 5e-2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "label_cost", tuple(float(c) for c in self.label_cost))
@@ -340,10 +343,11 @@ def _successors(grid: GotoGrid, px: np.ndarray, pz: np.ndarray, delta: np.ndarra
         kf /= 2 * c
     else:
         kf /= h
-    np.clip(kf, 0, bins_d - 1, out=kf)
-    k0 = np.minimum(kf.astype(np.int32), bins_d - 2)
+    np.clip(kf, 0, bins_d - 1, out=kf)  # (rounding at 0 and at the reach)
+    k0 = np.floor(kf)
+    np.minimum(k0, np.float32(bins_d - 2), out=k0)
     fd = kf
-    fd -= k0
+    fd -= k0  # (all float32: a mixed-type operation casts through buffers, far slower)
     # the bearing in bins, in [0, A): the bearing of q in (−A/2, A/2], less the turn
     # (taken into [−π, π)), plus A
     per_bin = bins_a / (2.0 * np.pi)
@@ -351,30 +355,34 @@ def _successors(grid: GotoGrid, px: np.ndarray, pz: np.ndarray, delta: np.ndarra
     af = np.arctan2(qx, qz)
     af *= np.float32(per_bin)
     af += (bins_a - turn * per_bin).astype(np.float32)
-    np.subtract(af, bins_a, out=af, where=af >= bins_a)
+    np.subtract(af, np.float32(bins_a), out=af, where=af >= bins_a)
     np.clip(af, 0, bins_a, out=af)
-    a0 = af.astype(np.int32)  # (af >= 0: truncation is the floor)
+    a0 = np.floor(af)
     fa = af
     fa -= a0
+    a0 = a0.astype(np.int32)
     a0[a0 == bins_a] = 0  # (fa is 0 there)
     a1 = a0 + 1
     a1[a1 == bins_a] = 0
     if cells is None:
         cells = np.empty((*qx.shape, 4), dtype=np.int32)
-    k0 += dst[:, None].astype(np.int32) * bins_d
-    k0 *= bins_a
-    cells[..., 0] = k0 + a0
-    cells[..., 1] = k0 + a1
-    k0 += bins_a
-    cells[..., 2] = k0 + a0
-    cells[..., 3] = k0 + a1
+    row = k0.astype(np.int32)
+    row += dst[:, None].astype(np.int32) * bins_d
+    row *= bins_a
+    np.add(row, a0, out=cells[..., 0])
+    np.add(row, a1, out=cells[..., 1])
+    row += bins_a
+    np.add(row, a0, out=cells[..., 2])
+    np.add(row, a1, out=cells[..., 3])
     if weights is None:
         weights = np.empty((*qx.shape, 4), dtype=np.float32)
-    gd, ga = 1 - fd, 1 - fa
-    np.multiply(gd, ga, out=weights[..., 0])
-    np.multiply(gd, fa, out=weights[..., 1])
-    np.multiply(fd, ga, out=weights[..., 2])
+    # (1 − fd)(1 − fa), (1 − fd) fa, fd (1 − fa), fd fa, from one product
     np.multiply(fd, fa, out=weights[..., 3])
+    np.subtract(fd, weights[..., 3], out=weights[..., 2])
+    np.subtract(fa, weights[..., 3], out=weights[..., 1])
+    fa -= 1
+    np.negative(fa, out=fa)  # 1 − fa
+    np.subtract(fa, weights[..., 2], out=weights[..., 0])
     dist -= np.float32(grid.reach_m)
     np.maximum(dist, 0, out=dist)
     return cells, weights, dist
@@ -498,10 +506,10 @@ def solve_goto(arrays: Mapping[str, np.ndarray], problem: GotoProblem) -> GotoPo
     -----
     Time: sweeps × R × D × A sparse rows of four reads (R actions: the edges and the clip
     runs, about 1.5 E). On the bundled graph (2,163 nodes, 9,192 actions, 32 × 32 states)
-    13 sweeps to the default tolerance, about 0.11 s of CPU each, after about 0.9 s to set
-    up the rows and the stop costs: about 2 s in all. Memory: the value table (N · D · A
-    float32) and the rows, 36 bytes per (action, state) while they fit
-    :data:`CACHE_BYTES` (else made again for each node in each sweep, several times
+    12 sweeps to the default tolerance, about 0.11 s of CPU each, after about 0.9 s to set
+    up the rows and the stop costs: about 2 s in all on a quiet machine. Memory: the
+    value table (N · D · A float32) and the rows, 36 bytes per (action, state) while they
+    fit :data:`CACHE_BYTES` (else made again for each node in each sweep, several times
     slower).
     """
     t_begin = time.perf_counter()

@@ -120,10 +120,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "(value iteration; mgplay's default --control policy looks its "
                         "choices up; default on, --no-policies for a smaller file and a "
                         "quicker build)")
-    p.add_argument("--goto-policy", action="store_true",
-                   help="also bake the go-to policy: a click within 8 m on an open floor is "
-                        "then walked by table look-ups (--control policy or hybrid) instead "
-                        "of A*; some 25 s more on the bundled set")
+    p.add_argument("--goto-policy", action=argparse.BooleanOptionalAction, default=None,
+                   help="bake the go-to policy with the steering policies: a click within "
+                        "8 m on an open floor is then walked by table look-ups (--control "
+                        "policy or hybrid) instead of A*; default on with --policies (about "
+                        "2 s and 9 MB on the bundled set), --no-goto-policy leaves it out")
     p.add_argument("--policy-bins", type=bounded_int(4, 360), default=32, metavar="B",
                    help="heading bins of the steering policies (default 32)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
@@ -191,6 +192,7 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.goto_policy and not args.policies:
         raise BuildError("--goto-policy is baked with the steering policies: leave out "
                          "--no-policies")
+    goto = args.policies if args.goto_policy is None else args.goto_policy
     from motiongraph.cli.policies import policy_request
 
     bars = ProgressBars(not args.quiet)
@@ -201,7 +203,7 @@ def _main(argv: Sequence[str] | None) -> int:
                          notify=lambda text: bars.write(f"mgbuild: {text}"))
         try:
             result = build(specs, params, out, progress=bars, target=target, run=run,
-                           policies=policy_request(args.policy_bins, args.goto_policy)
+                           policies=policy_request(args.policy_bins, goto)
                            if args.policies else None)
         finally:
             bars.close()

@@ -10,12 +10,14 @@ import sys
 import numpy as np
 import pytest
 
+from motiongraph.cli.policies import route_tracks
 from motiongraph.core import planar
+from motiongraph.core.graphfile import write_graph_file
 from motiongraph.runtime.control.params import ControllerParams
 from motiongraph.runtime.controller import Command, Controller
 from motiongraph.runtime.gotopolicy import VALUE_ARRAY, goto_table, has_goto
 from motiongraph.runtime.graph import MotionGraph
-from motiongraph.runtime.idle import idle_routes
+from motiongraph.runtime.idle import TRACK_DT_S, idle_routes
 
 DT = 1.0 / 60.0
 
@@ -123,12 +125,20 @@ def test_the_search_control_never_reads_the_table(goto_graph):
     assert ctl.scheduler.goto is None and seen["astar"] and not seen["driving"]
 
 
-def test_mgbuild_leaves_the_go_to_policy_out_by_default_and_clicks_plan_by_astar(
+def test_mgbuild_bakes_the_go_to_policy_by_default_and_a_click_in_reach_is_walked_by_it(
         default_graph):
-    assert "policy_walk_q" in default_graph.arrays and not has_goto(default_graph)
-    ctl, _, seen = click_run(default_graph, ControllerParams(control="policy"), 4.0, 0.0)
-    assert seen["astar"] and not seen["driving"]
+    assert "policy_walk_q" in default_graph.arrays and has_goto(default_graph)
+    ctl, _, seen = click_run(default_graph, ControllerParams(), 4.0, 0.0)
+    assert seen["driving"] and not seen["astar"]
     assert ctl.standing
+
+
+def test_the_go_to_tracks_are_the_runtime_routes_tracks(default_graph):
+    # the build makes every node's track at once; the runtime makes them node by node
+    idle = idle_routes(default_graph, default_graph.labels)
+    got = route_tracks(default_graph.arrays, idle.hop, idle.track.shape[1], TRACK_DT_S)
+    want = np.stack([idle.track[n] for n in range(default_graph.num_nodes)])
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
 
 
 def test_goto_policy_without_the_policies_is_refused_in_one_line(tmp_path):
@@ -141,13 +151,32 @@ def test_goto_policy_without_the_policies_is_refused_in_one_line(tmp_path):
     assert "Traceback" not in r.stderr and not out.exists()
 
 
-def test_mginfo_names_the_go_to_policy_or_its_absence(goto_graph_path, default_graph_path):
+def test_mginfo_names_the_go_to_policy_or_its_absence(default_graph_path, default_graph,
+                                                     tmp_path):
     def info(path):
         r = subprocess.run([sys.executable, "-m", "motiongraph.cli.info", str(path)],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stderr
         return [line for line in r.stdout.splitlines() if "go-to" in line]
 
-    with_table, without = info(goto_graph_path), info(default_graph_path)
+    # a graph baked before the go-to policy was (or with --no-goto-policy)
+    old = tmp_path / "old.bin"
+    meta = dict(default_graph.meta)
+    meta["policies"] = {k: v for k, v in meta["policies"].items() if k != "goto"}
+    meta["policies"]["bytes"] -= default_graph.arrays[VALUE_ARRAY].nbytes
+    write_graph_file(old, {k: v for k, v in default_graph.arrays.items() if k != VALUE_ARRAY},
+                     meta)
+    with_table, without = info(default_graph_path), info(old)
     assert len(with_table) == 1 and "MB" in with_table[0]
-    assert len(without) == 1 and "A*" in without[0]
+    assert len(without) == 1 and "A*" in without[0] and "--no-goto-policy" in without[0]
+
+
+def test_mgbuild_no_goto_policy_bakes_the_steering_policies_only(tmp_path):
+    out = tmp_path / "g.bin"
+    r = subprocess.run([sys.executable, "-m", "motiongraph.cli.build", "-q",
+                        "--no-goto-policy", "-o", str(out)], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "go-to policy" not in r.stdout
+    g = MotionGraph.load(out)
+    assert "policy_walk_q" in g.arrays and not has_goto(g)
