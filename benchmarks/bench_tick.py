@@ -1,12 +1,15 @@
 """Controller tick time, this checkout against another, in alternating rounds of one run.
 
-Three scenarios on one graph, each a fresh controller warmed up for ``--warmup`` seconds
-and then timed tick by tick (``Controller.step`` wall clock) for ``--seconds`` of
-simulated time at 60 Hz:
+Five scenarios, each a fresh controller warmed up for ``--warmup`` seconds and then timed
+tick by tick (``Controller.step`` wall clock) for ``--seconds`` of simulated time at 60 Hz:
 
 - ``walk``: arrow keys, forward with turns left and right every 4 s;
 - ``run``: the same with Shift held;
-- ``click``: a floor target 6 m away every 8 s, in a turning direction, and the walk to it.
+- ``click``: a floor target 6 m away every 8 s, in a turning direction, and the walk to it
+  (on ``--graph``, the bare default graph unless given: no go-to table, so A* plans);
+- ``click-goto`` and ``click-hybrid``: the same clicks on ``--goto-graph`` (the game's
+  default graph, with its policies and go-to table, unless given) with control="policy"
+  (a click within the table's reach walked by look-ups, no A*) and control="hybrid".
 
 Each round runs the baseline checkout (``--code FOLDER``) and this one, each in its own
 process (so each imports its own ``motiongraph``), alternating which goes first. The table
@@ -39,12 +42,14 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 DT = 1.0 / 60.0
-SCENARIOS = ("walk", "run", "click")
+SCENARIOS = ("walk", "run", "click", "click-goto", "click-hybrid")
+#: The controls of the scenarios on the go-to graph.
+GOTO_CONTROLS = {"click-goto": "policy", "click-hybrid": "hybrid"}
 TURNS = (frozenset(), frozenset({"left"}), frozenset({"right"}), frozenset())
 
 
 def _keys(scenario: str, t: float) -> frozenset[str]:
-    if scenario == "click":
+    if scenario.startswith("click"):
         return frozenset()
     keys = frozenset({"up"}) | TURNS[int(t // 4.0) % 4]
     return keys | {"shift"} if scenario == "run" else keys
@@ -84,7 +89,8 @@ def time_scenario(graph, scenario: str, warmup_s: float, seconds: float,
     from motiongraph.runtime.control.params import ControllerParams
     from motiongraph.runtime.controller import Controller
 
-    ctl = Controller(graph, ControllerParams(), (0.0, 0.0), 0.0)
+    ctl = Controller(graph, ControllerParams(control=GOTO_CONTROLS.get(scenario, "policy")),
+                     (0.0, 0.0), 0.0)
     spent = _time_stages(ctl) if stages else {}
     n_warm, n = round(warmup_s / DT), round(seconds / DT)
     ticks, own = [], []
@@ -92,7 +98,7 @@ def time_scenario(graph, scenario: str, warmup_s: float, seconds: float,
     for i in range(n_warm + n):
         t = i * DT
         click = None
-        if scenario == "click" and i % round(8.0 / DT) == 0:
+        if scenario.startswith("click") and i % round(8.0 / DT) == 0:
             root = ctl.pose.root
             ang = 2.0 * clicks
             click = (float(root[0]) + 6.0 * math.sin(ang), float(root[2]) + 6.0 * math.cos(ang))
@@ -111,21 +117,24 @@ def time_scenario(graph, scenario: str, warmup_s: float, seconds: float,
     return ticks, own, per_tick
 
 
-def child(graph_path: str, warmup_s: float, seconds: float, stages: bool) -> None:
+def child(graph_path: str, goto_path: str, warmup_s: float, seconds: float,
+          stages: bool) -> None:
     """Time every scenario under the importable ``motiongraph``; print JSON."""
     from motiongraph.runtime.graph import MotionGraph
 
-    graph = MotionGraph.load(graph_path)
-    out = {s: time_scenario(graph, s, warmup_s, seconds) for s in SCENARIOS}
+    graph, goto = MotionGraph.load(graph_path), MotionGraph.load(goto_path)
+    out = {s: time_scenario(goto if s in GOTO_CONTROLS else graph, s, warmup_s, seconds)
+           for s in SCENARIOS}
     if stages:
         out["stages"] = time_scenario(graph, "walk", warmup_s, seconds, stages=True)[2]
     print(json.dumps(out))
 
 
-def run_child(code: Path, graph_path: str, warmup_s: float, seconds: float,
+def run_child(code: Path, graph_path: str, goto_path: str, warmup_s: float, seconds: float,
               stages: bool) -> dict:
     env = dict(os.environ, PYTHONPATH=str(code))
     res = subprocess.run([sys.executable, __file__, "--child", "--graph", graph_path,
+                          "--goto-graph", goto_path,
                           "--warmup", str(warmup_s), "--seconds", str(seconds)]
                          + (["--stages"] if stages else []),
                          env=env, check=True, capture_output=True, text=True)
@@ -142,6 +151,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--code", type=Path, help="the baseline checkout (repository root)")
     ap.add_argument("--graph", help="graph file (default: the bundled default graph)")
+    ap.add_argument("--goto-graph", help="graph file with a go-to table for click-goto and "
+                    "click-hybrid (default: the game's default graph)")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--warmup", type=float, default=5.0, help="seconds before timing")
     ap.add_argument("--seconds", type=float, default=20.0, help="timed seconds a scenario")
@@ -152,8 +163,11 @@ def main() -> None:
     if args.graph is None:
         from motiongraph.build.cache import default_graph
         args.graph = str(default_graph())
+    if args.goto_graph is None:
+        from motiongraph.cli.policies import default_graph_with_policies
+        args.goto_graph = str(default_graph_with_policies())
     if args.child:
-        child(args.graph, args.warmup, args.seconds, args.stages)
+        child(args.graph, args.goto_graph, args.warmup, args.seconds, args.stages)
         return
     codes = {"new": REPO}
     if args.code is not None:
@@ -164,15 +178,17 @@ def main() -> None:
     for r in range(args.rounds):
         order = list(codes) if r % 2 == 0 else list(codes)[::-1]
         for c in order:
-            res = run_child(codes[c], args.graph, args.warmup, args.seconds, args.stages)
+            res = run_child(codes[c], args.graph, args.goto_graph, args.warmup, args.seconds,
+                            args.stages)
             if args.stages:
                 stage_runs[c].append(res["stages"])
             for s in SCENARIOS:
                 got[c][s][0].extend(res[s][0])
                 got[c][s][1].extend(res[s][1])
             print(f"round {r + 1}/{args.rounds}: {c} done", file=sys.stderr)
-    print(f"graph {args.graph}; {args.rounds} rounds x {args.seconds:g} s a scenario "
-          f"(after {args.warmup:g} s warm-up); ms")
+    print(f"graph {args.graph} (go-to graph {args.goto_graph}); {args.rounds} rounds x "
+          f"{args.seconds:g} s a scenario (after {args.warmup:g} s warm-up); ms; load average "
+          f"{os.getloadavg()[0]:.2f}")
     print(f"{'scenario':9s} {'code':4s} {'what':5s} {'p50':>7s} {'p90':>7s} {'p99':>7s} "
           f"{'max':>7s}")
     for s in SCENARIOS:

@@ -534,8 +534,9 @@ class PlanScheduler:
 
     def _adopt_goto(self, result: Any, job: PlanJob, remaining: list[int]) -> bool:
         """control="hybrid": roll the go-to policy out from where the click's plan starts
-        and take its walk when it stands at the target no later than A*'s plan arrives
-        (or A* found none). Returns whether it was taken."""
+        and take its walk when it arrives (first within the radius, standing there after)
+        no later than A*'s plan (or A* found none); A* then refines it as it refines its
+        own plans. Returns whether it was taken."""
         if (self.goto is None or self.params.control != "hybrid" or job.pose is None
                 or job.target is None or not self.goto.in_reach(job.pose, job.target)):
             return False
@@ -546,7 +547,11 @@ class PlanScheduler:
                                and walk.arrive_time_s > result.arrive_time_s):
             return False
         self.playhead.queue = remaining + list(walk.edges)
-        self.complete = self.ends_standing = self.optimal = True
+        self.complete = self.ends_standing = True
+        # A*'s refinements go on unless its plan was proven optimal: a first plan on a
+        # budget is often a second or more later than what A* finds from nearer, and a
+        # separate A* run, refining, then arrives before the policy's walk
+        self.optimal = result is not None and bool(result.reached and result.optimal)
         self.via = None
         self.eta = job.eta_base + walk.arrive_time_s
         return True
