@@ -196,8 +196,10 @@ class _CountingClock:
 
 
 def test_refinements_run_a_slice_a_tick_and_the_click_still_ends_standing(default_graph):
+    # (control="search": a click in the go-to table's reach would be walked by look-ups,
+    # with no A* to refine)
     params = ControllerParams(max_expansions=400, plan_budget_s=0.045, plan_slice_s=0.008,
-                              refine_budget_s=0.02)
+                              refine_budget_s=0.02, control="search")
     clock = _CountingClock(2e-5)
     ctl = Controller(default_graph, params, clock=clock)
     start = ctl.pose.root
@@ -288,8 +290,10 @@ def test_a_walk_through_the_target_comes_back_to_stand_there(default_graph):
 def test_no_tick_plans_for_longer_than_one_click_budget(default_graph):
     """A click whose first A* finds only a partial plan seeks until A* may run again; the
     edge playing ending meanwhile does not start a second A* in the same tick."""
+    # (control="search": a click in the go-to table's reach would be walked by look-ups,
+    # with no A* to refine)
     params = ControllerParams(max_expansions=400, plan_budget_s=0.045, plan_slice_s=0.008,
-                              refine_budget_s=0.02)
+                              refine_budget_s=0.02, control="search")
     clock = _CountingClock(2e-5)
     ctl = Controller(default_graph, params, clock=clock)
     start = ctl.pose.root
