@@ -123,8 +123,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--goto-policy", action=argparse.BooleanOptionalAction, default=None,
                    help="bake the go-to policy with the steering policies: a click within "
                         "8 m on an open floor is then walked by table look-ups (--control "
-                        "policy or hybrid) instead of A*; default on with --policies (about "
-                        "2 s and 9 MB on the bundled set), --no-goto-policy leaves it out")
+                        "policy or hybrid) instead of A*; off by default (2-4 s and 9 MB "
+                        "more on the bundled set)")
     p.add_argument("--policy-bins", type=bounded_int(4, 360), default=32, metavar="B",
                    help="heading bins of the steering policies (default 32)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
@@ -192,7 +192,7 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.goto_policy and not args.policies:
         raise BuildError("--goto-policy is baked with the steering policies: leave out "
                          "--no-policies")
-    goto = args.policies if args.goto_policy is None else args.goto_policy
+    goto = bool(args.goto_policy)
     from motiongraph.cli.policies import policy_request
 
     bars = ProgressBars(not args.quiet)

@@ -159,8 +159,7 @@ def _main(argv: Sequence[str] | None) -> int:
         print(f"  policies: steering {names}; {pol['bytes'] / 1e6:.1f} MB in all")
         goto = pol.get("goto")
         if not goto:
-            print("  go-to policy: none (built before mgbuild baked it by default, or with "
-                  "--no-goto-policy); clicks plan by A*")
+            print("  go-to policy: none (mgbuild --goto-policy bakes it); clicks plan by A*")
         else:
             grid = goto["grid"]
             print(f"  go-to policy: to {grid['reach_m']:g} m, {grid['distance_bins']} distance "

@@ -132,12 +132,13 @@ def route_tracks(arrays: Mapping[str, np.ndarray], hop: np.ndarray, steps: int,
     return slope * (x - t0)[..., None] + p0
 
 
-def policy_request(bins: int = DEFAULT_BINS, goto: bool = True
+def policy_request(bins: int = DEFAULT_BINS, goto: bool = False
                    ) -> Callable[[Mapping[str, np.ndarray], Mapping[str, Any]],
                                  dict[str, SteerCosts | GotoProblem]]:
     """The build's policy request (``build(policies=...)``): the steering weights of a
     controller with the default settings on the baked graph, solved with ``bins`` heading
-    bins, and (``goto``) its go-to policy (about 2 s and 9 MB more on the bundled set)."""
+    bins, and (``goto``) its go-to policy (off by default: 2–4 s and 9 MB more on the
+    bundled set, which takes the default build past 10 s)."""
     from motiongraph.runtime.control.steerpolicy import steering_weight_sets
     from motiongraph.runtime.graph import MotionGraph
 
@@ -158,13 +159,13 @@ def policy_request(bins: int = DEFAULT_BINS, goto: bool = True
 
 def default_graph_with_policies(rebuild: bool = False,
                                 announce: Callable[[str], None] | None = None) -> Path:
-    """The cached default graph with the default steering policies and the go-to policy
-    baked in, built first when needed (:func:`motiongraph.build.cache.default_graph`). Its
-    cache key names both and this module's code, so graphs cached before the go-to policy
-    was baked by default are built again."""
+    """The cached default graph with the default steering policies baked in, built first
+    when needed (:func:`motiongraph.build.cache.default_graph`). The go-to policy is left
+    out: it would take the first start's build past 10 s (``mgbuild --goto-policy`` bakes
+    it). The cache key names the policies and this module's code."""
     from motiongraph.build.cache import default_graph, source_digest
     from motiongraph.core.graphfile import file_sha256
 
-    tag = (f"bins {DEFAULT_BINS} goto {file_sha256(Path(__file__))[:16]} "
+    tag = (f"bins {DEFAULT_BINS} steer {file_sha256(Path(__file__))[:16]} "
            + source_digest(packages=POLICY_PACKAGES))
     return default_graph(rebuild, announce, policies=policy_request(), policy_tag=tag)

@@ -125,11 +125,11 @@ def test_the_search_control_never_reads_the_table(goto_graph):
     assert ctl.scheduler.goto is None and seen["astar"] and not seen["driving"]
 
 
-def test_mgbuild_bakes_the_go_to_policy_by_default_and_a_click_in_reach_is_walked_by_it(
-        default_graph):
-    assert "policy_walk_q" in default_graph.arrays and has_goto(default_graph)
+def test_mgbuild_bakes_no_go_to_policy_by_default_and_clicks_plan_by_astar(default_graph):
+    # (it would take the default build past 10 s; mgbuild --goto-policy bakes it)
+    assert "policy_walk_q" in default_graph.arrays and not has_goto(default_graph)
     ctl, _, seen = click_run(default_graph, ControllerParams(), 4.0, 0.0)
-    assert seen["driving"] and not seen["astar"]
+    assert seen["astar"] and not seen["driving"]
     assert ctl.standing
 
 
@@ -151,7 +151,7 @@ def test_goto_policy_without_the_policies_is_refused_in_one_line(tmp_path):
     assert "Traceback" not in r.stderr and not out.exists()
 
 
-def test_mginfo_names_the_go_to_policy_or_its_absence(default_graph_path, default_graph,
+def test_mginfo_names_the_go_to_policy_or_its_absence(goto_graph_path, goto_graph,
                                                      tmp_path):
     def info(path):
         r = subprocess.run([sys.executable, "-m", "motiongraph.cli.info", str(path)],
@@ -159,16 +159,16 @@ def test_mginfo_names_the_go_to_policy_or_its_absence(default_graph_path, defaul
         assert r.returncode == 0, r.stderr
         return [line for line in r.stdout.splitlines() if "go-to" in line]
 
-    # a graph baked before the go-to policy was (or with --no-goto-policy)
+    # the same graph without its table
     old = tmp_path / "old.bin"
-    meta = dict(default_graph.meta)
+    meta = dict(goto_graph.meta)
     meta["policies"] = {k: v for k, v in meta["policies"].items() if k != "goto"}
-    meta["policies"]["bytes"] -= default_graph.arrays[VALUE_ARRAY].nbytes
-    write_graph_file(old, {k: v for k, v in default_graph.arrays.items() if k != VALUE_ARRAY},
+    meta["policies"]["bytes"] -= goto_graph.arrays[VALUE_ARRAY].nbytes
+    write_graph_file(old, {k: v for k, v in goto_graph.arrays.items() if k != VALUE_ARRAY},
                      meta)
-    with_table, without = info(default_graph_path), info(old)
+    with_table, without = info(goto_graph_path), info(old)
     assert len(with_table) == 1 and "MB" in with_table[0]
-    assert len(without) == 1 and "A*" in without[0] and "--no-goto-policy" in without[0]
+    assert len(without) == 1 and "A*" in without[0] and "--goto-policy" in without[0]
 
 
 def test_mgbuild_no_goto_policy_bakes_the_steering_policies_only(tmp_path):

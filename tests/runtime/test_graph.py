@@ -58,11 +58,9 @@ def test_the_small_graph_loads_with_its_sizes(tmp_path):
 
 
 def test_the_schema_names_every_array_the_bundled_graph_has(default_graph):
-    # and the policies mgbuild bakes by default: two arrays per steering policy, and the
-    # go-to policy's values
+    # and the steering policies mgbuild bakes by default, two arrays each
     policies = {k for k in default_graph.arrays if k.startswith("policy_")}
-    assert policies == {f"policy_{n}_{a}" for n in ("walk", "run") for a in ("q", "act")} | {
-        "policy_goto_value"}
+    assert policies == {f"policy_{n}_{a}" for n in ("walk", "run") for a in ("q", "act")}
     assert set(ARRAYS) == set(default_graph.arrays) - policies
     d = default_graph.dims
     assert default_graph.arrays["frame_rot"].shape == (d.F, d.J, 4)
