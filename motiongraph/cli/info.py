@@ -65,6 +65,8 @@ def graph_summary(path: str, graphml: str | None = None) -> dict:
         "nodes": g.num_nodes,
         "edges": g.num_edges,
         "transitions": s["transitions"],
+        # of them, takeoff switches (played as a switch into a jump's push off)
+        "takeoff_switches": int(g.arrays["trans_switch"].sum()),
         "labels": s["labels"],
         "fps": g.fps,
         "window_frames": g.window,
@@ -133,7 +135,8 @@ def _main(argv: Sequence[str] | None) -> int:
         print(json.dumps(info, indent=2, sort_keys=True))
         return 0
     print(f"{info['path']}: motion graph at {info['fps']:g} Hz, {info['joints']} joints")
-    print(f"  {info['nodes']} nodes, {info['edges']} edges, {info['transitions']} transitions; "
+    print(f"  {info['nodes']} nodes, {info['edges']} edges, {info['transitions']} transitions "
+          f"({info['takeoff_switches']} of them takeoff switches); "
           f"strongly connected: {'yes' if info['strongly_connected'] else 'no'}")
     print(f"  frames: {info['frames']} in, {info['frames_kept']} kept, from {info['clips']} clips")
     for lab, d in info["label_seconds"].items():

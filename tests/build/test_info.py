@@ -49,7 +49,8 @@ def test_a_bad_graphml_path_is_one_line_and_exit_2(tmp_path, default_graph_path,
     assert not (tmp_path / "missing").exists()
 
 
-def test_reachability_is_in_json_and_text_next_to_the_old_keys(default_graph_path, capsys):
+def test_reachability_is_in_json_and_text_next_to_the_old_keys(default_graph_path,
+                                                               default_graph, capsys):
     info = graph_summary(str(default_graph_path))
     reach = info["label_reachability"]
     assert set(reach) == set(info["labels"])
@@ -63,6 +64,10 @@ def test_reachability_is_in_json_and_text_next_to_the_old_keys(default_graph_pat
     assert main([str(default_graph_path)]) == 0
     text = capsys.readouterr().out.splitlines()
     assert text[1].endswith("strongly connected: yes")
+    # the takeoff switches, among the transitions
+    switches = int(default_graph.arrays["trans_switch"].sum())
+    assert info["takeoff_switches"] == switches > 0
+    assert f"transitions ({switches} of them takeoff switches)" in text[1]
     assert sum(line.startswith("  reach ") for line in text) == len(reach)
     assert main([str(default_graph_path), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["label_reachability"] == reach
