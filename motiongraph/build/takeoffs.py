@@ -78,11 +78,8 @@ def with_takeoffs(clips: ClipSet, search: TransitionSearch, params: TransitionPa
     """
     band = max(1, round(params.diag_band_s * clips.fps))
     extra = takeoff_candidates(clips, search.features, search.window, SWITCH_MAX_M, band)
-    old = search.candidates
-    if old.switch is None:
-        old = Transitions(old.src, old.dst, old.cost, old.align, np.zeros(len(old), bool))
     kept = np.concatenate([search.kept, np.zeros(len(extra), dtype=bool)])
-    return dataclasses.replace(search, candidates=old.concat(extra), kept=kept)
+    return dataclasses.replace(search, candidates=search.candidates.concat(extra), kept=kept)
 
 
 def takeoff_candidates(

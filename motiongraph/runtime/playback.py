@@ -156,10 +156,11 @@ def play_walk(
     roots, rots, tags = [], [], []
     inertia = Inertializer(SWITCH_HALFLIFE_S)
     dt = 1.0 / graph.fps
+    switch = switch_edges(graph)
     for e in edges:
         root, rot = edge_poses(graph, int(e))
         rw, qw = to_world(world, root, rot)
-        if roots and _switches(graph, int(e)):
+        if roots and switch[e]:
             inertia.transition(roots[-1][-1], rots[-1][-1], None, None, rw[0], qw[0], None, None)
         if inertia.active:
             for i in range(len(rw)):
@@ -178,10 +179,19 @@ def play_walk(
     return motion, np.concatenate(tags).astype(np.int64)
 
 
-def _switches(graph: MotionGraph, edge: int) -> bool:
-    """Whether ``edge`` is a switching transition."""
-    a = graph.arrays
-    return bool(a["edge_kind"][edge] != CLIP and a["trans_switch"][a["edge_transition"][edge]])
+def switch_edges(graph: MotionGraph) -> np.ndarray:
+    """(E,) bool, read-only: the switching transitions (``trans_switch``, takeoffs), which
+    play their destination's frames at once; kept with the graph."""
+
+    def compute(g: MotionGraph) -> np.ndarray:
+        a = g.arrays
+        moved = np.asarray(a["edge_kind"]) != CLIP
+        out = np.zeros(len(moved), dtype=bool)
+        out[moved] = np.asarray(a["trans_switch"])[np.asarray(a["edge_transition"])[moved]]
+        out.flags.writeable = False
+        return out
+
+    return graph.derived("playback.switch_edges", compute)
 
 
 def random_walk(

@@ -99,19 +99,13 @@ def flight_edges(arrays: Mapping[str, np.ndarray], min_frames: int = 3,
         walking or running stride with no foot planted (a bridge from walking into a
         jump's takeoff leaves from those and is no flight yet).
     """
-    air = ~np.asarray(arrays["frame_contact"]).any(axis=1)
-    if label is not None:
-        air &= np.asarray(arrays["frame_label"]) == label
     f0 = np.asarray(arrays["edge_frame"], dtype=np.int64)
     n = np.asarray(arrays["edge_length"], dtype=np.int64)
     kind = np.asarray(arrays["edge_kind"])
     trans = np.asarray(arrays["edge_transition"])
-    # flying[f]: frames f - min_frames + 1 … f are all in the air; a span [s, s + n) holds a
-    # flight when one of its frames s + min_frames - 1 … s + n - 1 is such a frame
-    flying = air.copy()
-    for k in range(1, min_frames):
-        flying[k:] &= air[:-k]
-        flying[:k] = False
+    # a span [s, s + n) holds a flight when one of its frames s + min_frames - 1 … s + n - 1
+    # is a flying frame
+    flying = _flying(arrays, min_frames, label)
     count = np.concatenate([[0], np.cumsum(flying)])
 
     def holds_flight(start: np.ndarray, length: np.ndarray) -> np.ndarray:
@@ -136,13 +130,7 @@ def flight_leads(arrays: Mapping[str, np.ndarray], fps: float, min_frames: int =
     A route to a jump is as quick as its takeoff, not as the start of the edge that holds
     the flight: a jump clip's edge from its quiet stance holds the whole crouch too.
     """
-    air = ~np.asarray(arrays["frame_contact"]).any(axis=1)
-    if label is not None:
-        air &= np.asarray(arrays["frame_label"]) == label
-    flying = air.copy()
-    for k in range(1, min_frames):
-        flying[k:] &= air[:-k]
-        flying[:k] = False
+    flying = _flying(arrays, min_frames, label)
     f_count = len(flying)
     # next_fly[i]: the least f >= i with flying[f] (f_count: none)
     idx = np.where(flying, np.arange(f_count), f_count)
@@ -168,3 +156,17 @@ def flight_leads(arrays: Mapping[str, np.ndarray], fps: float, min_frames: int =
         out = np.where(moved, np.minimum(out, into), out)
         out[switch] = into[switch]
     return out
+
+
+def _flying(arrays: Mapping[str, np.ndarray], min_frames: int, label: int | None
+            ) -> np.ndarray:
+    """(F,) bool: frames ``f`` where frames ``f - min_frames + 1 … f`` all have both feet off
+    the ground (and are of label index ``label``, if given)."""
+    air = ~np.asarray(arrays["frame_contact"]).any(axis=1)
+    if label is not None:
+        air &= np.asarray(arrays["frame_label"]) == label
+    flying = air.copy()
+    for k in range(1, min_frames):
+        flying[k:] &= air[:-k]
+        flying[:k] = False
+    return flying

@@ -5,6 +5,7 @@ import pytest
 
 from motiongraph.runtime.control.takeoff import LEAD_S, anticipation_frames, hurried_frames
 from motiongraph.runtime.controller import Command, Controller, ControllerParams
+from motiongraph.runtime.playback import switch_edges
 from motiongraph.sim.quality import foot_skate
 
 DT = 1.0 / 60.0
@@ -121,15 +122,6 @@ def test_takeoff_hurry_outside_one_to_three_is_refused():
             ControllerParams(takeoff_hurry=bad)
 
 
-def _switch_edges(graph) -> np.ndarray:
-    """(E,) bool: the graph's takeoff switches (transitions with ``trans_switch``)."""
-    a = graph.arrays
-    moved = a["edge_kind"] != 0
-    out = np.zeros(len(moved), dtype=bool)
-    out[moved] = a["trans_switch"][a["edge_transition"][moved]]
-    return out
-
-
 def test_space_while_walking_leaves_the_ground_within_a_few_tenths(default_graph):
     """Takeoff switches go from walking straight into a jump's push off: over presses at
     eight phases of the gait the first flying frame comes 0.6 s after Space at the median
@@ -143,7 +135,7 @@ def test_space_while_walking_leaves_the_ground_within_a_few_tenths(default_graph
 def test_a_takeoff_switch_decays_the_pose_difference_instead_of_cutting(default_graph):
     """At a switch the destination's first pose can be far from the pose shown; the shown
     joints still move no more in that tick than walking moves them (inertialization)."""
-    switch = _switch_edges(default_graph)
+    switch = switch_edges(default_graph)
     at_switch, worst_walk, gaps = [], 0.0, []
     for k in range(6):
         ctl = Controller(default_graph, ControllerParams(), prepare=False)
@@ -172,7 +164,7 @@ def test_a_takeoff_switch_decays_the_pose_difference_instead_of_cutting(default_
 
 def test_a_takeoff_switch_plays_its_crouch_hurried(default_graph):
     """A switch plays its destination's frames alone, so a wanted jump hurries them."""
-    switch = _switch_edges(default_graph)
+    switch = switch_edges(default_graph)
     seen = []
     ctl = Controller(default_graph, ControllerParams(takeoff_hurry=1.5), prepare=False)
     for i in range(int(5.0 / DT)):

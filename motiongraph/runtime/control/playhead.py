@@ -22,6 +22,7 @@ from motiongraph.runtime.playback import (
     edge_transfer,
     frame_transform,
     place_edge,
+    switch_edges,
 )
 
 
@@ -85,6 +86,7 @@ class Playhead:
         self._fps = graph.fps
         self.cache = cache
         self.tick = tick
+        self._switch = switch_edges(graph)
         self.segment = place_edge(graph, start_edge, world, cache.get(start_edge))
         #: seconds into the segment's edge
         self.edge_time = 0.0
@@ -108,9 +110,8 @@ class Playhead:
         a = self._a
         e = self.segment.edge
         p = min(int(self.edge_time * self._fps), int(a["edge_length"][e]) - 1)
-        t = int(a["edge_transition"][e])
-        if t >= 0 and a["trans_switch"][t]:
-            return int(a["trans_dst"][t]) + p
+        if self._switch[e]:
+            return int(a["trans_dst"][a["edge_transition"][e]]) + p
         return int(a["edge_frame"][e]) + p
 
     def end_state(self, assisted: bool = True) -> tuple[int, np.ndarray]:

@@ -20,7 +20,7 @@ from motiongraph.runtime.control.playhead import Playhead
 from motiongraph.runtime.footlock import FootLocker, fk_pose
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.inertialize import Inertializer
-from motiongraph.runtime.playback import PlacedEdge
+from motiongraph.runtime.playback import PlacedEdge, switch_edges
 
 
 @dataclass
@@ -77,16 +77,13 @@ class Posing:
         #: switching ones (``trans_switch``, a takeoff) alone
         self.inertia = Inertializer(params.inertia_halflife_s)
         self._switch_all = params.blend == "inertialize"
-        self._switch = np.asarray(self._a["trans_switch"], dtype=bool)
         # all-zero leg chains: a skeleton without legs (toy graphs), no feet to lock
         has_legs = bool(np.any(chains))
         self.locker = (FootLocker(graph.skeleton, chains) if params.foot_lock and has_legs
                        else None)
         self._unlock_m = self.locker.unlock_radius if self.locker is not None else 0.0
-        moved = np.asarray(self._a["edge_kind"]) != CLIP
         #: (E,) the switching transitions (takeoffs)
-        self._switch_edge = np.zeros(len(moved), dtype=bool)
-        self._switch_edge[moved] = self._switch[np.asarray(self._a["edge_transition"])[moved]]
+        self._switch_edge = switch_edges(graph)
         self._swinging: np.ndarray | None = None
 
     def switch(self, segment: PlacedEdge, shown: Pose) -> None:
@@ -97,8 +94,7 @@ class Posing:
         #: feet in the air when a takeoff switch started: they land before they plant
         self._swinging = (~np.asarray(shown.contacts, dtype=bool) if self._switch_edge[e]
                           else None)
-        if self._a["edge_kind"][e] != CLIP and (
-                self._switch_all or self._switch[self._a["edge_transition"][e]]):
+        if self._switch_edge[e] or (self._switch_all and self._a["edge_kind"][e] != CLIP):
             self.inertia.transition(
                 shown.root, shown.rotations, None, None,
                 segment.roots[0], segment.rots[0], None, None,

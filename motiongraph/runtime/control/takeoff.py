@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from motiongraph.runtime.graph import MotionGraph
+from motiongraph.runtime.playback import switch_edges
 
 #: Frames at most this long before a jump's flight starts count as its anticipation,
 #: seconds (the bundled crouches start 0.6 to 0.7 s before the flight).
@@ -151,8 +152,7 @@ class TakeoffHurry:
         self._blend_ok = ((self._kind != 0) & (count[f0 + n] - count[f0] == n)
                           & (count[d0 + n] - count[d0] == n))
         #: (E,) switching transitions: they play their destination's frames alone
-        self._switch = (moved & np.asarray(a["trans_switch"])[which]
-                        if len(trans_dst) else np.zeros(len(self._kind), dtype=bool))
+        self._switch = switch_edges(graph)
         self._target = float(rate)
         #: a jump is wanted and has not left the ground yet
         self.armed = False
