@@ -121,8 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default: the controller's, see README)")
     p.add_argument("--scene", metavar="FILE|default",
                    help="walk in a room: a scene file (JSON), or 'default' for the bundled "
-                        "room; the log gains each tick's clearance (the character does not "
-                        "avoid the obstacles yet)")
+                        "room; clicks plan around the obstacles, steering stops or turns "
+                        "along a wall, and the log gains each tick's clearance")
     return p
 
 
