@@ -125,10 +125,11 @@ def turn_lower_bound(graph, turn_deg: float, trials: int, rng) -> list[float]:
 
 def takeoff(graph, approach: str, trials: int, rng, hurry: float | None = None) -> list[float]:
     """Seconds from a Space press to the takeoff (the first frame of a jump's flight played,
-    both feet off the ground), after 3 s of walking (Up) or running (Up and Shift), or once
-    standing (Up tapped and let go with ``stop_on_release``); inf when no takeoff within
-    8 s. ``hurry``: ``ControllerParams.takeoff_hurry`` (None: the default; 1: the data's
-    own timing of the crouch)."""
+    both feet off the ground), after 2.5-3.5 s of walking (Up) or running (Up and Shift) and
+    once a walk or run edge plays, or once standing (Up tapped and let go with
+    ``stop_on_release``); inf when no takeoff within 8 s. ``hurry``:
+    ``ControllerParams.takeoff_hurry`` (None: the default; 1: the data's own timing of the
+    crouch)."""
     from motiongraph.runtime.control.takeoff import anticipation_frames
 
     _, flying = anticipation_frames(graph)
@@ -147,6 +148,12 @@ def takeoff(graph, approach: str, trials: int, rng, hurry: float | None = None) 
             t += DT
         while approach == "stand" and not ctl.standing and t < 20.0:
             ctl.step(DT, Command(frozenset(), None, 0.0))
+            t += DT
+        # pressed while walking or running, not on the way into it
+        gait = {"walk": graph.label_index("walk"), "run": graph.label_index("run")}.get(approach)
+        while (gait is not None and t < 20.0
+               and graph.arrays["edge_label"][ctl.playhead.segment.edge] != gait):
+            ctl.step(DT, Command(frozenset(keys), None, 0.0))
             t += DT
         took, s = math.inf, 0.0
         while s < 8.0:
