@@ -13,7 +13,12 @@ kind seamlessly, but they leave two holes that a player feels at once:
    an arrival in its clip at or before the segment ends, from a frame the pruned graph
    plays, and a later departure at or after the segment starts, to such a frame, the pair
    whose worse cost is lowest, with a few more of the best arrivals and departures that
-   fit. A joined label can carry others, so it repeats until none is added.
+   fit. A joined label can carry others, so it repeats until none is added. A jump that
+   follows a run (or a walk, or a stop) in its clip is a kind of its own, a *running
+   jump*: standing jumps keep the jump label in the graph, yet a takeoff from running is
+   only in such a clip. It is joined when no running jump plays, entered in its run-up
+   (before the jump segment, by a blend or a takeoff switch of
+   :mod:`motiongraph.build.takeoffs`) and left after its landing.
 2. **Slow ways between labels.** Walking and running never come within the threshold, so
    the few label bridges of :mod:`motiongraph.build.transitions` are all there is between
    them, and every way out of running ran through one frame of one run clip into a stop
@@ -75,6 +80,10 @@ LATE_MIN_S = 0.15
 #: ... and at most this long, seconds (about a window: the switch's edge plays the end of
 #: the crouch, and the flight starts in it or right after it).
 LATE_MAX_S = 0.3
+#: A switch into a running jump's run-up goes on at least this long before the flight,
+#: seconds: the takeoff stride of a run is quicker than a standing crouch, and a run-up in
+#: the data is often no longer than a window and a takeoff stride (CMU 127_25's: 0.45 s).
+RUNUP_MIN_S = 0.1
 #: A segment of :data:`TAKEOFF_FROM` has a takeoff switch in every stretch of this many
 #: seconds, where a candidate exists, seconds.
 LATE_SPACING_S = 1.0 / 6.0
@@ -206,10 +215,9 @@ def join_clips(
     keep = np.asarray(kept, dtype=bool).copy()
     if per_clip <= 0 or not len(candidates):
         return keep
-    switch = candidates.switches
     usable = ~slides(clips, candidates, window)
-    # a lost label is joined by blends (a takeoff switch is only a way into a jump)
-    keep = _join_lost(clips, candidates, keep, usable & ~switch, window, per_clip)
+    # a lost label is joined by blends (a takeoff switch only as a way into a jump)
+    keep = _join_lost(clips, candidates, keep, usable, window, per_clip)
     return quick_ways(clips, candidates, keep, usable, window)
 
 
@@ -222,24 +230,40 @@ def _join_lost(clips: ClipSet, candidates: Transitions, keep: np.ndarray,
     leave = candidates.src
     arrive = candidates.dst + window
     cost = candidates.cost
+    switch = candidates.switches
+    # the first frame a transition plays of its destination alone: where a blend ends, or
+    # where a switch goes on
+    enter = np.where(switch, candidates.dst, arrive)
     same_clip = frame_clip[leave] == frame_clip[arrive]
+    kind = _segment_kinds(clips, seg_of)
+    first = np.zeros(int(seg_of.max()) + 1, dtype=np.int64)
+    first[seg_of[::-1]] = np.arange(clips.num_frames)[::-1]
     for _ in range(MAX_ROUNDS):
         graph, _ = prune(build_structure(clips, candidates.take(keep), window))
         played = played_frames(graph, clips.num_frames)
-        label_played = np.zeros(len(clips.label_names), dtype=bool)
-        label_played[clips.frame_labels[played]] = True
-        best: dict[int, tuple[float, np.ndarray, int]] = {}  # label -> (cost, chosen, frame)
-        for g in np.unique(seg_of[~label_played[clips.frame_labels]]):
+        # a kind is played when a segment of it plays, from its approach if it has one
+        seg_played = np.zeros(len(first), dtype=bool)
+        seg_played[seg_of[played]] = True
+        kind_played = {tuple(k) for k in kind[seg_played]}
+        best: dict[tuple[int, int], tuple[float, np.ndarray, int]] = {}
+        for g in np.flatnonzero([tuple(k) not in kind_played for k in kind]):
             frames = np.flatnonzero(seg_of == g)
             lo, hi = int(frames[0]), int(frames[-1])
-            lab = int(clips.frame_labels[lo])
+            key = (int(kind[g, 0]), int(kind[g, 1]))
             c = frame_clip[lo]
             # into the clip at or before the segment's end, from a frame the graph plays;
-            # out of it at or after the segment's start, to a frame the graph plays
-            ins = np.flatnonzero(usable & (frame_clip[arrive] == c) & (arrive <= hi)
+            # out of it at or after the segment's start, to such a frame. A takeoff from
+            # another label (a running jump) is entered in its approach, by a blend or a
+            # takeoff switch, and left after its landing.
+            if key[1] >= 0:
+                way_in, last_in, first_out = usable, lo - 1, hi + 1
+            else:
+                way_in, last_in, first_out = usable & ~switch, hi, lo
+            ins = np.flatnonzero(way_in & (frame_clip[arrive] == c) & (enter <= last_in)
                                  & played[leave]
                                  & ~(same_clip & (leave >= lo) & (leave <= hi)))
-            outs = np.flatnonzero(usable & (frame_clip[leave] == c) & (leave >= lo)
+            outs = np.flatnonzero(usable & ~switch & (frame_clip[leave] == c)
+                                  & (leave >= first_out)
                                   & played[arrive])
             if not len(ins) or not len(outs):
                 continue
@@ -247,23 +271,45 @@ def _join_lost(clips: ClipSet, candidates: Transitions, keep: np.ndarray,
             if pair is None:
                 continue
             i, o, worst = pair
-            if lab in best and best[lab][0] <= worst:
+            if key in best and best[key][0] <= worst:
                 continue
             before = ins[arrive[ins] <= leave[outs[o]]]
             after = outs[leave[outs] >= arrive[ins[i]]]
             chosen = np.concatenate([[ins[i], outs[o]],
                                      before[np.argsort(cost[before], kind="stable")[:per_clip]],
                                      after[np.argsort(cost[after], kind="stable")[:per_clip]]])
-            best[lab] = (worst, chosen, lo)
+            best[key] = (worst, chosen, lo)
         added = 0
-        for lab, (worst, chosen, lo) in sorted(best.items()):
+        for (lab, came), (worst, chosen, lo) in sorted(best.items()):
             keep[chosen] = True
             added += 1
+            what = clips.label_names[lab] + (
+                f" from {clips.label_names[came]}" if came >= 0 else "")
             log.info("joined %s in clip %s (transitions of %.1f cm at worst)",
-                     clips.label_names[lab], clips.clip_names[frame_clip[lo]], worst * 100)
+                     what, clips.clip_names[frame_clip[lo]], worst * 100)
         if not added:
             break
     return keep
+
+
+def _segment_kinds(clips: ClipSet, seg_of: np.ndarray) -> np.ndarray:
+    """(S, 2) int64 the kind of each label segment: its label, and for a jump that follows
+    a segment of a :data:`TAKEOFF_FROM` label in its clip (a running jump, say) that
+    label, its approach; -1 for every other segment."""
+    n = int(seg_of.max()) + 1
+    first = np.zeros(n, dtype=np.int64)
+    first[seg_of[::-1]] = np.arange(clips.num_frames)[::-1]
+    labels = clips.frame_labels.astype(np.int64)
+    out = np.stack([labels[first], np.full(n, -1, dtype=np.int64)], axis=1)
+    names = list(clips.label_names)
+    if JUMP not in names:
+        return out
+    takeoff_from = [names.index(x) for x in TAKEOFF_FROM if x in names]
+    prev = np.maximum(first - 1, 0)
+    follows = (first > 0) & ~np.isin(first, clips.starts) & (labels[first] == names.index(JUMP))
+    follows &= np.isin(labels[prev], takeoff_from)
+    out[follows, 1] = labels[prev[follows]]
+    return out
 
 
 def _best_pair(arrive: np.ndarray, in_cost: np.ndarray, leave: np.ndarray,

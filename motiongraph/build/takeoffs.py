@@ -11,9 +11,11 @@ p10 is 13.3 cm and p50 16.0 cm, against 12.9 and 15.5 cm arriving at the stance.
 
 :func:`takeoff_candidates` pairs each source window of the takeoff labels
 (:data:`~motiongraph.build.bridges.TAKEOFF_FROM`) and of a jump clip's stance (where a
-standing character waits) with its cheapest jump window that ends
-between ``LATE_MIN_S`` and ``LATE_MAX_S`` of :mod:`~motiongraph.build.bridges` before a
-flight, and keeps the pairs under :data:`SWITCH_MAX_M`. Such a transition is a *switch*
+standing character waits) with its cheapest window that ends between ``LATE_MIN_S`` and
+``LATE_MAX_S`` of :mod:`~motiongraph.build.bridges` before a jump's flight in its clip (the
+end of a standing jump's crouch; or the last strides of a running jump's run-up, which keep
+the label of the run they are, from ``RUNUP_MIN_S`` before the flight), and keeps the pairs
+under :data:`SWITCH_MAX_M`. Such a transition is a *switch*
 (:attr:`motiongraph.build.structure.Transitions.switch`): where the source window ends, it
 goes on at once with the frames after the destination window, the last of the crouch and
 the push off the floor, placed with its root and facing on the source frame's, and the run
@@ -40,6 +42,7 @@ from motiongraph.build.bridges import (
     JUMP,
     LATE_MAX_S,
     LATE_MIN_S,
+    RUNUP_MIN_S,
     TAKEOFF_FROM,
     TAKEOFF_S,
     before_flight,
@@ -131,8 +134,9 @@ def takeoff_candidates(
     at = np.minimum(after, clips.num_frames - 1)
     stance = _jump_stance(clips, names.index(JUMP), before)
     src = np.flatnonzero(src_ok & (np.isin(labels[at], sources) | stance[at]))
-    dst = np.flatnonzero(dst_ok & (labels[at] == names.index(JUMP))
-                         & (before[at] >= LATE_MIN_S - 1e-9)
+    # the end of a crouch, or of a running jump's run-up (labelled as the run it is)
+    late_min = np.where(labels[at] == names.index(JUMP), LATE_MIN_S, RUNUP_MIN_S)
+    dst = np.flatnonzero(dst_ok & (before[at] >= late_min - 1e-9)
                          & (before[at] <= LATE_MAX_S + 1e-9))
     if not len(src) or not len(dst):
         return empty

@@ -7,7 +7,7 @@ import pytest
 
 from motiongraph.build.bridges import EXIT_SPACING_S, TAKEOFF_S, blend_speed, slides
 from motiongraph.build.clipset import load_clipset
-from motiongraph.build.manifest import ClipSpec
+from motiongraph.build.manifest import ClipSpec, Segment
 from motiongraph.build.pipeline import BuildParams, build
 from motiongraph.build.structure import Transitions
 from motiongraph.build.transitions import TransitionParams
@@ -88,6 +88,42 @@ def test_walking_reaches_a_takeoff_without_stopping_first(walk_run_graph):
     assert leaves.any()
     times = _route_times(g, np.flatnonzero(leaves), flight)
     assert times.min() <= TAKEOFF_S + 1e-9
+
+
+@pytest.fixture(scope="module")
+def running_jump_graph(tmp_path_factory):
+    """Subject 16's walks, runs and a standing jump, and another actor's running jump
+    (CMU 127_25: a run-up, a leap, a run on), segmented as the default character's
+    (bridges up to 20 cm, as :func:`walk_run_graph`)."""
+    out = tmp_path_factory.mktemp("runjump") / "g.bin"
+    specs = _specs([("16_15", "walk"), ("16_16", "walk"), ("16_35", "run"), ("16_36", "run"),
+                    ("16_39", "run"), ("16_40", "run"), ("16_01", "jump")])
+    specs.append(ClipSpec(path=MOCAP / "cmu127" / "127_25.amc", label="jump",
+                          asf=MOCAP / "cmu127" / "127.asf",
+                          segments=(Segment(1, 52, "run"), Segment(141, 230, "run"))))
+    build(specs, BuildParams(transitions=TransitionParams(bridge_max_m=0.2)), out)
+    return MotionGraph.load(out)
+
+
+def test_a_running_jump_is_joined_from_its_run_up_though_standing_jumps_play(
+        running_jump_graph):
+    """The standing jump keeps the jump label in the graph, so joining lost labels alone
+    would drop the other actor's running jump (14 cm and more from every run of subject
+    16 by blends); it is joined as a takeoff of its own kind: entered in its run-up, before the jump
+    segment, and its flight plays."""
+    g = running_jump_graph
+    a = g.arrays
+    names = [c["name"] for c in g.meta["clips"]]
+    c = names.index("127_25")
+    clip, label = np.asarray(a["frame_clip"]), np.asarray(a["frame_label"])
+    run_up = (clip == c) & (label == g.label_index("run"))
+    entries = np.asarray(a["trans_dst"])[np.isin(np.asarray(a["trans_src"]),
+                                                 np.flatnonzero(clip != c))]
+    assert run_up[entries].any()  # a way in lands in the run-up, from another clip
+    flight = flight_edges(a) & (np.asarray(a["edge_label"]) == g.label_index("jump"))
+    edge_clip = clip[np.asarray(a["edge_frame"])]
+    assert (flight & (edge_clip == c)).any()  # its leap is in the graph
+    assert (flight & (edge_clip != c)).any()  # and so is the standing jump's
 
 
 @pytest.mark.parametrize("seed", range(20))

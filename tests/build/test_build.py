@@ -35,7 +35,7 @@ def test_mgbuild_without_clips_builds_the_bundled_set_strongly_connected(default
     for key in ("frames", "frames_kept", "clips", "nodes", "edges", "transitions", "labels",
                 "fps", "strongly_connected", "build_params"):
         assert key in data
-    assert data["clips"] == 63
+    assert data["clips"] == 64
     assert data["frames"] > 4000 and 0 < data["frames_kept"] <= data["frames"]
     assert data["strongly_connected"] is True
     assert data["fps"] == 30

@@ -5,7 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from motiongraph.build.bridges import LATE_MAX_S, LATE_MIN_S, TAKEOFF_FROM, TAKEOFF_S
+from motiongraph.build.bridges import (
+    LATE_MAX_S,
+    LATE_MIN_S,
+    RUNUP_MIN_S,
+    TAKEOFF_FROM,
+    TAKEOFF_S,
+)
 from motiongraph.build.takeoffs import SWITCH_MAX_M
 from motiongraph.runtime.graph import MotionGraph
 
@@ -20,7 +26,10 @@ def test_switches_go_from_walking_running_or_stopping_into_a_jumps_push_off(defa
     # from walking, running or stopping, or from a jump clip's stance: grounded, and more
     # than TAKEOFF_S before a flight in its clip
     assert set(labels[a["frame_label"][src]]) <= set(TAKEOFF_FROM) | {"jump"}
-    assert set(labels[a["frame_label"][dst]]) == {"jump"}
+    # into a jump's crouch, or into the run-up of a running jump (labelled as the run it is)
+    into = labels[a["frame_label"][dst]]
+    assert "jump" in set(into) and set(into) <= {"jump"} | set(TAKEOFF_FROM)
+    assert "run" in set(into)  # the default character's running jump (CMU 127_25)
     jump_air = ~a["frame_contact"].any(axis=1) & (a["frame_label"] == g.label_index("jump"))
     for f in src[labels[a["frame_label"][src]] == "jump"]:
         ahead = np.arange(f, min(f + round(TAKEOFF_S * g.fps) + 1, len(jump_air)))
@@ -28,7 +37,8 @@ def test_switches_go_from_walking_running_or_stopping_into_a_jumps_push_off(defa
         assert a["frame_contact"][f].any()
         assert not any(jump_air[i:i + 3].all() for i in ahead[:-2])
     assert (a["trans_cost"][switch] < SWITCH_MAX_M).all()
-    # the flight starts LATE_MIN_S to LATE_MAX_S after the frame a switch goes on from
+    # the flight starts LATE_MIN_S (from a run-up RUNUP_MIN_S) to LATE_MAX_S after the frame
+    # a switch goes on from
     jump = g.label_index("jump")
     air = ~a["frame_contact"].any(axis=1) & (a["frame_label"] == jump)
     clip = a["frame_clip"]
@@ -37,7 +47,8 @@ def test_switches_go_from_walking_running_or_stopping_into_a_jumps_push_off(defa
         while not (air[f:f + 3].all() and (clip[f:f + 3] == clip[d]).all()):
             f += 1
             assert clip[f] == clip[d], "no flight after the switch in its clip"
-        assert LATE_MIN_S - 1.5 / g.fps <= (f - d) / g.fps <= LATE_MAX_S + 1.5 / g.fps
+        least = LATE_MIN_S if labels[a["frame_label"][d]] == "jump" else RUNUP_MIN_S
+        assert least - 1.5 / g.fps <= (f - d) / g.fps <= LATE_MAX_S + 1.5 / g.fps
     # no other transition is a switch: the crossfades stay crossfades
     assert not switch[a["trans_cost"] < 0.02].any()
 
