@@ -27,6 +27,11 @@ import numpy as np
 from motiongraph.core import quat
 from motiongraph.core.spring import halflife_to_damping
 
+#: Half-life of the decay by default, seconds (about Holden's demo's): the controller's
+#: (``ControllerParams.inertia_halflife_s``) and that of the switches of
+#: :func:`motiongraph.runtime.playback.play_walk`.
+HALFLIFE_S = 0.1
+
 
 class Inertializer:
     """Offsets between the pose shown and the pose played, decaying to zero.

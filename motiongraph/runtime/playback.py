@@ -20,11 +20,7 @@ from motiongraph.core.blend import blend_weights
 from motiongraph.core.graphschema import CLIP
 from motiongraph.core.motion import Motion
 from motiongraph.runtime.graph import MotionGraph
-from motiongraph.runtime.inertialize import Inertializer
-
-#: Half-life of the decay at a switching transition in :func:`play_walk`, seconds (the
-#: controller's default, ``ControllerParams.inertia_halflife_s``).
-SWITCH_HALFLIFE_S = 0.1
+from motiongraph.runtime.inertialize import HALFLIFE_S, Inertializer
 
 
 def edge_poses(
@@ -139,7 +135,8 @@ def play_walk(
 
     A switching transition (``trans_switch``, a takeoff) is inertialized as the controller
     does it (:class:`motiongraph.runtime.inertialize.Inertializer`, ``halflife``
-    :data:`SWITCH_HALFLIFE_S`): the pose difference at the switch decays.
+    :data:`motiongraph.runtime.inertialize.HALFLIFE_S`, the controller's default): the pose
+    difference at the switch decays.
 
     Returns
     -------
@@ -154,7 +151,7 @@ def play_walk(
             raise ValueError(f"edges {e0} and {e1} are not consecutive")
     world = start_transform(graph, int(edges[0]), position, heading)
     roots, rots, tags = [], [], []
-    inertia = Inertializer(SWITCH_HALFLIFE_S)
+    inertia = Inertializer(HALFLIFE_S)
     dt = 1.0 / graph.fps
     switch = switch_edges(graph)
     for e in edges:

@@ -11,6 +11,8 @@ import numbers
 from dataclasses import dataclass, fields
 from fractions import Fraction
 
+from motiongraph.runtime.inertialize import HALFLIFE_S
+
 #: The blends a controller can play transitions with.
 BLENDS = ("crossfade", "inertialize")
 #: How steering chooses edges: the graph's baked policy (a table look-up), the
@@ -98,7 +100,8 @@ class ControllerParams:
         Kovar's crossfade over the transition window, or an instant switch whose pose
         offset decays with a critically damped spring (inertialization).
     inertia_halflife_s : float
-        Half-life of the inertialization's decay, seconds.
+        Half-life of the inertialization's decay, seconds (default
+        :data:`motiongraph.runtime.inertialize.HALFLIFE_S`).
     heading_assist_deg_s : float
         While steering, turn the character toward the wanted heading by at most this
         rate on top of what the graph's motion turns, degrees per second (0: the pure
@@ -182,7 +185,7 @@ class ControllerParams:
     heading_weight: float = 0.0
     foot_lock: bool = True
     blend: str = "crossfade"
-    inertia_halflife_s: float = 0.1
+    inertia_halflife_s: float = HALFLIFE_S
     heading_assist_deg_s: float = 90.0
     heading_assist_halflife_s: float = 0.2
     assist_full_speed_m_s: float = 0.8
