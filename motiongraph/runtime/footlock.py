@@ -246,7 +246,8 @@ class FootLocker:
         return np.array([[c[0], 0.0, c[1]] for c in self._c])
 
     def apply(
-        self, root: np.ndarray, rotations: np.ndarray, contacts: np.ndarray, dt: float
+        self, root: np.ndarray, rotations: np.ndarray, contacts: np.ndarray, dt: float,
+        unlock_radius: float | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Lock planted feet in one pose and advance the locker by ``dt``.
 
@@ -257,6 +258,8 @@ class FootLocker:
         contacts : (2,) bool
             Whether the left and right feet are planted in this pose.
         dt : float, seconds since the previous call
+        unlock_radius : float, optional
+            This pose's release distance, metres (default: :attr:`unlock_radius`).
 
         Returns
         -------
@@ -267,10 +270,12 @@ class FootLocker:
             World joint positions of the corrected pose.
         """
         positions, world = _fk(self._fk_template, self._tables, root, rotations)
+        radius = self.unlock_radius if unlock_radius is None else float(unlock_radius)
         out_rot = None
         for side in (0, 1):
             p = positions[self._legs[side].pivot]
-            cx, cz = self._update(side, bool(contacts[side]), float(p[0]), float(p[2]), dt)
+            cx, cz = self._update(side, bool(contacts[side]), float(p[0]), float(p[2]), dt,
+                                  radius)
             if cx == 0.0 and cz == 0.0:
                 continue
             if out_rot is None:
@@ -280,8 +285,8 @@ class FootLocker:
         return (np.array(rotations, dtype=float) if out_rot is None else out_rot), positions
 
     # -- per leg ---------------------------------------------------------------------------
-    def _update(self, side: int, contact: bool, px: float, pz: float, dt: float
-                ) -> tuple[float, float]:
+    def _update(self, side: int, contact: bool, px: float, pz: float, dt: float,
+                radius: float) -> tuple[float, float]:
         """Advance leg ``side``'s lock state; return its correction (x, z)."""
         c, v, lock = self._c[side], self._v[side], self._lock[side]
         if contact and not self._contact[side]:
@@ -293,7 +298,7 @@ class FootLocker:
         self._contact[side] = contact
         if self._locked[side]:
             nx, nz = lock[0] - px, lock[1] - pz
-            if math.hypot(nx, nz) > self.unlock_radius:
+            if math.hypot(nx, nz) > radius:
                 self._locked[side] = False
             else:
                 if dt > 0:

@@ -81,7 +81,6 @@ class Posing:
         has_legs = bool(np.any(chains))
         self.locker = (FootLocker(graph.skeleton, chains) if params.foot_lock and has_legs
                        else None)
-        self._unlock_m = self.locker.unlock_radius if self.locker is not None else 0.0
         #: (E,) the switching transitions (takeoffs)
         self._switch_edge = switch_edges(graph)
         self._swinging: np.ndarray | None = None
@@ -149,9 +148,8 @@ class Posing:
         if self.locker is not None:
             # through a takeoff switch a planted foot stays where it was while the body
             # crouches over it, though the crouch's own foot is further off than a walk's
-            self.locker.unlock_radius = (SWITCH_UNLOCK_M if self._switch_edge[seg.edge]
-                                         else self._unlock_m)
-            rot, positions = self.locker.apply(root, rot, contacts, dt)
+            radius = SWITCH_UNLOCK_M if self._switch_edge[seg.edge] else None
+            rot, positions = self.locker.apply(root, rot, contacts, dt, radius)
         else:
             positions = fk_pose(self.graph.skeleton, root, rot)[0]
         return Pose(root, rot, positions, heading, contacts.copy())
