@@ -139,8 +139,8 @@ class Controller:
         reading, notes = self.intent.read(command, tick.now)
         self.telemetry.messages.extend(notes)
         self.mode.on_input(reading, tick.now)
-        if self.mode.click_refused:
-            self.intent.undo_click()
+        if reading.click is not None and not self.mode.click_refused:
+            self.intent.take_click()
         self.intent.smooth(dt)
         self.navigator.decide()
         rate = self.takeoff.step(segment.edge, self.playhead.edge_time,

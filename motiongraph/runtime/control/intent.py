@@ -114,7 +114,6 @@ class Intent:
         #: an input change not yet searched for (taken up once it has settled)
         self.pending = False
         self._changed_t = 0.0
-        self._before_click = (False, 0.0)
         self._last_keys: frozenset[str] = frozenset()
         self._warned: set[str] = set()
 
@@ -155,10 +154,8 @@ class Intent:
             self._warned.add("no-run")
             messages.append("this graph has no run motion: Shift is ignored")
         click = None
-        self._before_click = (self.pending, self._changed_t)
         if command.click is not None:
             click = (float(command.click[0]), float(command.click[1]))
-            self.pending = True
         arrows = bool(keys & _ARROWS.keys())
         pressed, held = self._read_actions(keys, messages)
         return Reading(space, arrows, steering, released, click, pressed, held), messages
@@ -185,10 +182,10 @@ class Intent:
         usable = [i for i in self._action_order if i < self.num_actions]
         return pressed, (usable[-1] if usable else None)
 
-    def undo_click(self) -> None:
-        """Forget this tick's click (the room refused it): the steering search is timed
-        as if there had been none."""
-        self.pending, self._changed_t = self._before_click
+    def take_click(self) -> None:
+        """Count this tick's click as an input change for the steering search (once the
+        mode has taken it: a click the room refuses changes nothing)."""
+        self.pending = True
 
     def smooth(self, dt: float) -> None:
         """Move the wanted velocity toward :attr:`hold_heading` by ``dt`` seconds."""
