@@ -17,7 +17,7 @@ import numpy as np
 from motiongraph.build.autolabel import AUTO
 from motiongraph.build.clipset import ClipSet
 from motiongraph.build.structure import GraphStructure, Transitions, edge_search_data, facing
-from motiongraph.core.contacts import foot_contacts, leg_chains
+from motiongraph.core.contacts import leg_chains
 from motiongraph.core.graphschema import CLIP, KIND
 
 
@@ -63,9 +63,7 @@ def bake(
 
     frame_clip = clips.frame_clip()
     chains = leg_chains(clips.skeleton)
-    contacts = foot_contacts(
-        clips.positions, clips.starts, clips.stops, clips.fps, chains[:, 3]
-    )
+    contacts = clips.contacts
     labels = list(clips.labels)
     clip_label = clips.clip_main_label()
     # edge label: the frames a clip edge plays (one label: structure puts a node at every

@@ -48,7 +48,6 @@ from motiongraph.build.clipset import ClipSet
 from motiongraph.build.structure import GraphStructure, Transitions, build_structure, prune
 from motiongraph.core import planar
 from motiongraph.core.blend import blend_weight
-from motiongraph.core.contacts import foot_contacts, leg_chains
 from motiongraph.core.graphschema import CLIP
 
 log = logging.getLogger(__name__)
@@ -175,11 +174,9 @@ def flight_starts(clips: ClipSet, label: int) -> np.ndarray:
     legs."""
     out = np.zeros(clips.num_frames, dtype=bool)
     try:
-        chains = leg_chains(clips.skeleton)
+        air = ~clips.contacts.any(axis=1)
     except ValueError:
         return out
-    air = ~foot_contacts(clips.positions, clips.starts, clips.stops, clips.fps,
-                         chains[:, 3]).any(axis=1)
     for a, b in zip(clips.starts, clips.stops, strict=True):
         run = 0
         for f in range(a, b):

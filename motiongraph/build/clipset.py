@@ -16,7 +16,7 @@ import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from functools import partial
+from functools import cached_property, partial
 from pathlib import Path
 
 import numpy as np
@@ -102,6 +102,24 @@ class ClipSet:
         for c, (a, b) in enumerate(zip(self.starts, self.stops, strict=True)):
             counts = np.bincount(self.frame_labels[a:b], minlength=len(self.label_names))
             out[c] = int(np.argmax(counts))
+        return out
+
+    @cached_property
+    def contacts(self) -> np.ndarray:
+        """(F, 2) bool: the left and right toes planted in each frame
+        (:func:`motiongraph.core.contacts.foot_contacts` with its defaults), computed once
+        for the set. Read-only.
+
+        Raises
+        ------
+        ValueError
+            The skeleton has no two legs (:func:`motiongraph.core.contacts.leg_chains`).
+        """
+        from motiongraph.core.contacts import foot_contacts, leg_chains
+
+        out = foot_contacts(self.positions, self.starts, self.stops, self.fps,
+                            leg_chains(self.skeleton)[:, 3])
+        out.flags.writeable = False
         return out
 
     def frame_clip(self) -> np.ndarray:

@@ -53,7 +53,6 @@ from motiongraph.build.structure import Transitions, facing, frame_poses
 from motiongraph.build.transitions import TransitionParams, TransitionSearch
 from motiongraph.build.windows import WindowFeatures
 from motiongraph.core import planar
-from motiongraph.core.contacts import foot_contacts, leg_chains
 
 #: The float32 pass keeps, for each source window, every destination within this much of
 #: its best cost (metres), for the float64 choice: some 25 times float32's error on a cost.
@@ -181,9 +180,7 @@ def _jump_stance(clips: ClipSet, jump: int, before: np.ndarray) -> np.ndarray:
     (or after the last one)."""
     out = (clips.frame_labels == jump) & (before > TAKEOFF_S)
     try:
-        chains = leg_chains(clips.skeleton)
+        grounded = clips.contacts.any(axis=1)
     except ValueError:
         return np.zeros(clips.num_frames, dtype=bool)
-    grounded = foot_contacts(clips.positions, clips.starts, clips.stops, clips.fps,
-                             chains[:, 3]).any(axis=1)
     return out & grounded
