@@ -21,6 +21,7 @@ from collections.abc import Callable, Generator, Sequence
 from motiongraph.runtime.edgetables import EdgeTables
 from motiongraph.runtime.obstacles import ObstacleGrid
 from motiongraph.runtime.reachbound import ReachBounds
+from motiongraph.runtime.turnbound import ANGLE_BINS, TurnBounds
 from motiongraph.runtime.walkingbound import WalkingBound
 
 #: Weight of a finishing route's time after the root is within the goal radius (the stop
@@ -68,6 +69,7 @@ def astar_iter(
     obstacles: ObstacleGrid | None = None,
     walking: WalkingBound | None = None,
     first_obstacles: ObstacleGrid | None = None,
+    turning: TurnBounds | None = None,
 ) -> Generator[None, None, tuple[list[int], bool, float, int, int, float, float, bool]]:
     """One A* pass from ``start_node`` to within ``radius`` of ``target`` (the kernel), as a
     generator: it yields every :data:`YIELD_EVERY` expansions and returns its result.
@@ -125,6 +127,12 @@ def astar_iter(
     first_obstacles : ObstacleGrid, optional
         The grid for the edges out of the start (default ``obstacles``; see
         :func:`motiongraph.runtime.obstacles.planning_grids`).
+    turning : TurnBounds, optional
+        With a turning term (``turn_s_per_rad > 0``): the heuristic part of f is at least
+        the time the state's node needs to turn toward the target (or the way round the
+        walls), :class:`motiongraph.runtime.turnbound.TurnBounds`, so that a state near
+        the target but facing away no longer looks nearly arrived. Not admissible (like
+        the turning term); the pruning by ``cost_bound`` keeps the admissible h.
     walking : WalkingBound, optional
         The room's walking-distance bound to the target (:class:`WalkingBound`): the
         heuristic's distance is the larger of it and the straight line, so it goes round
@@ -150,6 +158,11 @@ def astar_iter(
         rb_cum = rb_tau = [(0.0,)] * (len(ptr) - 1)
         rb_inv = (inv_v,)
     turn = turn_s_per_rad
+    if turning is not None and turn:
+        t_tab, t_scale, t_slip = turning.time_s, turning.bins_per_rad, turning.slip
+    else:
+        t_tab, t_scale, t_slip = None, 0.0, 0.0
+    t_stride = ANGLE_BINS + 1
     inv_cell = 1.0 / cell
     two_pi = 2.0 * math.pi
     bin_scale = heading_bins / two_pi
@@ -349,7 +362,16 @@ def astar_iter(
             if turn and d1 > radius:
                 # bearing of the target (or of the way round the walls) in the new local
                 # frame (R^T of the world offset)
-                f1 += turn * abs(math.atan2(bx * ch - bz * sh, bx * sh + bz * ch))
+                bear = abs(math.atan2(bx * ch - bz * sh, bx * sh + bz * ch))
+                f1 += turn * bear
+                if t_tab is not None:
+                    # the node's least time to turn that far (less the root's slip and
+                    # the goal circle's half-angle), when it exceeds the distance's
+                    need = bear - t_slip - radius / d1
+                    if need > 0.0:
+                        ht = t_tab[n1 * t_stride + int(need * t_scale)]
+                        if ht > h1:
+                            f1 += (ht - h1) * heuristic_weight
             best_g[ckey] = g1
             if dh < near_key:
                 near_rec, near_d, near_key = len(r_g), d1, dh

@@ -44,6 +44,7 @@ from motiongraph.runtime.macroedges import MacroTables, macro_tables
 from motiongraph.runtime.obstacles import ObstacleGrid, StopTracks
 from motiongraph.runtime.reachbound import reach_bounds
 from motiongraph.runtime.search import gc_paused
+from motiongraph.runtime.turnbound import TurnBounds
 from motiongraph.runtime.walkingbound import WalkingBound
 
 #: Heuristic weights ε of the anytime passes (see :func:`plan_to_target`): a first pass at
@@ -258,6 +259,7 @@ def plan_iter(
     obstacles: ObstacleGrid | None = None,
     walking: WalkingBound | None = None,
     first_obstacles: ObstacleGrid | None = None,
+    turning: TurnBounds | None = None,
 ) -> Generator[None, None, PlanResult]:
     """The cheapest walk from ``start_node`` that brings the root within ``radius`` of a target,
     as a generator that yields every :data:`motiongraph.runtime.astar.YIELD_EVERY` expansions
@@ -320,6 +322,10 @@ def plan_iter(
     walking : WalkingBound, optional
         The room's walking-distance bound to ``target_xz`` for the heuristic (every pass;
         admissible, see :func:`motiongraph.runtime.astar.astar_iter`).
+    turning : TurnBounds, optional
+        Per-node turning times (:func:`motiongraph.runtime.turnbound.turn_bounds`) for the
+        inflated passes' estimate (see :func:`motiongraph.runtime.astar.astar_iter`); the
+        passes with ε = 1 do not use it.
 
     Returns
     -------
@@ -397,6 +403,7 @@ def plan_iter(
             obstacles,
             walking,
             first_obstacles,
+            turning,
         )
         used += n_exp
         if coarse:

@@ -236,3 +236,38 @@ def test_mgsynth_avoid_writes_the_motion(default_graph_path, tmp_path):
                         "-o", str(out)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert "corners added round the obstacles" in r.stdout and out.exists()
+
+
+def test_a_click_whose_first_plan_fails_stands_and_plans_on_until_it_arrives(default_graph):
+    """A click 2 m behind a character walking into the open room, with A*'s job cut to
+    1,000 expansions so that the click's own job finds no plan: the character stops into
+    the standing loop (kept as clear of the obstacles as a plan), plans on a slice a tick
+    from where that standing ends (:meth:`PlanScheduler.hold`), and walks from there to
+    the target, never nearer the obstacles than the body radius."""
+    from dataclasses import replace
+
+    from motiongraph.runtime.controller import Command, Controller, ControllerParams
+    from motiongraph.sim.loop import DT, deterministic_setup
+
+    floor = FloorMap(load_scene("default"))
+    params, clock = deterministic_setup(ControllerParams())
+    ctl = Controller(default_graph, replace(params, plan_expansions=1000), (0.0, -1.0), 0.0,
+                     clock=clock, scene=floor)
+    target = (0.0, -3.0)
+    kinds, least, arrived, still = [], math.inf, None, 0
+    for i in range(round(30.0 / DT)):
+        clock.tick()
+        before = ctl.pose.root[[0, 2]].copy()
+        ctl.step(DT, Command(click=target) if i == 0 else Command())
+        job = ctl.scheduler.job
+        kinds.append(job.kind if job is not None else None)
+        root = ctl.pose.root[[0, 2]]
+        still += float(np.hypot(*(root - before))) < 0.2 * DT  # standing
+        least = min(least, float(floor.clearance(root)))
+        if any(name == "arrived" for _, name in ctl.events):
+            arrived = i * DT
+            break
+    assert kinds[0] == "hold"  # the click's job failed in its tick: held at once
+    assert still * DT > 1.0  # it stood while A* planned on
+    assert arrived is not None
+    assert least >= floor.radius

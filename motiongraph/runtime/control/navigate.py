@@ -289,6 +289,10 @@ class Navigator:
             reached = sched.complete
             edges = list(ph.queue)
         sched.complete = reached
+        if not reached and sched.hold(self.mode.goal.point):
+            self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
+            self.last_search_t = now
+            return  # in a room: stand, and plan on from where the standing ends
         if not reached:
             # seek: steer along the ray toward the target, searched again every tick period
             toward = sched.seek_heading(pose, target)  # round a room's walls

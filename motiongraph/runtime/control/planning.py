@@ -23,15 +23,22 @@ from typing import Any
 import numpy as np
 
 from motiongraph.core import planar
-from motiongraph.runtime import planner, search
+from motiongraph.runtime import astar, planner, search
 from motiongraph.runtime.control.params import ControllerParams
 from motiongraph.runtime.control.playhead import Playhead
 from motiongraph.runtime.control.telemetry import Telemetry
 from motiongraph.runtime.gotopolicy import GotoTable, goto_table
 from motiongraph.runtime.graph import MotionGraph
 from motiongraph.runtime.idle import IdleRoutes
-from motiongraph.runtime.obstacles import fallback_grid, planning_grids, walk_hits
+from motiongraph.runtime.obstacles import (
+    PLAN_MARGIN_M,
+    fallback_grid,
+    obstacle_grid,
+    planning_grids,
+    walk_hits,
+)
 from motiongraph.runtime.playback import PlacedEdge
+from motiongraph.runtime.turnbound import TurnBounds, turn_bounds
 from motiongraph.runtime.walkingbound import CARROT_M, WalkingBound, walking_bound
 from motiongraph.scene.floormap import FloorMap
 
@@ -42,6 +49,15 @@ WAYPOINT_M = 3.0
 #: In a room, the heading assist turns a seeking character only below this ground speed,
 #: m/s (see :meth:`PlanScheduler.seek_assist`).
 SEEK_ASSIST_MAX_M_S = 0.3
+#: In a room, a click whose job finds no plan stops and stands on the standing loop for
+#: this long while A* plans on, a slice a tick, from where that standing ends (see
+#: :meth:`PlanScheduler.hold`), seconds.
+HOLD_S = 2.0
+#: A hold's plan may start sooner, where the standing loop comes back to the plan's start
+#: node within this distance and turn of its start pose (see
+#: :meth:`PlanScheduler._splice`), metres and radians.
+SPLICE_M = 0.05
+SPLICE_RAD = math.radians(3.0)
 
 
 def plan_weights(graph: MotionGraph, params: ControllerParams) -> planner.PlanWeights:
@@ -101,6 +117,9 @@ class PlanJob:
     node: int = -1  # where the plan starts: node, world floor pose and target
     pose: np.ndarray | None = None
     target: tuple[float, float] | None = None
+    #: most generator steps (of YIELD_EVERY expansions) a tick, for a hold's plan
+    #: (:meth:`PlanScheduler.hold`); None: bounded by the slice's time alone
+    steps_per_tick: int | None = None
 
 
 class PlanScheduler:
@@ -130,6 +149,8 @@ class PlanScheduler:
                  clock: Callable[[], float], scene: FloorMap | None = None) -> None:
         self.graph = graph
         self.scene = scene
+        #: in a room, the nodes' turning times for the inflated passes' estimate
+        self.turning: TurnBounds | None = turn_bounds(graph) if scene is not None else None
         #: the walking-distance bound to the latest target (in a room)
         self.walking: WalkingBound | None = None
         #: the waypoint (x, z) of the plan followed, when it is a plan to a waypoint on
@@ -310,14 +331,25 @@ class PlanScheduler:
             t0 = time.perf_counter()
             self.walking = walking_bound(self.scene, goal)
             self.telemetry.search_ms += (time.perf_counter() - t0) * 1e3
+        steps_per_tick = None
         if kind == "click":
             steps = self._click_steps(node, pose, goal, clock)
+        elif kind == "hold":
+            # planned a slice a tick while the prefix plays: as many slices as its ticks
+            # (less two to spare), each worth a slice's share of a click job's expansions
+            tick = self.playhead.tick
+            ticks = max(1, int((eta_base - tick.now) / tick.dt) - 2)
+            per_tick = max(1, round(p.plan_expansions * p.plan_slice_s / p.plan_budget_s))
+            steps_per_tick = max(1, per_tick // astar.YIELD_EVERY)
+            steps = self._click_steps(node, pose, goal, clock, ticks * p.plan_slice_s,
+                                      ticks * steps_per_tick * astar.YIELD_EVERY)
         else:
             steps = self._astar(node, pose, goal, p.refine_budget_s,
                                 p.plan_expansions // p.refine_expansions_div,
                                 self.idle is not None, clock)
         self.job = PlanJob(kind, steps, clock, list(prefix), self.playhead.segment, eta_base,
-                           node=node, pose=pose, target=(float(goal[0]), float(goal[1])))
+                           node=node, pose=pose, target=(float(goal[0]), float(goal[1])),
+                           steps_per_tick=steps_per_tick)
 
     def refine(self, target: tuple[float, float]) -> None:
         """A short A* from where the plan will be after its next few edges (:meth:`lead`),
@@ -336,6 +368,48 @@ class PlanScheduler:
                        target)
             self.run(self.params.plan_slice_s)
 
+    def hold(self, target: tuple[float, float]) -> bool:
+        """In a room, when a click's job found no plan: stop (the way into the standing
+        loop from where the edge playing ends) and stand on the loop for :data:`HOLD_S`,
+        and plan from where that standing ends, a slice a tick while it plays, rather than
+        seek: seeking with the target behind walked the character up to walls, where no
+        plan of the graph turns it round. Returns whether it holds (False without a room or
+        a standing loop, or if that stop is not clear of the obstacles: seek then)."""
+        if self.scene is None or self.idle is None:
+            return False
+        a = self.graph.arrays
+        dst = np.asarray(a["edge_dst"])
+        node, pose = self.playhead.end_state()
+        walk = self.idle.route(dst, node)
+        end = int(dst[walk[-1]]) if walk else node
+        walk += self._loop_walk(end, HOLD_S)
+        if not walk or walk_hits(obstacle_grid(self.scene, PLAN_MARGIN_M), self.graph, pose,
+                                 walk):
+            return False  # (kept as clear as a plan: it is a new walk)
+        self.playhead.queue = list(walk)
+        self.complete = False
+        self.start("hold", walk, target)
+        return True
+
+    def _loop_walk(self, node: int, seconds: float) -> list[int]:
+        """Edges of the standing loop from its node ``node`` for at least ``seconds``: at
+        each node the loop edge whose root moves least."""
+        a = self.graph.arrays
+        assert self.idle is not None
+        on_loop = self.idle.edge
+        delta, dur, dst = a["edge_delta"], a["edge_duration"], a["edge_dst"]
+        out: list[int] = []
+        t = 0.0
+        while t < seconds:
+            edges = [int(e) for e in self.graph.out_edges(node) if on_loop[e]]
+            if not edges:
+                break
+            e = min(edges, key=lambda i: (math.hypot(delta[i][1], delta[i][2]), i))
+            out.append(e)
+            t += float(dur[e])
+            node = int(dst[e])
+        return out
+
     def run(self, slice_s: float) -> None:
         """Advance the plan in progress by ``slice_s`` seconds of planning time (inf: to its
         end); adopt its result when it ends."""
@@ -346,10 +420,13 @@ class PlanScheduler:
         job.clock.resume()
         end = job.clock() + slice_s
         result = None
+        most = job.steps_per_tick if job.steps_per_tick is not None else math.inf
         with search.gc_paused():
             try:
-                while job.clock() < end:
+                n = 0
+                while job.clock() < end and n < most:
                     next(job.steps)
+                    n += 1
             except StopIteration as stop:
                 result = stop.value
         job.clock.pause()
@@ -362,11 +439,49 @@ class PlanScheduler:
         remaining = self.prefix_left(job)
         if remaining is None:
             return  # the walk went elsewhere meanwhile: the plan starts nowhere now
-        if job.kind == "click":
+        if job.kind == "hold":
+            remaining = self._splice(job, remaining, result)
+        if job.kind in ("click", "hold"):
             self.telemetry.last_plan_ms = job.ms
             self._adopt_click(*result, job, remaining)
+            if job.kind == "hold" and not self.complete and job.target is not None:
+                self.hold(job.target)  # stand on and plan on from a little later
         else:
             self._adopt_refinement(result, job, remaining)
+
+    def _splice(self, job: PlanJob, remaining: list[int], result: tuple) -> list[int]:
+        """A hold's plan starts where its standing ends; the standing loop comes back to
+        that node, standing (nearly) where it was, before then: the earliest such return
+        among the ``remaining`` hold edges (or the end of the edge playing), if the plan
+        played from there keeps clear of the obstacles. Returns the hold edges to play
+        before the plan (and moves ``job.eta_base`` to match)."""
+        plans = [r for r in result if r is not None and r.reached]
+        if not plans or job.pose is None or self.scene is None:
+            return remaining
+        a = self.graph.arrays
+        dst, delta, dur = a["edge_dst"], a["edge_delta"], a["edge_duration"]
+        node, pose = self.playhead.end_state()
+        t = self.playhead.time_to_node()
+        grid = fallback_grid(self.scene)
+        longest = max(plans, key=lambda r: len(r.edges))
+        for k in range(len(remaining) + 1):
+            if k:
+                pose = planar.compose(pose, delta[remaining[k - 1]])
+                node = int(dst[remaining[k - 1]])
+                t += float(dur[remaining[k - 1]])
+            if k == len(remaining):
+                break
+            if node != job.node:
+                continue
+            off = math.hypot(pose[1] - job.pose[1], pose[2] - job.pose[2])
+            turn = abs(math.remainder(float(pose[0] - job.pose[0]), 2 * math.pi))
+            if off > SPLICE_M or turn > SPLICE_RAD:
+                continue
+            if walk_hits(grid, self.graph, pose, list(longest.edges)):
+                continue
+            job.eta_base = t
+            return remaining[:k]
+        return remaining
 
     def run_tick(self) -> None:
         """This tick's slice of the plan in progress."""
@@ -410,11 +525,14 @@ class PlanScheduler:
         return None
 
     # -- the searches ----------------------------------------------------------------------
-    def _click_steps(self, node: int, pose: np.ndarray, goal: np.ndarray, clock: SliceClock
+    def _click_steps(self, node: int, pose: np.ndarray, goal: np.ndarray, clock: SliceClock,
+                     budget_s: float | None = None, expansions_n: int | None = None
                      ) -> Generator[None, None, tuple]:
-        """A plan that ends standing at the target, then the quickest walk through it."""
+        """A plan that ends standing at the target, then the quickest walk through it
+        (within ``budget_s`` and ``expansions_n``, default a click job's)."""
         p = self.params
-        budget, expansions = p.plan_budget_s, p.plan_expansions
+        budget = p.plan_budget_s if budget_s is None else budget_s
+        expansions = p.plan_expansions if expansions_n is None else expansions_n
         share = p.stand_plan_share
         stand = None
         left_n = expansions
@@ -433,7 +551,7 @@ class PlanScheduler:
             quick = yield from self._astar(node, pose, goal, left / 2, max(1, left_n // 2),
                                            False, clock)
             if not quick.reached:
-                via = yield from self._waypoint_plan(node, pose, goal, clock, left_n)
+                via = yield from self._waypoint_plan(node, pose, goal, clock, left_n, budget)
                 if via is not None:
                     return via, via
             return stand, quick
@@ -441,7 +559,8 @@ class PlanScheduler:
         return stand, quick
 
     def _waypoint_plan(self, node: int, pose: np.ndarray, goal: np.ndarray,
-                       clock: SliceClock, expansions: int) -> Generator[None, None, Any]:
+                       clock: SliceClock, expansions: int, budget_s: float
+                       ) -> Generator[None, None, Any]:
         """In a room, when no plan reaches the target in its budget: a plan to the
         waypoint :data:`WAYPOINT_M` along the way round the walls, taken as if complete (it
         is followed, and refined or planned again from its end) with an unknown arrival.
@@ -455,7 +574,7 @@ class PlanScheduler:
         if math.hypot(x - goal[0], z - goal[1]) < 1e-9:
             return None  # the waypoint is the target itself: nothing more to try
         p = self.params
-        left = max(p.plan_budget_s - clock(), p.quick_min_share * p.plan_budget_s)
+        left = max(budget_s - clock(), p.quick_min_share * budget_s)
         via = yield from planner.plan_iter(
             self.graph, node, pose, np.array([x, z]),
             radius=p.arrive_radius_m * p.plan_radius_share, weights=self._weights,
@@ -486,7 +605,7 @@ class PlanScheduler:
             radius=self.params.arrive_radius_m * self.params.plan_radius_share,
             weights=self._weights, budget_s=budget_s, max_expansions=max(1, expansions),
             clock=clock, finish=self.idle if stand else None,
-            walking=self.walking, **self._grids(pose),
+            walking=self.walking, turning=self.turning, **self._grids(pose),
         )
 
     # -- adoption --------------------------------------------------------------------------
