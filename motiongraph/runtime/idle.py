@@ -13,6 +13,7 @@ click-to-go walk standing at the target, and the controller to idle once it is t
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -77,6 +78,24 @@ class IdleRoutes:
             e = int(self.hop[node])
             out.append(e)
             node = int(graph_dst[e])
+        return out
+
+    def stand(self, graph: MotionGraph, node: int, seconds: float) -> list[int]:
+        """Edges of the loop from its node ``node`` lasting at least ``seconds`` (fewer
+        where the loop ends): at each node the loop edge whose root moves least (the
+        lowest edge index of equals)."""
+        a = graph.arrays
+        delta, dur, dst = a["edge_delta"], a["edge_duration"], a["edge_dst"]
+        out: list[int] = []
+        t = 0.0
+        while t < seconds:
+            edges = [int(e) for e in graph.out_edges(node) if self.edge[e]]
+            if not edges:
+                break
+            e = min(edges, key=lambda i: (math.hypot(delta[i][1], delta[i][2]), i))
+            out.append(e)
+            t += float(dur[e])
+            node = int(dst[e])
         return out
 
 

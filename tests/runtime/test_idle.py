@@ -42,6 +42,24 @@ def test_the_bundled_graph_has_a_standing_loop_every_node_can_reach(default_grap
     assert not (idle.edge & flight_edges(a)).any()
 
 
+def test_standing_for_a_while_walks_the_loop_edge_that_moves_least(default_graph):
+    g = default_graph
+    routes = idle_routes(g, g.labels)
+    a = g.arrays
+    start = int(np.flatnonzero(routes.node)[0])
+    walk = routes.stand(g, start, 2.0)
+    assert walk and all(routes.edge[e] for e in walk)
+    assert a["edge_src"][walk[0]] == start
+    assert all(a["edge_dst"][e0] == a["edge_src"][e1] for e0, e1 in itertools.pairwise(walk))
+    assert 2.0 <= sum(a["edge_duration"][e] for e in walk) < 2.0 + a["edge_duration"].max()
+    node = start
+    for e in walk:  # at each node, no loop edge out of it moves the root less
+        moved = [math.hypot(*a["edge_delta"][o][1:]) for o in g.out_edges(node)
+                 if routes.edge[o]]
+        assert math.hypot(*a["edge_delta"][e][1:]) == min(moved)
+        node = int(a["edge_dst"][e])
+
+
 def test_routes_end_in_the_loop_where_their_transform_says(default_graph):
     idle = idle_routes(default_graph, default_graph.labels)
     a = default_graph.arrays

@@ -382,7 +382,7 @@ class PlanScheduler:
         node, pose = self.playhead.end_state()
         walk = self.idle.route(dst, node)
         end = int(dst[walk[-1]]) if walk else node
-        walk += self._loop_walk(end, HOLD_S)
+        walk += self.idle.stand(self.graph, end, HOLD_S)
         if not walk or walk_hits(obstacle_grid(self.scene, PLAN_MARGIN_M), self.graph, pose,
                                  walk):
             return False  # (kept as clear as a plan: it is a new walk)
@@ -390,25 +390,6 @@ class PlanScheduler:
         self.complete = False
         self.start("hold", walk, target)
         return True
-
-    def _loop_walk(self, node: int, seconds: float) -> list[int]:
-        """Edges of the standing loop from its node ``node`` for at least ``seconds``: at
-        each node the loop edge whose root moves least."""
-        a = self.graph.arrays
-        assert self.idle is not None
-        on_loop = self.idle.edge
-        delta, dur, dst = a["edge_delta"], a["edge_duration"], a["edge_dst"]
-        out: list[int] = []
-        t = 0.0
-        while t < seconds:
-            edges = [int(e) for e in self.graph.out_edges(node) if on_loop[e]]
-            if not edges:
-                break
-            e = min(edges, key=lambda i: (math.hypot(delta[i][1], delta[i][2]), i))
-            out.append(e)
-            t += float(dur[e])
-            node = int(dst[e])
-        return out
 
     def run(self, slice_s: float) -> None:
         """Advance the plan in progress by ``slice_s`` seconds of planning time (inf: to its
