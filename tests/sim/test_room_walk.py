@@ -240,7 +240,7 @@ def test_mgsynth_avoid_writes_the_motion(default_graph_path, tmp_path):
 
 def test_a_click_whose_first_plan_fails_stands_and_plans_on_until_it_arrives(default_graph):
     """A click 2 m behind a character walking into the open room, with A*'s job cut to
-    1,000 expansions so that the click's own job finds no plan: the character stops into
+    200 expansions so that the click's own job finds no plan: the character stops into
     the standing loop (kept as clear of the obstacles as a plan), plans on a slice a tick
     from where that standing ends (:meth:`PlanScheduler.hold`), and walks from there to
     the target, never nearer the obstacles than the body radius."""
@@ -251,7 +251,7 @@ def test_a_click_whose_first_plan_fails_stands_and_plans_on_until_it_arrives(def
 
     floor = FloorMap(load_scene("default"))
     params, clock = deterministic_setup(ControllerParams())
-    ctl = Controller(default_graph, replace(params, plan_expansions=1000), (0.0, -1.0), 0.0,
+    ctl = Controller(default_graph, replace(params, plan_expansions=200), (0.0, -1.0), 0.0,
                      clock=clock, scene=floor)
     target = (0.0, -3.0)
     kinds, least, arrived, still = [], math.inf, None, 0
