@@ -114,6 +114,13 @@ def _segments(clips: ClipSet) -> np.ndarray:
     return np.cumsum(change) - 1
 
 
+def _segment_starts(seg_of: np.ndarray) -> np.ndarray:
+    """(S,) int64 the first frame of each label segment of :func:`_segments`."""
+    out = np.zeros(int(seg_of.max()) + 1, dtype=np.int64)
+    out[seg_of[::-1]] = np.arange(len(seg_of))[::-1]
+    return out
+
+
 #: Candidates per block of the speed checks: their (block, k + 1, 2) temporaries stay a few
 #: MB however many candidates a large library finds.
 SPEED_BLOCK = 16384
@@ -232,9 +239,8 @@ def _join_lost(clips: ClipSet, candidates: Transitions, keep: np.ndarray,
     # where a switch goes on
     enter = np.where(switch, candidates.dst, arrive)
     same_clip = frame_clip[leave] == frame_clip[arrive]
-    kind = _segment_kinds(clips, seg_of)
-    first = np.zeros(int(seg_of.max()) + 1, dtype=np.int64)
-    first[seg_of[::-1]] = np.arange(clips.num_frames)[::-1]
+    first = _segment_starts(seg_of)
+    kind = _segment_kinds(clips, first)
     for _ in range(MAX_ROUNDS):
         graph, _ = prune(build_structure(clips, candidates.take(keep), window))
         played = played_frames(graph, clips.num_frames)
@@ -289,13 +295,12 @@ def _join_lost(clips: ClipSet, candidates: Transitions, keep: np.ndarray,
     return keep
 
 
-def _segment_kinds(clips: ClipSet, seg_of: np.ndarray) -> np.ndarray:
-    """(S, 2) int64 the kind of each label segment: its label, and for a jump that follows
-    a segment of a :data:`TAKEOFF_FROM` label in its clip (a running jump, say) that
-    label, its approach; -1 for every other segment."""
-    n = int(seg_of.max()) + 1
-    first = np.zeros(n, dtype=np.int64)
-    first[seg_of[::-1]] = np.arange(clips.num_frames)[::-1]
+def _segment_kinds(clips: ClipSet, first: np.ndarray) -> np.ndarray:
+    """(S, 2) int64 the kind of each label segment (``first``: their first frames, of
+    :func:`_segment_starts`): its label, and for a jump that follows a segment of a
+    :data:`TAKEOFF_FROM` label in its clip (a running jump, say) that label, its approach;
+    -1 for every other segment."""
+    n = len(first)
     labels = clips.frame_labels.astype(np.int64)
     out = np.stack([labels[first], np.full(n, -1, dtype=np.int64)], axis=1)
     names = list(clips.label_names)
@@ -379,8 +384,7 @@ def quick_ways(
     ok_switch = usable & switch & played[leave] & played[arrive]
     ok = usable & ~switch & played[leave] & played[arrive]
     seg = _segments(clips)
-    seg_start = np.zeros(int(seg.max()) + 1, dtype=np.int64)
-    seg_start[seg[::-1]] = np.arange(clips.num_frames)[::-1]  # each segment's first frame
+    seg_start = _segment_starts(seg)
     src_label, dst_label = labels[leave], labels[arrive]
     before = before_flight(clips, jump) if jump >= 0 else None
     ways = {
